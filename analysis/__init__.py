@@ -1,0 +1,1 @@
+"""locosoil.analysis"""

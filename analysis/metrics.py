@@ -1,0 +1,63 @@
+"""Pure functions of logs: trunk tilt and height, sinkage, slip, steady-state error, settle time.
+
+Logs are numpy arrays as Drake's VectorLog gives them: `data` with one column per sample,
+`times` (s). State layout is the plant's: q = [qw qx qy qz x y z, joints], v = [w, v, joints].
+contact_state rows are SoilContactForce's: per foot [d, d_dot, f_x, f_y, f_z, p_x, p_y, p_z].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CONTACT_STRIDE = 8
+
+
+def trunk_tilt(quaternions: np.ndarray) -> np.ndarray:
+    """Angle (rad) between the trunk's z axis and the world's z, per sample.
+
+    Args:
+        quaternions: 4 x N (qw, qx, qy, qz), unit.
+    """
+    qx, qy = quaternions[1], quaternions[2]
+    cos_tilt = np.clip(1.0 - 2.0 * (qx * qx + qy * qy), -1.0, 1.0)
+    return np.arccos(cos_tilt)
+
+
+def contact_field(contact_state: np.ndarray, foot: int, field: int) -> np.ndarray:
+    """One field (index into [d, d_dot, f_x, f_y, f_z, p_x, p_y, p_z]) of one foot, per sample."""
+    return contact_state[CONTACT_STRIDE * foot + field]
+
+
+def window_mean(times: np.ndarray, values: np.ndarray, window: float) -> np.ndarray:
+    """Mean of `values` (... x N) over the samples with t >= t_end - window (s)."""
+    mask = times >= times[-1] - window - 1e-12
+    return values[..., mask].mean(axis=-1)
+
+
+def foot_slip(contact_state: np.ndarray, foot: int) -> np.ndarray:
+    """Horizontal displacement (m) of a foot from its position at the first sample."""
+    px = contact_field(contact_state, foot, 5)
+    py = contact_field(contact_state, foot, 6)
+    return np.hypot(px - px[0], py - py[0])
+
+
+def steady_state_error(times, positions, target, window: float = 0.5) -> np.ndarray:
+    """Absolute per-axis error (m) of the mean position over the last `window` s vs `target`."""
+    return np.abs(window_mean(times, positions, window) - np.asarray(target, dtype=float))
+
+
+def settle_time(times, positions, target, tolerance: float = 5e-3) -> float:
+    """First time (s) after which the error norm stays under `tolerance` (m); inf if never."""
+    err = np.linalg.norm(positions - np.asarray(target, dtype=float)[:, None], axis=0)
+    outside = np.nonzero(err >= tolerance)[0]
+    if len(outside) == 0:
+        return float(times[0])
+    if outside[-1] == len(times) - 1:
+        return float("inf")
+    return float(times[outside[-1] + 1])
+
+
+def percentile(values, q: float) -> float:
+    """q-th percentile of a sequence, NaN when empty."""
+    values = np.asarray(values, dtype=float)
+    return float(np.percentile(values, q)) if values.size else float("nan")

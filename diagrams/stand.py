@@ -1,0 +1,122 @@
+"""The standing baseline: station + JointPdController holding the standing pose, with loggers.
+
+`RunStand(scenario)` simulates it and returns a StandResult: per foot the static sinkage
+measured and the analytic one (the foot's load / K_N, n = 1; (load / K_N)^(1/n) otherwise, with
+the load taken from the simulation's own equilibrium), trunk height and tilt, the step used and
+the real-time factor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from locosoil.analysis import metrics
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.station import MakeStation, StationInfo
+from locosoil.models.robot import ACTUATED_JOINTS, LEG_NAMES, RobotGeometry
+from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
+
+SETTLE_WINDOW = 0.2  # s, window of the final means
+
+
+def BuildStandingLoop(scenario: Scenario, params: JointPdParams = JointPdParams(), meshcat=None):
+    """Station + PD baseline + loggers.
+
+    Returns:
+        (diagram, info, loggers): loggers is a dict "state", "contact_state", "actuation".
+    """
+    builder = DiagramBuilder()
+    station, info = MakeStation(scenario, meshcat=meshcat)
+    builder.AddSystem(station)
+    plant = station.GetSubsystemByName("plant")
+    context = plant.CreateDefaultContext()
+    tau_ff, _ = StaticBalance(plant, context)
+    q0 = RobotGeometry().standing_positions()
+    q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
+    pd = builder.AddSystem(JointPdController(plant, params, tau_ff))
+    pd.set_name("joint_pd_controller")
+    desired = builder.AddSystem(ConstantVectorSource(q_d))
+    desired.set_name("standing_pose")
+    builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_joint_positions"))
+    builder.Connect(station.GetOutputPort("state"), pd.GetInputPort("state"))
+    builder.Connect(pd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    period = 5 * info.time_step
+    loggers = {
+        "state": LogVectorOutput(station.GetOutputPort("state"), builder, period),
+        "contact_state": LogVectorOutput(station.GetOutputPort("contact_state"), builder, period),
+        "actuation": LogVectorOutput(pd.GetOutputPort("actuation"), builder, period),
+    }
+    for name, logger in loggers.items():
+        logger.set_name(f"{name}_logger")
+    diagram = builder.Build()
+    diagram.set_name("standing_loop")
+    return diagram, info, loggers
+
+
+@dataclasses.dataclass
+class StandResult:
+    terrain: str
+    time_step: float  # s
+    scheme: str
+    duration: float  # s
+    realtime_factor: float  # simulated s per wall-clock s
+    sinkage: dict  # leg -> m, mean over the last SETTLE_WINDOW
+    sinkage_analytic: dict  # leg -> m, load / K_N (n = 1)
+    foot_load: dict  # leg -> N, mean f_z
+    trunk_height: float  # m, final mean p_WB_z
+    trunk_height_change: float  # m, final minus initial
+    trunk_tilt_max_deg: float  # deg
+    foot_slip_max: float  # m
+    finite: bool  # the state stayed finite
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def RunStand(scenario: Scenario) -> StandResult:
+    """Simulates the standing baseline for scenario.duration s."""
+    diagram, info, loggers = BuildStandingLoop(scenario)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(scenario.duration)
+    wall = time.perf_counter() - t0
+    root = simulator.get_context()
+    xs = loggers["state"].FindLog(root)
+    cs = loggers["contact_state"].FindLog(root)
+    return SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data())
+
+
+def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> StandResult:
+    """A StandResult from the logs (pure)."""
+    finite = bool(np.all(np.isfinite(x)))
+    sink, analytic, load = {}, {}, {}
+    for i, leg in enumerate(LEG_NAMES):
+        d = metrics.window_mean(times, metrics.contact_field(contact, i, 0), SETTLE_WINDOW)
+        fz = metrics.window_mean(times, metrics.contact_field(contact, i, 4), SETTLE_WINDOW)
+        sink[leg], load[leg] = float(d), float(fz)
+        analytic[leg] = float(info.soil.static_sinkage(max(fz, 0.0)))
+    tilt = metrics.trunk_tilt(x[0:4])
+    height = x[6]
+    slip = max(float(metrics.foot_slip(contact, i).max()) for i in range(len(LEG_NAMES)))
+    return StandResult(
+        terrain=info.soil.name,
+        time_step=info.time_step,
+        scheme=info.scheme,
+        duration=float(duration),
+        realtime_factor=float(duration / wall) if wall > 0 else float("inf"),
+        sinkage=sink,
+        sinkage_analytic=analytic,
+        foot_load=load,
+        trunk_height=float(metrics.window_mean(times, height, SETTLE_WINDOW)),
+        trunk_height_change=float(metrics.window_mean(times, height, SETTLE_WINDOW) - height[0]),
+        trunk_tilt_max_deg=float(np.degrees(tilt.max())),
+        foot_slip_max=slip,
+        finite=finite,
+    )

@@ -1,0 +1,126 @@
+"""The station: MultibodyPlant with the robot, SceneGraph and the soil, no controller.
+
+It is the system that the controllers close the loop around and that the analysis linearizes.
+Ports of the returned Diagram:
+- input `actuation` (18, N m, the plant's actuation order: legs then arm), fed to the plant and
+  to the soil (the implicit soil predicts the plant's step with it);
+- input `applied_spatial_force` is not exported: the soil owns it;
+- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+
+from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
+from locosoil.models.robot import AddRobot, RobotGeometry
+from locosoil.models.terrains import ParameterError, SoilParameters
+from locosoil.systems.soil_contact_force import SoilContactForce, SoilLaw, explicit_step_bound
+
+GRAVITY = 9.81  # m/s^2, Table II
+
+
+@dataclasses.dataclass(frozen=True)
+class StationInfo:
+    """What MakeStation decided: the soil, its law and the step."""
+
+    soil: SoilParameters
+    law: SoilLaw
+    time_step: float  # s
+    scheme: str
+    explicit_bound: float  # s, the explicit scheme's stability bound (for the record)
+    foot_effective_mass: float  # kg, smallest 1 / W_kk of a foot in the standing pose
+    reference_depth: float  # m, standing sinkage used for lambda's mapping
+
+
+def _foot_effective_mass(geometry: RobotGeometry) -> float:
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
+    AddRobot(plant, geometry)
+    plant.Finalize()
+    law = SoilLaw(1.0, 0.0, 1.0, False, 1.0, 0.0, 1.0)
+    soil = SoilContactForce(plant, law, 1e-3)
+    return float(soil.foot_effective_masses(plant.CreateDefaultContext()).min())
+
+
+def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) -> StationInfo:
+    """Soil, law and step of a scenario; refuses an explicit step beyond the stability bound.
+
+    Raises:
+        ParameterError: a bad soil field, or scenario.time_step beyond the explicit bound.
+    """
+    g = geometry or RobotGeometry()
+    soil = ResolveSoil(scenario)
+    ref_depth = soil.static_sinkage(g.total_mass * GRAVITY / 4.0)
+    law = SoilLaw.FromParameters(soil, ref_depth)
+    m_eff = _foot_effective_mass(g)
+    bound = explicit_step_bound(law, m_eff)
+    h = scenario.time_step
+    if scenario.soil_scheme == "explicit":
+        if h is None:
+            h = min(PAPER_TIME_STEP, _round_down(0.9 * bound))
+        elif h >= bound:
+            raise ParameterError(
+                f"time_step = {h!r} is out of range: the explicit soil on {soil.name} is stable only "
+                f"below {bound:.3g} s (K h^2/m + 2 B h/m < 4, m = {m_eff:.3g} kg); "
+                f"use a smaller step or soil_scheme: implicit"
+            )
+    elif h is None:
+        h = PAPER_TIME_STEP
+    return StationInfo(soil, law, float(h), scenario.soil_scheme, bound, m_eff, ref_depth)
+
+
+def _round_down(h: float) -> float:
+    """h rounded down to 2 significant digits (a readable step)."""
+    if h <= 0 or not math.isfinite(h):
+        return h
+    e = math.floor(math.log10(h)) - 1
+    return round(math.floor(h / 10**e) * 10**e, 12)
+
+
+def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None):
+    """Builds the station Diagram for `scenario`.
+
+    Args:
+        scenario: the case (terrain, soil, step, initial pose).
+        geometry: robot geometry (default: the URDF's, RobotGeometry()).
+        meshcat: a Meshcat instance to draw into, or None.
+
+    Returns:
+        (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
+        "soil") and its StationInfo.
+    """
+    g = geometry or RobotGeometry()
+    info = ResolveStation(scenario, g)
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(
+        time_step=info.time_step,
+        use_sampled_output_ports=False,  # outputs from the current state; needed to linearize
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    AddRobot(plant, g, scenario.initial_trunk_xyz)
+    plant.Finalize()
+    soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme))
+    soil.set_name("soil")
+    builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
+    builder.Connect(soil.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    builder.ExportInput(plant.get_actuation_input_port(), "actuation")
+    builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(soil.GetOutputPort("contact_state"), "contact_state")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1 / 60)
+        viz = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+        viz.set_name("meshcat_visualizer")
+    diagram = builder.Build()
+    diagram.set_name("station")
+    return diagram, info
