@@ -5,7 +5,6 @@ scenario_text=...)` reads one, applies inline YAML overrides on top and checks e
 Every field has a default, so `Scenario()` is the built-in default.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
@@ -117,7 +116,7 @@ def LoadScenario(
                 schema=Scenario, filename=filename, child_name=scenario_name, defaults=result
             )
         result = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=result)
-    except RuntimeError as e:
+    except (RuntimeError, ValueError, TypeError) as e:
         raise ParameterError(f"scenario YAML: {str(e).splitlines()[0]}") from None
     ValidateScenario(result)
     return result

@@ -22,6 +22,7 @@ from locosoil.models.terrains import ParameterError, SoilParameters
 from locosoil.systems.soil_contact_force import SoilContactForce, SoilLaw, explicit_step_bound
 
 GRAVITY = 9.81  # m/s^2, Table II
+EXPLICIT_STEP_FRACTION = 0.5  # the explicit scheme's automatic step, as a fraction of its bound
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,7 +63,7 @@ def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) ->
     h = scenario.time_step
     if scenario.soil_scheme == "explicit":
         if h is None:
-            h = min(PAPER_TIME_STEP, _round_down(0.9 * bound))
+            h = min(PAPER_TIME_STEP, _round_down(EXPLICIT_STEP_FRACTION * bound))
         elif h >= bound:
             raise ParameterError(
                 f"time_step = {h!r} is out of range: the explicit soil on {soil.name} is stable only "

@@ -122,3 +122,26 @@ def terrain(name: str, **overrides) -> SoilParameters:
     values = {k: float(row[k]) for k in ("K_N", "B_N", "K_H", "B_H")}
     values.update({k: v for k, v in overrides.items() if v is not None})
     return SoilParameters(name=name, **values)
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperCase:
+    """One row of the paper's Table III (m, world frame)."""
+
+    terrain: str
+    case: int
+    target: tuple
+    ee: tuple  # the paper's final end-effector position
+    error: tuple  # the paper's absolute steady-state error per axis
+
+
+def PaperTableIII() -> list:
+    """The 12 rows of Table III (paper_table_III.csv beside this module), in file order."""
+    with open(PAPER_TABLE_III_CSV, newline="") as f:
+        lines = [line for line in f if not line.startswith("#")]
+    out = []
+    for r in csv.DictReader(lines):
+        v = lambda *k: tuple(float(r[x]) for x in k)  # noqa: E731
+        out.append(PaperCase(r["terrain"], int(r["case"]), v("target_x", "target_y", "target_z"),
+                             v("ee_x", "ee_y", "ee_z"), v("err_x", "err_y", "err_z")))
+    return out

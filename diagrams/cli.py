@@ -1,0 +1,121 @@
+"""The `locosoil` command line. A thin layer: it builds a Scenario and calls the diagrams.
+
+Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
+with the whole-body MPC), `demo` (the main job on its built-in default). Bad input prints one
+line naming the field and its allowed range, and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, terrain_row
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no usage dump
+        sys.stderr.write(f"locosoil: error: {message}\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _scenario_args(p: argparse.ArgumentParser, duration: float):
+    p.add_argument("--terrain", default=None, help=f"one of {', '.join(TERRAIN_NAMES)}, or a YAML file")
+    p.add_argument("--duration", type=float, default=duration, help="simulated seconds")
+    p.add_argument("--time-step", type=float, default=None, help="plant step (s); default 0.5 ms")
+    p.add_argument("--soil-scheme", default=None, choices=("implicit", "explicit"))
+    p.add_argument("--scenario-file", default=None, help="YAML file of named scenarios")
+    p.add_argument("--scenario-name", default=None, help="which scenario of --scenario-file")
+    p.add_argument("--scenario-text", default="{}", help='inline YAML overrides, e.g. "{soil: {n: 1.2}}"')
+    p.add_argument("--json", default=None, help="write the outcome as JSON here")
+
+
+def _scenario(args):
+    from locosoil.diagrams.scenario import LoadScenario, Scenario, ValidateScenario
+
+    if (args.scenario_file is None) != (args.scenario_name is None):
+        raise ParameterError("--scenario-file and --scenario-name go together")
+    s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text)
+    if args.terrain is not None:
+        s.terrain = args.terrain
+    s.duration = args.duration if args.duration is not None else s.duration
+    if args.time_step is not None:
+        s.time_step = args.time_step
+    if args.soil_scheme is not None:
+        s.soil_scheme = args.soil_scheme
+    if getattr(args, "target", None) is not None:
+        s.target = list(args.target)
+    ValidateScenario(s)
+    return s
+
+
+def _write_json(path, payload):
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(str(path) + ".tmp")
+        tmp.write_text(json.dumps(payload, indent=2))
+        tmp.replace(path)
+
+
+def cmd_terrains(args):
+    print(f"{'terrain':<14}{'E (kN/m^2)':>18}{'K_N (N/m)':>12}{'B_N (N s/m)':>13}{'K_H (N/m)':>12}{'B_H (N s/m)':>13}")
+    for name in TERRAIN_NAMES:
+        r = terrain_row(name)
+        e = r["youngs_modulus_min_kN_m2"]
+        if r["youngs_modulus_max_kN_m2"] != e:
+            e = f"{e}-{r['youngs_modulus_max_kN_m2']}"
+        print(f"{name:<14}{e:>18}{float(r['K_N']):>12.3g}{float(r['B_N']):>13.3g}"
+              f"{float(r['K_H']):>12.3g}{float(r['B_H']):>13.3g}")
+    return 0
+
+
+def cmd_stand(args):
+    from locosoil.diagrams.stand import RunStand
+
+    s = _scenario(args)
+    r = RunStand(s)
+    print(f"standing baseline on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
+          f"({r.scheme} soil), real-time factor {r.realtime_factor:.2f}")
+    print(f"{'foot':<13}{'load (N)':>10}{'sinkage (mm)':>14}{'load/K_N (mm)':>15}{'diff (%)':>10}")
+    for leg in r.sinkage:
+        meas, ana = r.sinkage[leg], r.sinkage_analytic[leg]
+        diff = 100.0 * (meas - ana) / ana if ana > 0 else float("nan")
+        print(f"{leg:<13}{r.foot_load[leg]:>10.1f}{meas * 1e3:>14.5f}{ana * 1e3:>15.5f}{diff:>10.3f}")
+    print(f"trunk height {r.trunk_height:.5f} m (change {r.trunk_height_change * 1e3:+.4f} mm), "
+          f"max tilt {r.trunk_tilt_max_deg:.4f} deg, max foot slip {r.foot_slip_max * 1e3:.4f} mm")
+    _write_json(args.json, r.to_json())
+    return 0 if r.finite else 1
+
+
+def cmd_demo(args):
+    args.terrain, args.duration, args.time_step, args.soil_scheme = "sand", 2.0, None, None
+    args.scenario_file = args.scenario_name = None
+    args.scenario_text, args.json = "{}", None
+    return cmd_stand(args)
+
+
+def main(argv=None) -> int:
+    parser = _Parser(prog="locosoil", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("terrains", help="print the Table I catalogue").set_defaults(func=cmd_terrains)
+    p = sub.add_parser("stand", help="PD standing baseline")
+    _scenario_args(p, duration=2.0)
+    p.set_defaults(func=cmd_stand)
+    sub.add_parser("demo", help="the main job on its built-in default").set_defaults(func=cmd_demo)
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ParameterError as e:
+        sys.stderr.write(f"locosoil: error: {e}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("locosoil: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,112 @@
+"""SoilContactForce in the station: ports, anchor slip, the backward-Euler property, stability."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.station import MakeStation, ResolveStation
+from locosoil.models.robot import LEG_NAMES
+from locosoil.models.terrains import ParameterError
+from locosoil.systems.soil_contact_force import normal_force
+
+
+def _station(terrain="sand", **kw):
+    station, info = MakeStation(Scenario(terrain=terrain, **kw))
+    context = station.CreateDefaultContext()
+    plant = station.GetSubsystemByName("plant")
+    soil = station.GetSubsystemByName("soil")
+    return station, info, context, plant, soil
+
+
+def _sink(plant, plant_context, depth, velocity=(0, 0, 0)):
+    """Moves the trunk down so that each foot is `depth` (m) into the ground, with a trunk
+    velocity (m/s)."""
+    q = plant.GetPositions(plant_context)
+    q[6] -= depth
+    plant.SetPositions(plant_context, q)
+    v = np.zeros(plant.num_velocities())
+    v[3:6] = velocity
+    plant.SetVelocities(plant_context, v)
+
+
+def test_ports():
+    station, info, context, plant, soil = _station()
+    assert soil.GetInputPort("state").size() == 49
+    assert soil.GetInputPort("actuation").size() == 18
+    assert soil.GetOutputPort("contact_state").size() == 32
+    station.GetInputPort("actuation").FixValue(context, np.zeros(18))
+    forces = soil.GetOutputPort("spatial_forces").Eval(soil.GetMyContextFromRoot(context))
+    assert len(forces) == 4
+    # Feet on the undeformed ground (d = 0) are out of contact: no force in any direction.
+    for f in forces:
+        np.testing.assert_array_equal(f.F_Bq_W.get_coeffs(), np.zeros(6))
+
+
+def test_anchor_moves_when_the_foot_slips():
+    station, info, context, plant, soil = _station()
+    station.GetInputPort("actuation").FixValue(context, np.zeros(18))
+    pc = plant.GetMyMutableContextFromRoot(context)
+    _sink(plant, pc, 1e-4)
+    sc = soil.GetMyMutableContextFromRoot(context)
+    cs = soil.GetOutputPort("contact_state").Eval(sc)
+    a = np.zeros(12)
+    for i in range(4):  # every anchor under its foot ...
+        a[3 * i: 3 * i + 2] = cs[8 * i + 5: 8 * i + 7]
+    p_fl = cs[5:7]
+    a[0:2] = p_fl - np.array([0.01, 0.0])  # ... but front_left's 1 cm behind: K_H * 1 cm >> mu f_z
+    sc.SetDiscreteState(a)
+    cs = soil.GetOutputPort("contact_state").Eval(sc)
+    fx, fy, fz = cs[2:5]
+    assert fz > 0
+    assert np.hypot(fx, fy) == pytest.approx(info.law.mu * fz, rel=1e-9)
+    assert fx < 0  # pulls the foot back towards the anchor
+    update = soil.EvalUniquePeriodicDiscreteUpdate(sc).get_value()
+    new_anchor = update[0:2]
+    # The anchor moved so that the spring alone gives the capped force: |p - a| = mu f_z / K_H.
+    assert np.linalg.norm(p_fl - new_anchor) == pytest.approx(info.law.mu * fz / info.law.K_H, rel=1e-9)
+    # Slip accumulated: the anchor's move. The implicit solve couples x and y through the feet's
+    # mobility, so the force is not exactly along -x: 1 % of the colinear value.
+    assert update[2] == pytest.approx(np.linalg.norm(new_anchor - a[0:2]), rel=1e-12)
+    assert update[2] == pytest.approx(0.01 - info.law.mu * fz / info.law.K_H, rel=1e-2)
+    # Feet that do not slip keep their anchor.
+    np.testing.assert_array_equal(update[3:5], a[3:5])
+
+
+@pytest.mark.parametrize("terrain", ["loose_clay", "sand", "concrete"])
+@pytest.mark.parametrize("rate", [0.0, 0.1])  # m/s of the trunk into the ground
+def test_force_is_the_law_at_the_end_of_the_step(terrain, rate):
+    """Backward Euler: the force applied over [t, t+h] is the law at the state at t+h (up to its
+    linearization over the step), not at t. Both rates keep the damper's condition through the
+    step (0: the feet withdraw; 0.1 m/s: they keep penetrating)."""
+    station, info, context, plant, soil = _station(terrain)
+    station.GetInputPort("actuation").FixValue(context, np.zeros(18))
+    pc = plant.GetMyMutableContextFromRoot(context)
+    _sink(plant, pc, 1.5 * 190.0 / info.law.K_N, velocity=(0.0, 0.0, -rate))
+    simulator = Simulator(station, context)
+    simulator.Initialize()
+    sc = soil.GetMyContextFromRoot(context)
+    before = soil.GetOutputPort("contact_state").Eval(sc).copy()
+    simulator.AdvanceTo(info.time_step)
+    after = soil.GetOutputPort("contact_state").Eval(sc).copy()
+    for i, leg in enumerate(LEG_NAMES):
+        f_applied = before[8 * i + 4]
+        f_start = normal_force(info.law, before[8 * i], before[8 * i + 1])
+        f_end = normal_force(info.law, after[8 * i], after[8 * i + 1])
+        # 5 %: the law is linearized about the start of the step and the feet's Jacobian moves
+        # over it (measured: <= 0.1 % on loose clay and sand, 4 % on concrete).
+        assert f_applied == pytest.approx(f_end, rel=5e-2), leg
+        assert abs(f_applied - f_end) < 0.1 * abs(f_start - f_end), leg
+
+
+def test_concrete_refuses_an_explicit_step_beyond_the_bound():
+    with pytest.raises(ParameterError, match=r"time_step = 0.0005 .* stable only below 9\.\d+e-06 s"):
+        ResolveStation(Scenario(terrain="concrete", soil_scheme="explicit", time_step=5e-4))
+    info = ResolveStation(Scenario(terrain="concrete", soil_scheme="explicit"))
+    assert info.time_step < info.explicit_bound  # chosen automatically below the bound
+
+
+@pytest.mark.parametrize("terrain", ["compact_clay", "sand", "gravel"])
+def test_explicit_soil_is_refused_at_the_paper_step_on_stiff_soils(terrain):
+    with pytest.raises(ParameterError, match="soil_scheme: implicit"):
+        ResolveStation(Scenario(terrain=terrain, soil_scheme="explicit", time_step=5e-4))
