@@ -1,0 +1,229 @@
+"""The closed loop: station + leg-force MPC + arm-motion MPC + whole-body command + loggers.
+
+`MakeClosedLoop(scenario)` wires it; `RunReach(scenario)` simulates one reach case and returns a
+ReachResult whose `to_json()` has the fields of one case's outcome (README, "Outcome fields").
+"""
+
+import dataclasses
+import time
+from typing import Optional
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from locosoil.analysis import metrics
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.station import GRAVITY, MakeStation, StationInfo
+from locosoil.models.robot import END_EFFECTOR, LEG_NAMES, RobotGeometry
+from locosoil.models.terrains import ParameterError, terrain
+from locosoil.systems.arm_motion_mpc import ArmMotionMpc, ArmMotionMpcParams
+from locosoil.systems.leg_force_mpc import LegForceMpc, LegForceMpcParams
+from locosoil.systems.whole_body_command import WholeBodyCommand, WholeBodyCommandParams
+
+DEFAULT_TARGET = (1.0506, 0.2062, 1.2662)  # m, the paper's sand target 1 (Table III)
+STEADY_WINDOW = 0.5  # s, the steady-state error is the mean over the last 0.5 s
+SETTLE_TOLERANCE = 5e-3  # m
+SUCCESS_ERROR = 5e-3  # m per axis
+SUCCESS_TILT_DEG = 5.0  # deg
+LOG_PERIOD = 0.005  # s
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """The one controller configuration used for every terrain."""
+
+    leg: LegForceMpcParams = LegForceMpcParams()
+    arm: ArmMotionMpcParams = ArmMotionMpcParams()
+    command: WholeBodyCommandParams = WholeBodyCommandParams()
+    model_soil: str = "sand"  # the soil the leg MPC's model assumes, whatever the ground
+
+
+def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
+    """Raises ParameterError when the target is outside the arm's workspace from the standing
+    pose (farther than 95 % of the stretched arm, or closer than 0.2 m to the shoulder)."""
+    shoulder = geometry.shoulder_position_standing()
+    dist = float(np.linalg.norm(np.asarray(target, float) - shoulder))
+    reach = geometry.arm_reach
+    if not (0.2 <= dist <= 0.95 * reach):
+        raise ParameterError(
+            f"target = {list(target)} is unreachable: {dist:.3f} m from the shoulder at "
+            f"{np.round(shoulder, 4).tolist()}; allowed 0.2 to {0.95 * reach:.3f} m (95 % of the reach)"
+        )
+
+
+def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
+    """Wires the whole-body closed loop for `scenario`.
+
+    Returns:
+        (diagram, info, loggers): loggers by name: "state", "contact_state", "actuation",
+        "leg_status", "arm_status", "foot_forces", "ee_force", "saturation_count".
+    """
+    target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
+    check_reachable(target)
+    builder = DiagramBuilder()
+    station, info = MakeStation(scenario, meshcat=meshcat)
+    builder.AddSystem(station)
+    plant = station.GetSubsystemByName("plant")
+    model_soil = terrain(config.model_soil)
+    ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
+    leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth))
+    leg.set_name("leg_force_mpc")
+    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
+    arm.set_name("arm_motion_mpc")
+    cmd = builder.AddSystem(WholeBodyCommand(plant, config.command))
+    cmd.set_name("whole_body_command")
+    tgt = builder.AddSystem(ConstantVectorSource(target))
+    tgt.set_name("target")
+    state = station.GetOutputPort("state")
+    for sys in (leg, arm, cmd):
+        builder.Connect(state, sys.GetInputPort("state"))
+    builder.Connect(tgt.get_output_port(), arm.GetInputPort("target"))
+    builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
+    builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
+    builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    period = config.leg.horizon.period
+    loggers = {
+        "state": LogVectorOutput(state, builder, LOG_PERIOD),
+        "contact_state": LogVectorOutput(station.GetOutputPort("contact_state"), builder, LOG_PERIOD),
+        "actuation": LogVectorOutput(cmd.GetOutputPort("actuation"), builder, LOG_PERIOD),
+        "leg_status": LogVectorOutput(leg.GetOutputPort("status"), builder, period),
+        "arm_status": LogVectorOutput(arm.GetOutputPort("status"), builder, period),
+        "foot_forces": LogVectorOutput(leg.GetOutputPort("foot_forces"), builder, period),
+        "ee_force": LogVectorOutput(arm.GetOutputPort("ee_force"), builder, period),
+        "saturation_count": LogVectorOutput(cmd.GetOutputPort("saturation_count"), builder, period),
+    }
+    for name, logger in loggers.items():
+        logger.set_name(f"{name}_logger")
+    diagram = builder.Build()
+    diagram.set_name("closed_loop")
+    return diagram, info, loggers
+
+
+def EndEffectorPositions(plant, states: np.ndarray) -> np.ndarray:
+    """p_WE (3 x N, m) of the logged states (49 x N)."""
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(END_EFFECTOR)
+    out = np.zeros((3, states.shape[1]))
+    nq = plant.num_positions()
+    for k in range(states.shape[1]):
+        plant.SetPositions(ctx, states[:nq, k])
+        out[:, k] = frame.CalcPoseInWorld(ctx).translation()
+    return out
+
+
+@dataclasses.dataclass
+class ReachLogs:
+    """What a reach run logged (numpy arrays; columns are samples)."""
+
+    times: np.ndarray
+    state: np.ndarray
+    ee: np.ndarray
+    contact_state: np.ndarray
+    actuation: np.ndarray
+    mpc_times: np.ndarray
+    leg_status: np.ndarray
+    arm_status: np.ndarray
+    foot_forces: np.ndarray
+    saturation_count: float
+
+
+@dataclasses.dataclass
+class ReachResult:
+    terrain: str
+    target: list
+    ee_final: list
+    error_abs: list  # m per axis, mean over the last 0.5 s vs the target
+    error_norm: float  # m
+    settle_time: float  # s; inf when never within 5 mm
+    trunk_tilt_max_deg: float
+    trunk_height_change: float  # m, final minus initial trunk height
+    foot_slip_max: float  # m
+    sinkage_max: float  # m
+    mpc_solve_ms_p50: float  # the leg MPC (the larger problem)
+    mpc_solve_ms_p99: float
+    arm_mpc_solve_ms_p50: float
+    arm_mpc_solve_ms_p99: float
+    mpc_fallbacks: int  # solves that took the fallback, both MPCs
+    saturation_ticks: int  # controller ticks with an actuator at its limit
+    realtime_factor: float
+    sim_step: float  # s
+    duration: float  # s
+    success: bool
+    failure: Optional[str] = None  # why the run stopped early, if it did
+
+    def to_json(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["settle_time"] = None if not np.isfinite(self.settle_time) else self.settle_time
+        return d
+
+
+def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
+    """Runs the closed loop; returns (logs, info, wall time (s), failure or None)."""
+    diagram, info, loggers = MakeClosedLoop(scenario, config, meshcat)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
+    failure = None
+    t0 = time.perf_counter()
+    # Advance in chunks to stop a diverging run early, keeping the partial log.
+    t, chunk = 0.0, 0.25
+    root = simulator.get_context()
+    while t < scenario.duration - 1e-12:
+        t = min(t + chunk, scenario.duration)
+        simulator.AdvanceTo(t)
+        x = plant.GetPositions(plant.GetMyContextFromRoot(root))
+        if not np.all(np.isfinite(x)):
+            failure = f"non-finite state at t = {t:.3f} s"
+            break
+        if x[6] < 0.2:
+            failure = f"trunk on the ground (height {x[6]:.3f} m) at t = {t:.3f} s"
+            break
+    wall = time.perf_counter() - t0
+    log = {k: v.FindLog(root) for k, v in loggers.items()}
+    xs = log["state"]
+    states = xs.data()
+    logs = ReachLogs(
+        times=xs.sample_times(), state=states, ee=EndEffectorPositions(plant, np.nan_to_num(states)),
+        contact_state=log["contact_state"].data(), actuation=log["actuation"].data(),
+        mpc_times=log["leg_status"].sample_times(), leg_status=log["leg_status"].data(),
+        arm_status=log["arm_status"].data(), foot_forces=log["foot_forces"].data(),
+        saturation_count=float(log["saturation_count"].data()[0, -1]) if log["saturation_count"].num_samples() else 0.0,
+    )
+    return logs, info, wall, failure, diagram
+
+
+def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall: float, failure=None):
+    """The ReachResult of a run's logs (pure)."""
+    target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
+    t = logs.times
+    err = metrics.steady_state_error(t, logs.ee, target, STEADY_WINDOW)
+    ee_final = metrics.window_mean(t, logs.ee, STEADY_WINDOW)
+    tilt = np.degrees(metrics.trunk_tilt(logs.state[0:4])).max()
+    height = logs.state[6]
+    slip = max(float(metrics.foot_slip(logs.contact_state, i).max()) for i in range(len(LEG_NAMES)))
+    sink = max(float(metrics.contact_field(logs.contact_state, i, 0).max()) for i in range(len(LEG_NAMES)))
+    leg_ms = logs.leg_status[1][logs.mpc_times > 0]
+    arm_ms = logs.arm_status[1][logs.mpc_times > 0]
+    fallbacks = int(np.sum(logs.leg_status[0] != 0) + np.sum(logs.arm_status[0] != 0))
+    simulated = float(t[-1]) if len(t) else 0.0
+    success = bool(failure is None and np.all(err <= SUCCESS_ERROR) and tilt <= SUCCESS_TILT_DEG)
+    return ReachResult(
+        terrain=info.soil.name, target=target.tolist(), ee_final=ee_final.tolist(), error_abs=err.tolist(),
+        error_norm=float(np.linalg.norm(err)),
+        settle_time=metrics.settle_time(t, logs.ee, target, SETTLE_TOLERANCE),
+        trunk_tilt_max_deg=float(tilt), trunk_height_change=float(height[-1] - height[0]),
+        foot_slip_max=slip, sinkage_max=sink,
+        mpc_solve_ms_p50=metrics.percentile(leg_ms, 50), mpc_solve_ms_p99=metrics.percentile(leg_ms, 99),
+        arm_mpc_solve_ms_p50=metrics.percentile(arm_ms, 50), arm_mpc_solve_ms_p99=metrics.percentile(arm_ms, 99),
+        mpc_fallbacks=fallbacks, saturation_ticks=int(logs.saturation_count),
+        realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,
+        duration=simulated, success=success, failure=failure,
+    )
+
+
+def RunReach(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
+    """Simulates one reach case. Returns (ReachResult, ReachLogs)."""
+    logs, info, wall, failure, _ = SimulateReach(scenario, config, meshcat)
+    return SummarizeReach(scenario, info, logs, wall, failure), logs

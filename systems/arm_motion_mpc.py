@@ -1,0 +1,161 @@
+"""ArmMotionMpc: motion control of the arm's end effector to a world-frame target (Section III-B).
+
+Every T = 0.02 s:
+- the OSF of the arm (eqs. 5-10 on the arm's six joints, the trunk held by the legs) gives
+  Lambda, mu, p and Jbar at the current state;
+- model: Lambda x_dd + mu + p = F_e (eq. 9), decoupled by compensation F_e = F + mu + p, so
+  that x_dd = Lambda^-1 F + a_hat: per axis a double integrator driven through Lambda^-1;
+  state x (6) = [p_WE - p_target, v_WE] (m, m/s, world), input F (3, N), output y = x;
+- offset-free: a_hat (3, m/s^2) is an acceleration disturbance estimated every tick from the
+  velocity innovation and carried in the model's affine term: trunk motion, gravity-model error
+  and the 20 ms hold leave no steady-state offset;
+- reference: a minimum-jerk path from where the end effector starts to the target in
+  `approach_time`, previewed over the horizon (the arm's reaction on the trunk stays small, so
+  the feet do not slip);
+- constraints: |F| <= f_max per axis;
+- re-linearization rule: Lambda (hence B) is rebuilt when any arm joint moved more than
+  `relinearize_angle` since the last linearization;
+- torques by eq. 12: tau_arm = Jbar^T F_e.
+
+Ports: input `state`, `target` (3, m, world); outputs `arm_torque` (6, N m, ARM_JOINTS order),
+`ee_force` (3, N, F_e), `status` ([solver status, solve time (ms), linearization count]).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from locosoil.models.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
+from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.operational_space import CalcOperationalSpaceModel
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmMotionMpcParams:
+    """Weights and limits; the same for every terrain."""
+
+    horizon: MpcHorizon = MpcHorizon()
+    q_position: float = 1e4  # 1/m^2
+    q_velocity: float = 1e2  # s^2/m^2
+    r_rate: float = 1e-4  # 1/N^2, input rate (eq. 11)
+    f_max: float = 60.0  # N per axis
+    observer_gain: float = 0.3  # fraction of the innovation taken each tick
+    relinearize_angle: float = 0.05  # rad
+    approach_time: float = 1.5  # s, minimum-jerk reference from the start to the target
+    solver: str = "osqp"
+
+
+class ArmMotionMpc(LeafSystem):
+    """See the module docstring.
+
+    Args:
+        plant: the finalized plant (an internal context evaluates the OSF).
+        params: ArmMotionMpcParams.
+    """
+
+    def __init__(self, plant, params: ArmMotionMpcParams):
+        super().__init__()
+        self._plant, self._params = plant, params
+        self._ctx = plant.CreateDefaultContext()
+        self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+        self._T = params.horizon.period
+        self._arm_v = np.array([plant.GetJointByName(arm_joint_name(j)).velocity_start() for j in ARM_JOINTS])
+        self._arm_q = np.array([plant.GetJointByName(arm_joint_name(j)).position_start() for j in ARM_JOINTS])
+        f = params.f_max
+        self._mpc = LinearMpc(
+            6, 3, 6, params.horizon, Q=np.r_[np.full(3, params.q_position), np.full(3, params.q_velocity)],
+            R=params.r_rate, u_min=np.full(3, -f), u_max=np.full(3, f), solver=params.solver,
+        )
+        self._A = self._B = self._Bw = None
+        self._lin_q = None
+        self._linearizations = 0
+        self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        self._target_port = self.DeclareVectorInputPort("target", 3)
+        self._sizes = dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, started=1)
+        o, self._slices = 0, {}
+        for k, n in self._sizes.items():
+            self._slices[k] = slice(o, o + n)
+            o += n
+        self._xd = self.DeclareDiscreteState(o)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._Update)
+        for name, key, n in (("arm_torque", "tau", 6), ("ee_force", "F", 3), ("status", "status", 3)):
+            self.DeclareVectorOutputPort(name, n, self._Out(key), {self.xd_ticket()})
+
+    def _Out(self, key):
+        sl = self._slices[key]
+
+        def calc(context, output):
+            output.SetFromVector(context.get_discrete_state(self._xd).get_value()[sl])
+
+        return calc
+
+    @property
+    def mpc(self) -> LinearMpc:
+        return self._mpc
+
+    def linearization(self):
+        """(A, B, C, D) of the discrete model in use, and the affine input matrix B_w."""
+        return self._A, self._B, self._mpc.C, self._mpc.D, self._Bw
+
+    def _Linearize(self, Lambda):
+        A_c = np.zeros((6, 6))
+        A_c[0:3, 3:6] = np.eye(3)
+        B_c = np.zeros((6, 6))
+        B_c[3:6, 0:3] = np.linalg.inv(Lambda)
+        B_c[3:6, 3:6] = np.eye(3)  # the acceleration disturbance a_hat
+        Ad, Bd = zoh_discretize(A_c, B_c, self._T)
+        self._A, self._B, self._Bw = Ad, Bd[:, :3], Bd[:, 3:]
+        self._mpc.SetModel(self._A, self._B, np.eye(6))
+        self._linearizations += 1
+
+    def _Update(self, context, discrete_state):
+        P, S = self._params, self._slices
+        x = self._state_port.Eval(context)
+        target = self._target_port.Eval(context)
+        xd = context.get_discrete_state(self._xd).get_value()
+        self._plant.SetPositionsAndVelocities(self._ctx, x)
+        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=(END_EFFECTOR,),
+                                        selection=self._arm_v, free=self._arm_v)
+        task = osf.task(END_EFFECTOR)
+        q_arm = x[self._arm_q]
+        if self._lin_q is None or np.max(np.abs(q_arm - self._lin_q)) > P.relinearize_angle:
+            self._Linearize(task.Lambda)
+            self._lin_q = q_arm.copy()
+        xm = np.concatenate([task.p_W - target, task.v_W])
+        a_hat = xd[S["a_hat"]].copy()
+        started = xd[S["started"]][0] != 0.0
+        start = xd[S["start"]].copy() if started else np.r_[task.p_W, context.get_time()]
+        r = self.Reference(start[:3] - target, context.get_time() - start[3])
+        if started:
+            u_prev = xd[S["F"]]
+            pred = self._A @ xd[S["x_prev"]] + self._B @ u_prev + self._Bw @ a_hat
+            a_hat += P.observer_gain * (xm[3:6] - pred[3:6]) / self._T
+        else:
+            u_prev = np.zeros(3)
+        sol = self._mpc.Solve(xm, r, u_prev, w=self._Bw @ a_hat)
+        F_e = sol.u + task.mu + task.p  # compensation (eq. 9)
+        tau = task.Jbar.T @ F_e  # eq. 12
+        out = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        out[S["tau"]] = tau
+        out[S["F"]] = sol.u
+        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, self._linearizations]
+        out[S["a_hat"]] = a_hat
+        out[S["x_prev"]] = xm
+        out[S["start"]] = start
+        out[S["started"]] = 1.0
+
+    def Reference(self, e0, t):
+        """The output reference over the horizon (N x 6): a minimum-jerk path from the error e0
+        (m, at t = 0) to zero in `approach_time`, sampled at t + T, ..., t + N T."""
+        P = self._params
+        out = np.zeros((self._mpc.N, 6))
+        for k in range(self._mpc.N):
+            tau = min(max((t + (k + 1) * self._T) / P.approach_time, 0.0), 1.0) if P.approach_time > 0 else 1.0
+            s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+            s_dot = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / P.approach_time if P.approach_time > 0 else 0.0
+            out[k, 0:3] = e0 * (1.0 - s)
+            out[k, 3:6] = -e0 * s_dot
+        return out

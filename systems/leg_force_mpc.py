@@ -1,0 +1,281 @@
+"""LegForceMpc: force control on the legs that holds the trunk on deformable ground (Section III-B).
+
+Every T = 0.02 s it reads the plant state, evaluates the OSF model and solves a LinearMpc whose
+model is the trunk's dynamics with the robot-soil interaction:
+- state x (16): trunk position error p_WB - p_ref (m), orientation error theta (rad, rotation
+  vector of R_WB R_ref^T), trunk angular and linear velocity w_WB, v_WB (world), and each foot's
+  sinkage d_i (m, LEG_NAMES order);
+- input u (12): the ground reaction on each foot, f_i (N, world);
+- dynamics: the trunk's acceleration under the leg torques of eq. 12 with the feet held by the
+  soil, from the contact-consistent OSF (`TrunkResponse`): [w_dot; v_dot] = Psi f + a0 + d_hat,
+  through the contact-space inertia Lambda_c = (J_c M^-1 J_c^T)^-1. (The composite inertia of
+  the locked robot, the base block of M, overestimates the trunk's inertia ~2.5x in pitch when
+  the joints are torque-controlled, and its MPC went unstable within 0.2 s); and
+  the soil's spring-damper linearized at the current penetration (eq. 3/4),
+      B_i d_i_dot + K_i d_i = f_z,i,   K_i = df/dd, B_i = df/dd_dot at d_i;
+- offset-free: d_hat (6, rad/s^2 and m/s^2 on the base) is a disturbance estimated every tick from the
+  velocity innovation and carried in the model's affine term, so a constant model error (the arm's
+  reaction, the legs' own dynamics, soil mismatch) leaves no steady-state offset;
+- constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z, leg torque
+  limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max_sinkage;
+- re-linearization rule: (A, B) are rebuilt when a foot's lever arm r_i moved more than
+  `relinearize_distance`, or the trunk rotated more than `relinearize_angle`, since the last
+  linearization; the constraints (J, tau_g) are updated every tick.
+The forces become leg torques by eq. 12 with the OSF gravity and Coriolis terms compensated:
+    tau_leg = -J_c,leg^T f - tau_g,leg + C_leg.
+
+Ports: input `state`; outputs `leg_torque` (12, N m, actuation order of the legs), `foot_forces`
+(12, N, the commanded f), `status` ([solver status, solve time (ms), linearization count]).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from locosoil.models.robot import LEG_JOINTS, LEG_NAMES, foot_frame_name, leg_joint_name
+from locosoil.models.terrains import SoilParameters
+from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.joint_pd_controller import effort_limits
+from locosoil.systems.soil_contact_force import SoilLaw, normal_force_derivatives
+
+N_FEET = len(LEG_NAMES)
+NX = 12 + N_FEET
+
+
+@dataclasses.dataclass(frozen=True)
+class LegForceMpcParams:
+    """Weights and limits; the same for every terrain."""
+
+    horizon: MpcHorizon = MpcHorizon()
+    q_position: float = 1e7  # 1/m^2, trunk position tracking
+    q_orientation: float = 1e7  # 1/rad^2
+    q_velocity: float = 1e3  # s^2/m^2
+    q_angular_velocity: float = 1e3  # s^2/rad^2
+    r_rate: float = 1e-3  # 1/N^2, input rate (eq. 11)
+    r_reference: float = 1e-4  # 1/N^2, towards the static least-norm forces
+    friction: float = 0.6  # mu of the pyramid; below the soil's, for margin
+    f_min: float = 10.0  # N, least normal force per foot
+    f_max: float = 2000.0  # N
+    max_sinkage: float = 0.05  # m
+    observer_gain: float = 0.03  # fraction of the innovation taken each tick (0.3 excites a
+    # slow roll oscillation that grows over ~3 s; 0.1 and 0.03 hold, measured on sand)
+    relinearize_distance: float = 0.005  # m
+    relinearize_angle: float = 0.01  # rad
+    solver: str = "osqp"
+
+
+def trunk_pose(x, nq):
+    """(p_WB, R_WB) from the plant state."""
+    q = x[:nq]
+    quat = Quaternion(q[0:4] / np.linalg.norm(q[0:4]))
+    return q[4:7].copy(), RotationMatrix(quat)
+
+
+def rotation_error(R_WB: RotationMatrix, R_ref: RotationMatrix) -> np.ndarray:
+    """theta (rad): the rotation vector of R_WB R_ref^T, in world."""
+    aa = (R_WB @ R_ref.inverse()).ToAngleAxis()
+    return aa.axis() * aa.angle()
+
+
+class LegForceMpc(LeafSystem):
+    """See the module docstring.
+
+    Args:
+        plant: the finalized plant (an internal context is used for the OSF terms).
+        params: LegForceMpcParams.
+        soil: the soil the controller's model assumes (it may differ from the ground's).
+        reference_depth: d_ref for the soil's lambda mapping (m).
+        p_ref, R_ref: the trunk pose to hold; None: the pose at the first tick.
+    """
+
+    def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float):
+        super().__init__()
+        self._plant = plant
+        self._params = params
+        self._law = SoilLaw.FromParameters(soil, reference_depth)
+        self._ctx = plant.CreateDefaultContext()
+        self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+        self._T = params.horizon.period
+        self._leg_v = np.array([plant.GetJointByName(leg_joint_name(l, j)).velocity_start()
+                                for l in LEG_NAMES for j in LEG_JOINTS])
+        self._feet = [foot_frame_name(l) for l in LEG_NAMES]
+        self._tau_max = effort_limits(plant)[:12]  # N m, the legs' actuators come first
+        mu, fmin, fmax = params.friction, params.f_min, params.f_max
+        u_min = np.tile([-fmax, -fmax, fmin], N_FEET)
+        u_max = np.tile([fmax, fmax, fmax], N_FEET)
+        Q = np.concatenate([np.full(3, params.q_position), np.full(3, params.q_orientation),
+                            np.full(3, params.q_angular_velocity), np.full(3, params.q_velocity),
+                            np.zeros(N_FEET)])
+        # Output order = state order: [p, theta, w, v, d]; theta/w and p/v as in the state.
+        y_max = np.concatenate([np.full(12, np.inf), np.full(N_FEET, params.max_sinkage)])
+        self._n_general = N_FEET * (4 + 6)
+        self._mpc = LinearMpc(
+            NX, 3 * N_FEET, NX, params.horizon, Q=Q, R=params.r_rate, Ru=params.r_reference,
+            u_min=u_min, u_max=u_max, y_max=y_max,
+            G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
+        )
+        self._lin_point = None
+        self._A = self._B = self._Bw = None
+        self._linearizations = 0
+        self._p_ref = self._R_ref = None
+
+        self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        # Discrete state: [leg_torque 12 | forces 12 | status 3 | d_hat 6 | x_prev 16 | a0 6 | started 1]
+        self._sizes = dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, started=1)
+        offsets, o = {}, 0
+        for k, n in self._sizes.items():
+            offsets[k] = slice(o, o + n)
+            o += n
+        self._slices = offsets
+        self._xd = self.DeclareDiscreteState(o)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._Update)
+        self.DeclareVectorOutputPort("leg_torque", 12, self._Out("tau"), {self.xd_ticket()})
+        self.DeclareVectorOutputPort("foot_forces", 12, self._Out("f"), {self.xd_ticket()})
+        self.DeclareVectorOutputPort("status", 3, self._Out("status"), {self.xd_ticket()})
+
+    def _Out(self, key):
+        sl = self._slices[key]
+
+        def calc(context, output):
+            output.SetFromVector(context.get_discrete_state(self._xd).get_value()[sl])
+
+        return calc
+
+    @property
+    def mpc(self) -> LinearMpc:
+        return self._mpc
+
+    def linearization(self):
+        """(A, B, C, D) of the discrete model in use, and the affine input matrix B_w."""
+        return self._A, self._B, self._mpc.C, self._mpc.D, self._Bw
+
+    # ---- model ------------------------------------------------------------------------------
+    def _Linearize(self, Psi, K, Bs):
+        nu = 3 * N_FEET
+        A_c = np.zeros((NX, NX))
+        A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
+        A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
+        B_c = np.zeros((NX, nu))
+        B_c[6:12] = Psi
+        Bw_c = np.zeros((NX, 6))
+        Bw_c[6:12] = np.eye(6)  # the base's drift and disturbance accelerations
+        for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
+            tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
+            A_c[12 + i, 12 + i] = -1.0 / tau_soil
+            B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
+        Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), self._T)
+        self._A, self._B, self._Bw = Ad, Bd_all[:, :nu], Bd_all[:, nu:]
+        self._mpc.SetModel(self._A, self._B, np.eye(NX))
+        self._linearizations += 1
+
+    def TrunkResponse(self, osf, tasks):
+        """(Psi, a0): the trunk's acceleration [w_dot; v_dot] = Psi f + a0 under the leg torques
+        tau_leg = -J^T f - tau_g,leg + C_leg (eq. 12), the arm compensating its own gravity and
+        Coriolis terms, with the feet held by the (stiff) soil: the contact-consistent dynamics
+        M v_dot = S^T tau + J_c^T F_c - C - G, J_c v_dot = -Jdot_c v, solved through the
+        contact-space inertia Lambda_c = (J_c M^-1 J_c^T)^-1."""
+        Minv = np.linalg.inv(osf.M)
+        Jc = np.vstack([t.J for t in tasks])
+        Lc = np.linalg.inv(Jc @ Minv @ Jc.T)
+        MinvJT = Minv @ Jc.T
+        P = Minv - MinvJT @ Lc @ MinvJT.T
+        Psi = np.zeros((6, 3 * N_FEET))
+        for i, t in enumerate(tasks):
+            vi = self._leg_v[3 * i:3 * i + 3]
+            Psi[:, 3 * i:3 * i + 3] = -P[0:6, vi] @ t.J[:, vi].T
+        h = osf.C + osf.G
+        gen0 = np.zeros(len(h))
+        gen0[6:] = h[6:]  # joints compensate their own gravity and Coriolis terms
+        jdot_v = np.concatenate([t.Jdot_v for t in tasks])
+        a0 = (P @ (gen0 - h))[0:6] - (MinvJT @ Lc @ jdot_v)[0:6]
+        return Psi, a0
+
+    def _Update(self, context, discrete_state):
+        P = self._params
+        x = self._state_port.Eval(context)
+        xd = context.get_discrete_state(self._xd).get_value().copy()
+        S = self._slices
+        self._plant.SetPositionsAndVelocities(self._ctx, x)
+        p_WB, R_WB = trunk_pose(x, self._nq)
+        if xd[S["started"]][0] == 0.0 or self._p_ref is None:
+            self._p_ref, self._R_ref = p_WB.copy(), R_WB
+        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet)
+        tau_g = -osf.G
+        tasks = [osf.task(name) for name in self._feet]
+        Psi, a0 = self.TrunkResponse(osf, tasks)
+        r, d, K, Bs, J_leg = [], [], [], [], []
+        for i, name in enumerate(self._feet):
+            task = osf.task(name)
+            r.append(task.p_W - p_WB)
+            di = max(-task.p_W[2], 0.0)
+            d_dot = -task.v_W[2]
+            d.append(-task.p_W[2])
+            k, b = normal_force_derivatives(self._law, max(di, 1e-7), max(d_dot, 1e-9))
+            K.append(k)
+            Bs.append(max(b, 1e-9))
+            J_leg.append(task.J[:, self._leg_v[3 * i:3 * i + 3]])
+        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix())])
+        if (self._lin_point is None
+                or np.max(np.abs(lin[:12] - self._lin_point[:12])) > P.relinearize_distance
+                or np.max(np.abs(lin[12:] - self._lin_point[12:])) > P.relinearize_angle):
+            self._Linearize(Psi, K, Bs)
+            self._lin_point = lin
+        # State.
+        xm = np.concatenate([p_WB - self._p_ref, rotation_error(R_WB, self._R_ref), x[self._nq:self._nq + 3],
+                             x[self._nq + 3:self._nq + 6], d])
+        # Offset-free: the base's disturbance acceleration from the velocity innovation (the
+        # prediction uses the last tick's drift a0 and estimate, kept in x_prev's companion).
+        d_hat = xd[S["d_hat"]]
+        if xd[S["started"]][0] != 0.0:
+            u_prev = xd[S["f"]]
+            pred = self._A @ xd[S["x_prev"]] + self._B @ u_prev + self._Bw @ (xd[S["a0"]] + d_hat)
+            d_hat = d_hat + P.observer_gain * (xm[6:12] - pred[6:12]) / self._T
+        else:
+            u_prev = None
+        # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0).
+        u_ref = np.linalg.lstsq(Psi, -(a0 + d_hat), rcond=None)[0]
+        if u_prev is None:
+            u_prev = u_ref
+        # Constraints per move: friction pyramid and torque limits through J^T.
+        G = np.zeros((self._n_general, 3 * N_FEET))
+        g = np.zeros(self._n_general)
+        row = 0
+        tau_max = self._tau_max
+        for i in range(N_FEET):
+            c = slice(3 * i, 3 * i + 3)
+            for a in (0, 1):
+                for s in (1.0, -1.0):
+                    G[row, 3 * i + a] = s
+                    G[row, 3 * i + 2] = -P.friction
+                    row += 1
+            JT = J_leg[i].T  # 3 x 3
+            tg = tau_g[self._leg_v[3 * i:3 * i + 3]]
+            # -tau_max <= -JT f - tg <= tau_max
+            G[row:row + 3, c] = -JT
+            g[row:row + 3] = tau_max[3 * i:3 * i + 3] + tg
+            row += 3
+            G[row:row + 3, c] = JT
+            g[row:row + 3] = tau_max[3 * i:3 * i + 3] - tg
+            row += 3
+        self._mpc.SetGeneralConstraints(G, g)
+        sol = self._mpc.Solve(xm, np.zeros(NX), u_prev, w=self._Bw @ (a0 + d_hat), u_ref=u_ref)
+        f = sol.u
+        # Eq. 12 with the OSF terms compensated: tau_leg = -J^T f - tau_g,leg + C_leg.
+        tau = np.zeros(12)
+        for i in range(N_FEET):
+            vi = self._leg_v[3 * i:3 * i + 3]
+            tau[3 * i:3 * i + 3] = -J_leg[i].T @ f[3 * i:3 * i + 3] - tau_g[vi] + osf.C[vi]
+        out = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        out[S["tau"]] = tau
+        out[S["f"]] = f
+        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, self._linearizations]
+        out[S["d_hat"]] = d_hat
+        out[S["x_prev"]] = xm
+        out[S["a0"]] = a0
+        out[S["started"]] = 1.0
