@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, terrain_row
 
 EXIT_BAD_INPUT = 2
@@ -49,6 +51,10 @@ def _scenario(args):
         s.soil_scheme = args.soil_scheme
     if getattr(args, "target", None) is not None:
         s.target = list(args.target)
+    if hasattr(args, "target") and s.target is None:
+        from locosoil.diagrams.closed_loop import DEFAULT_TARGET
+
+        s.target = list(DEFAULT_TARGET)
     ValidateScenario(s)
     return s
 
@@ -91,6 +97,40 @@ def cmd_stand(args):
     return 0 if r.finite else 1
 
 
+def cmd_reach(args):
+    from locosoil.diagrams.closed_loop import RunReach, check_reachable
+
+    s = _scenario(args)
+    check_reachable(s.target)
+    meshcat = None
+    if args.html:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+        meshcat.StartRecording(set_visualizations_while_recording=False)
+    r, _ = RunReach(s, meshcat=meshcat)
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.html).write_text(meshcat.StaticHtml())
+    err = np.array(r.error_abs) * 1e3
+    print(f"reach on {r.terrain}: target {np.round(r.target, 4).tolist()} m, {r.duration:g} s at "
+          f"h = {r.sim_step * 1e3:g} ms, real-time factor {r.realtime_factor:.2f}")
+    print(f"  end effector {np.round(r.ee_final, 6).tolist()} m; steady-state error "
+          f"|x| {err[0]:.4f}  |y| {err[1]:.4f}  |z| {err[2]:.4f} mm (norm {r.error_norm * 1e3:.4f} mm)")
+    settle = "never" if r.settle_time is None or not np.isfinite(r.settle_time) else f"{r.settle_time:.3f} s"
+    print(f"  settle (5 mm) {settle}; trunk tilt max {r.trunk_tilt_max_deg:.3f} deg, height change "
+          f"{r.trunk_height_change * 1e3:+.3f} mm; foot slip max {r.foot_slip_max * 1e3:.4f} mm; "
+          f"sinkage max {r.sinkage_max * 1e3:.4f} mm")
+    print(f"  leg MPC solve {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms (p50 / p99), arm MPC "
+          f"{r.arm_mpc_solve_ms_p50:.3f} / {r.arm_mpc_solve_ms_p99:.3f} ms; fallbacks {r.mpc_fallbacks}; "
+          f"ticks at a torque limit {r.saturation_ticks}")
+    print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
+    _write_json(args.json, r.to_json())
+    return 0 if r.failure is None else 1
+
+
 def cmd_demo(args):
     args.terrain, args.duration, args.time_step, args.soil_scheme = "sand", 2.0, None, None
     args.scenario_file = args.scenario_name = None
@@ -105,6 +145,12 @@ def main(argv=None) -> int:
     p = sub.add_parser("stand", help="PD standing baseline")
     _scenario_args(p, duration=2.0)
     p.set_defaults(func=cmd_stand)
+    p = sub.add_parser("reach", help="one arm-reach case with the whole-body MPC")
+    _scenario_args(p, duration=5.0)
+    p.add_argument("--target", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="end-effector target (m, world); default the paper's sand target 1")
+    p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
+    p.set_defaults(func=cmd_reach)
     sub.add_parser("demo", help="the main job on its built-in default").set_defaults(func=cmd_demo)
     args = parser.parse_args(argv)
     try:

@@ -19,7 +19,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import MakeStation, StationInfo
-from locosoil.models.robot import ACTUATED_JOINTS, LEG_NAMES, RobotGeometry
+from locosoil.models.robot import ACTUATED_JOINTS, END_EFFECTOR, LEG_NAMES, ArmInverseKinematics, RobotGeometry
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
@@ -38,6 +38,10 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = JointPdParams(
     context = plant.CreateDefaultContext()
     tau_ff, _ = StaticBalance(plant, context)
     q0 = RobotGeometry().standing_positions()
+    if scenario.target is not None:  # the arm to the target by inverse kinematics
+        for joint, angle in zip(("arm_base_yaw", "arm_shoulder_pitch", "arm_elbow"),
+                                ArmInverseKinematics(scenario.target)):
+            q0[joint] = angle
     q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
     pd = builder.AddSystem(JointPdController(plant, params, tau_ff))
     pd.set_name("joint_pd_controller")
@@ -74,6 +78,8 @@ class StandResult:
     trunk_tilt_max_deg: float  # deg
     foot_slip_max: float  # m
     finite: bool  # the state stayed finite
+    ee_final: list = None  # m, mean p_WE over the last SETTLE_WINDOW
+    ee_error_abs: list = None  # m per axis vs scenario.target, when one is set
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -90,7 +96,20 @@ def RunStand(scenario: Scenario) -> StandResult:
     root = simulator.get_context()
     xs = loggers["state"].FindLog(root)
     cs = loggers["contact_state"].FindLog(root)
-    return SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data())
+    result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data())
+    plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, xs.data()[: plant.num_positions(), -1])
+    times = xs.sample_times()
+    mask = times >= times[-1] - SETTLE_WINDOW
+    ee = []
+    for k in np.nonzero(mask)[0]:
+        plant.SetPositions(ctx, xs.data()[: plant.num_positions(), k])
+        ee.append(plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation())
+    result.ee_final = np.mean(ee, axis=0).tolist()
+    if scenario.target is not None:
+        result.ee_error_abs = np.abs(np.mean(ee, axis=0) - np.asarray(scenario.target)).tolist()
+    return result
 
 
 def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> StandResult:

@@ -151,6 +151,24 @@ class RobotGeometry:
         return np.array([self.arm_mount[0], self.arm_mount[1], self.stand_height + self.arm_mount[2]])
 
 
+def ArmInverseKinematics(p_WT, geometry: RobotGeometry = RobotGeometry(), p_WS=None) -> tuple:
+    """(base_yaw, shoulder_pitch, elbow) (rad) that put the wrist centre at p_WT (m), the trunk
+    level with its shoulder at p_WS (default: the standing pose's), elbow bent forward (> 0).
+
+    Raises ValueError when p_WT is beyond the stretched arm.
+    """
+    S = geometry.shoulder_position_standing() if p_WS is None else np.asarray(p_WS, float)
+    d = np.asarray(p_WT, float) - S
+    L = geometry.arm_link_size[2]
+    r, z = math.hypot(d[0], d[1]), d[2]
+    c = (r * r + z * z - 2 * L * L) / (2 * L * L)
+    if not -1.0 <= c <= 1.0:
+        raise ValueError(f"target {list(p_WT)} is beyond the arm's reach of {2 * L} m")
+    elbow = math.acos(c)
+    shoulder = math.atan2(r, z) - math.atan2(L * math.sin(elbow), L + L * math.cos(elbow))
+    return math.atan2(d[1], d[0]), shoulder, elbow
+
+
 def box_inertia(mass: float, size) -> tuple:
     """Principal moments (kg m^2) of a solid box of `size` = (a, b, c) m about its centre."""
     a, b, c = size

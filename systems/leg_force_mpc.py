@@ -55,8 +55,8 @@ class LegForceMpcParams:
     horizon: MpcHorizon = MpcHorizon()
     q_position: float = 1e7  # 1/m^2, trunk position tracking
     q_orientation: float = 1e7  # 1/rad^2
-    q_velocity: float = 1e3  # s^2/m^2
-    q_angular_velocity: float = 1e3  # s^2/rad^2
+    q_velocity: float = 1e4  # s^2/m^2 (1e3 left a slow roll oscillation on sand case 2)
+    q_angular_velocity: float = 1e4  # s^2/rad^2
     r_rate: float = 1e-3  # 1/N^2, input rate (eq. 11)
     r_reference: float = 1e-4  # 1/N^2, towards the static least-norm forces
     friction: float = 0.6  # mu of the pyramid; below the soil's, for margin

@@ -1,0 +1,78 @@
+"""LinearMpc: zero error gives zero correction, bounds, control horizon, purity, fallback."""
+
+import numpy as np
+import pytest
+
+from locosoil.systems.linear_mpc import (
+    STATUS_FALLBACK, STATUS_OPTIMAL, LinearMpc, MpcHorizon, zoh_discretize)
+
+T = 0.02
+
+
+def _double_integrator(u_max=5.0, **kw):
+    A, B = zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T)
+    mpc = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-2, u_min=[-u_max], u_max=[u_max], **kw)
+    mpc.SetModel(A, B, np.eye(2))
+    return mpc, A, B
+
+
+def test_zoh_of_a_double_integrator_is_closed_form():
+    A, B = zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T)
+    np.testing.assert_allclose(A, [[1, T], [0, 1]], atol=1e-15)
+    np.testing.assert_allclose(B, [[T * T / 2], [T]], atol=1e-15)
+
+
+def test_zero_error_gives_zero_correction():
+    mpc, _, _ = _double_integrator()
+    sol = mpc.Solve(np.zeros(2), np.zeros(2), u_prev=np.zeros(1))
+    assert sol.status == STATUS_OPTIMAL
+    np.testing.assert_allclose(sol.plan, 0.0, atol=1e-6)
+
+
+def test_bounds_hold_and_the_error_is_corrected():
+    mpc, A, B = _double_integrator(u_max=2.0)
+    x, u = np.array([1.0, 0.0]), np.zeros(1)
+    for _ in range(300):
+        sol = mpc.Solve(x, np.zeros(2), u_prev=u)
+        assert np.all(np.abs(sol.plan) <= 2.0 + 1e-6)
+        u = sol.u
+        x = A @ x + B @ u
+    assert abs(x[0]) < 1e-4
+
+
+def test_moves_after_the_control_horizon_equal_the_third():
+    mpc, A, B = _double_integrator()
+    x0 = np.array([0.3, -0.1])
+    sol = mpc.Solve(x0, np.zeros(2), u_prev=np.zeros(1))
+    # Simulating the plan with moves 4..10 held at the third reproduces the MPC's prediction.
+    x, ys = x0.copy(), []
+    for k in range(10):
+        x = A @ x + B @ sol.plan[min(k, 2)]
+        ys.append(x.copy())
+    np.testing.assert_allclose(mpc.Predict(x0, sol.plan), np.array(ys), atol=1e-12)
+
+
+def test_solve_does_not_mutate_its_inputs():
+    mpc, _, _ = _double_integrator()
+    x0, r, u_prev, w = np.array([0.2, 0.0]), np.array([0.1, 0.0]), np.array([0.5]), np.array([0.0, 0.01])
+    copies = [a.copy() for a in (x0, r, u_prev, w)]
+    mpc.Solve(x0, r, u_prev, w=w)
+    for a, c in zip((x0, r, u_prev, w), copies):
+        np.testing.assert_array_equal(a, c)
+
+
+def test_forced_failure_takes_the_shifted_previous_plan():
+    mpc, _, _ = _double_integrator()
+    first = mpc.Solve(np.array([0.5, 0.0]), np.zeros(2), u_prev=np.zeros(1))
+    mpc.force_failure = True
+    second = mpc.Solve(np.array([0.4, 0.1]), np.zeros(2), u_prev=first.u)
+    assert second.status == STATUS_FALLBACK
+    np.testing.assert_allclose(second.plan, np.vstack([first.plan[1:], first.plan[-1:]]))
+
+
+def test_output_bounds_hold_over_the_horizon():
+    A, B = zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T)
+    mpc = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-4, y_max=[0.05, np.inf])
+    mpc.SetModel(A, B, np.eye(2))
+    sol = mpc.Solve(np.zeros(2), np.array([1.0, 0.0]), u_prev=np.zeros(1))
+    assert np.all(mpc.Predict(np.zeros(2), sol.plan)[:, 0] <= 0.05 + 1e-5)
