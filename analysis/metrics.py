@@ -61,3 +61,17 @@ def percentile(values, q: float) -> float:
     """q-th percentile of a sequence, NaN when empty."""
     values = np.asarray(values, dtype=float)
     return float(np.percentile(values, q)) if values.size else float("nan")
+
+
+def end_effector_positions(plant, states: np.ndarray) -> np.ndarray:
+    """p_WE (3 x N, m) of logged plant states (nq + nv rows, N columns)."""
+    from locosoil.models.robot import END_EFFECTOR
+
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(END_EFFECTOR)
+    nq = plant.num_positions()
+    out = np.zeros((3, states.shape[1]))
+    for k in range(states.shape[1]):
+        plant.SetPositions(ctx, states[:nq, k])
+        out[:, k] = frame.CalcPoseInWorld(ctx).translation()
+    return out

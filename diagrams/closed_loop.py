@@ -16,7 +16,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, MakeStation, StationInfo
-from locosoil.models.robot import END_EFFECTOR, LEG_NAMES, RobotGeometry
+from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import ParameterError, terrain
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc, ArmMotionMpcParams
 from locosoil.systems.leg_force_mpc import LegForceMpc, LegForceMpcParams
@@ -101,18 +101,6 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
     return diagram, info, loggers
 
 
-def EndEffectorPositions(plant, states: np.ndarray) -> np.ndarray:
-    """p_WE (3 x N, m) of the logged states (49 x N)."""
-    ctx = plant.CreateDefaultContext()
-    frame = plant.GetFrameByName(END_EFFECTOR)
-    out = np.zeros((3, states.shape[1]))
-    nq = plant.num_positions()
-    for k in range(states.shape[1]):
-        plant.SetPositions(ctx, states[:nq, k])
-        out[:, k] = frame.CalcPoseInWorld(ctx).translation()
-    return out
-
-
 @dataclasses.dataclass
 class ReachLogs:
     """What a reach run logged (numpy arrays; columns are samples)."""
@@ -185,7 +173,7 @@ def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfi
     xs = log["state"]
     states = xs.data()
     logs = ReachLogs(
-        times=xs.sample_times(), state=states, ee=EndEffectorPositions(plant, np.nan_to_num(states)),
+        times=xs.sample_times(), state=states, ee=metrics.end_effector_positions(plant, np.nan_to_num(states)),
         contact_state=log["contact_state"].data(), actuation=log["actuation"].data(),
         mpc_times=log["leg_status"].sample_times(), leg_status=log["leg_status"].data(),
         arm_status=log["arm_status"].data(), foot_forces=log["foot_forces"].data(),

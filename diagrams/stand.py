@@ -19,7 +19,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import MakeStation, StationInfo
-from locosoil.models.robot import ACTUATED_JOINTS, END_EFFECTOR, LEG_NAMES, ArmInverseKinematics, RobotGeometry
+from locosoil.models.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
@@ -98,17 +98,12 @@ def RunStand(scenario: Scenario) -> StandResult:
     cs = loggers["contact_state"].FindLog(root)
     result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data())
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, xs.data()[: plant.num_positions(), -1])
     times = xs.sample_times()
-    mask = times >= times[-1] - SETTLE_WINDOW
-    ee = []
-    for k in np.nonzero(mask)[0]:
-        plant.SetPositions(ctx, xs.data()[: plant.num_positions(), k])
-        ee.append(plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation())
-    result.ee_final = np.mean(ee, axis=0).tolist()
+    last = xs.data()[:, times >= times[-1] - SETTLE_WINDOW]
+    ee = metrics.end_effector_positions(plant, last).mean(axis=1)
+    result.ee_final = ee.tolist()
     if scenario.target is not None:
-        result.ee_error_abs = np.abs(np.mean(ee, axis=0) - np.asarray(scenario.target)).tolist()
+        result.ee_error_abs = np.abs(ee - np.asarray(scenario.target)).tolist()
     return result
 
 

@@ -26,9 +26,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
+from locosoil.systems.mpc_controller import MpcController
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
 
@@ -48,7 +48,7 @@ class ArmMotionMpcParams:
     solver: str = "osqp"
 
 
-class ArmMotionMpc(LeafSystem):
+class ArmMotionMpc(MpcController):
     """See the module docstring.
 
     Args:
@@ -69,36 +69,14 @@ class ArmMotionMpc(LeafSystem):
             6, 3, 6, params.horizon, Q=np.r_[np.full(3, params.q_position), np.full(3, params.q_velocity)],
             R=params.r_rate, u_min=np.full(3, -f), u_max=np.full(3, f), solver=params.solver,
         )
-        self._A = self._B = self._Bw = None
         self._lin_q = None
         self._linearizations = 0
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._target_port = self.DeclareVectorInputPort("target", 3)
-        self._sizes = dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, started=1)
-        o, self._slices = 0, {}
-        for k, n in self._sizes.items():
-            self._slices[k] = slice(o, o + n)
-            o += n
-        self._xd = self.DeclareDiscreteState(o)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._Update)
-        for name, key, n in (("arm_torque", "tau", 6), ("ee_force", "F", 3), ("status", "status", 3)):
-            self.DeclareVectorOutputPort(name, n, self._Out(key), {self.xd_ticket()})
-
-    def _Out(self, key):
-        sl = self._slices[key]
-
-        def calc(context, output):
-            output.SetFromVector(context.get_discrete_state(self._xd).get_value()[sl])
-
-        return calc
-
-    @property
-    def mpc(self) -> LinearMpc:
-        return self._mpc
-
-    def linearization(self):
-        """(A, B, C, D) of the discrete model in use, and the affine input matrix B_w."""
-        return self._A, self._B, self._mpc.C, self._mpc.D, self._Bw
+        self._DeclarePackedState(dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, started=1),
+                                 self._T, self._Update)
+        for name, key in (("arm_torque", "tau"), ("ee_force", "F"), ("status", "status")):
+            self._DeclareHeldOutput(name, key)
 
     def _Linearize(self, Lambda):
         A_c = np.zeros((6, 6))

@@ -35,10 +35,10 @@ import dataclasses
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
-from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robot import LEG_JOINTS, LEG_NAMES, foot_frame_name, leg_joint_name
 from locosoil.models.terrains import SoilParameters
+from locosoil.systems.mpc_controller import MpcController
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.joint_pd_controller import effort_limits
@@ -83,7 +83,7 @@ def rotation_error(R_WB: RotationMatrix, R_ref: RotationMatrix) -> np.ndarray:
     return aa.axis() * aa.angle()
 
 
-class LegForceMpc(LeafSystem):
+class LegForceMpc(MpcController):
     """See the module docstring.
 
     Args:
@@ -121,39 +121,15 @@ class LegForceMpc(LeafSystem):
             G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
         )
         self._lin_point = None
-        self._A = self._B = self._Bw = None
         self._linearizations = 0
         self._p_ref = self._R_ref = None
 
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
-        # Discrete state: [leg_torque 12 | forces 12 | status 3 | d_hat 6 | x_prev 16 | a0 6 | started 1]
-        self._sizes = dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, started=1)
-        offsets, o = {}, 0
-        for k, n in self._sizes.items():
-            offsets[k] = slice(o, o + n)
-            o += n
-        self._slices = offsets
-        self._xd = self.DeclareDiscreteState(o)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._Update)
-        self.DeclareVectorOutputPort("leg_torque", 12, self._Out("tau"), {self.xd_ticket()})
-        self.DeclareVectorOutputPort("foot_forces", 12, self._Out("f"), {self.xd_ticket()})
-        self.DeclareVectorOutputPort("status", 3, self._Out("status"), {self.xd_ticket()})
-
-    def _Out(self, key):
-        sl = self._slices[key]
-
-        def calc(context, output):
-            output.SetFromVector(context.get_discrete_state(self._xd).get_value()[sl])
-
-        return calc
-
-    @property
-    def mpc(self) -> LinearMpc:
-        return self._mpc
-
-    def linearization(self):
-        """(A, B, C, D) of the discrete model in use, and the affine input matrix B_w."""
-        return self._A, self._B, self._mpc.C, self._mpc.D, self._Bw
+        # Discrete state: held outputs, the estimator, the last measurement and drift.
+        self._DeclarePackedState(dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, started=1),
+                                 self._T, self._Update)
+        for name, key in (("leg_torque", "tau"), ("foot_forces", "f"), ("status", "status")):
+            self._DeclareHeldOutput(name, key)
 
     # ---- model ------------------------------------------------------------------------------
     def _Linearize(self, Psi, K, Bs):
