@@ -91,7 +91,8 @@ class LegForceMpc(MpcController):
         params: LegForceMpcParams.
         soil: the soil the controller's model assumes (it may differ from the ground's).
         reference_depth: d_ref for the soil's lambda mapping (m).
-        p_ref, R_ref: the trunk pose to hold; None: the pose at the first tick.
+
+    The trunk pose it holds is the one measured at its first tick.
     """
 
     def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float):
