@@ -11,11 +11,11 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.station import GRAVITY, MakeStation, StationInfo
+from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation, StationInfo
 from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import ParameterError, terrain
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc, ArmMotionMpcParams
@@ -84,18 +84,16 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
     builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
     period = config.leg.horizon.period
-    loggers = {
-        "state": LogVectorOutput(state, builder, LOG_PERIOD),
-        "contact_state": LogVectorOutput(station.GetOutputPort("contact_state"), builder, LOG_PERIOD),
-        "actuation": LogVectorOutput(cmd.GetOutputPort("actuation"), builder, LOG_PERIOD),
-        "leg_status": LogVectorOutput(leg.GetOutputPort("status"), builder, period),
-        "arm_status": LogVectorOutput(arm.GetOutputPort("status"), builder, period),
-        "foot_forces": LogVectorOutput(leg.GetOutputPort("foot_forces"), builder, period),
-        "ee_force": LogVectorOutput(arm.GetOutputPort("ee_force"), builder, period),
-        "saturation_count": LogVectorOutput(cmd.GetOutputPort("saturation_count"), builder, period),
-    }
-    for name, logger in loggers.items():
-        logger.set_name(f"{name}_logger")
+    loggers = AddLoggers(
+        builder,
+        {"state": state, "contact_state": station.GetOutputPort("contact_state"),
+         "actuation": cmd.GetOutputPort("actuation")},
+        LOG_PERIOD,
+        {"leg_status": leg.GetOutputPort("status"), "arm_status": arm.GetOutputPort("status"),
+         "foot_forces": leg.GetOutputPort("foot_forces"), "ee_force": arm.GetOutputPort("ee_force"),
+         "saturation_count": cmd.GetOutputPort("saturation_count")},
+        period,
+    )
     diagram = builder.Build()
     diagram.set_name("closed_loop")
     return diagram, info, loggers

@@ -14,11 +14,11 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.station import MakeStation, StationInfo
+from locosoil.diagrams.station import AddLoggers, MakeStation, StationInfo
 from locosoil.models.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 
@@ -51,13 +51,11 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = JointPdParams(
     builder.Connect(station.GetOutputPort("state"), pd.GetInputPort("state"))
     builder.Connect(pd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
     period = 5 * info.time_step
-    loggers = {
-        "state": LogVectorOutput(station.GetOutputPort("state"), builder, period),
-        "contact_state": LogVectorOutput(station.GetOutputPort("contact_state"), builder, period),
-        "actuation": LogVectorOutput(pd.GetOutputPort("actuation"), builder, period),
-    }
-    for name, logger in loggers.items():
-        logger.set_name(f"{name}_logger")
+    loggers = AddLoggers(builder, {
+        "state": station.GetOutputPort("state"),
+        "contact_state": station.GetOutputPort("contact_state"),
+        "actuation": pd.GetOutputPort("actuation"),
+    }, period)
     diagram = builder.Build()
     diagram.set_name("standing_loop")
     return diagram, info, loggers

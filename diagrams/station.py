@@ -15,6 +15,7 @@ import math
 
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.models.robot import AddRobot, RobotGeometry
@@ -125,3 +126,18 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     diagram = builder.Build()
     diagram.set_name("station")
     return diagram, info
+
+
+def AddLoggers(builder, ports: dict, period: float, slow_ports: dict = None, slow_period: float = None):
+    """A VectorLogSink per output port, named "<name>_logger"; returns them by name.
+
+    Args:
+        ports: name -> OutputPort, logged every `period` (s).
+        slow_ports: name -> OutputPort, logged every `slow_period` (s) (e.g. controller outputs).
+    """
+    loggers = {}
+    for group, p in ((ports, period), (slow_ports or {}, slow_period)):
+        for name, port in group.items():
+            loggers[name] = LogVectorOutput(port, builder, p)
+            loggers[name].set_name(f"{name}_logger")
+    return loggers

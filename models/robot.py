@@ -169,6 +169,21 @@ def ArmInverseKinematics(p_WT, geometry: RobotGeometry = RobotGeometry(), p_WS=N
     return math.atan2(d[1], d[0]), shoulder, elbow
 
 
+def actuated_joint_indices(plant):
+    """(position indices, velocity indices) of ACTUATED_JOINTS, in actuation order."""
+    qi, vi = [], []
+    for name in ACTUATED_JOINTS:
+        j = plant.GetJointByName(name)
+        qi.append(j.position_start())
+        vi.append(j.velocity_start())
+    return np.array(qi), np.array(vi)
+
+
+def effort_limits(plant) -> np.ndarray:
+    """Effort limit (N m) of each actuator, in actuation order."""
+    return np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+
+
 def box_inertia(mass: float, size) -> tuple:
     """Principal moments (kg m^2) of a solid box of `size` = (a, b, c) m about its centre."""
     a, b, c = size

@@ -21,7 +21,14 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from locosoil.models.robot import ACTUATED_JOINTS, ARM_JOINTS, LEG_NAMES, foot_frame_name
+from locosoil.models.robot import (
+    ACTUATED_JOINTS,
+    ARM_JOINTS,
+    LEG_NAMES,
+    actuated_joint_indices,
+    effort_limits,
+    foot_frame_name,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,21 +41,6 @@ class JointPdParams:
     arm_kd: float = 30.0  # N m s/rad
     wrist_kp: float = 20.0  # N m/rad
     wrist_kd: float = 0.5  # N m s/rad
-
-
-def actuated_joint_indices(plant):
-    """(position indices, velocity indices) of ACTUATED_JOINTS, in actuation order."""
-    qi, vi = [], []
-    for name in ACTUATED_JOINTS:
-        j = plant.GetJointByName(name)
-        qi.append(j.position_start())
-        vi.append(j.velocity_start())
-    return np.array(qi), np.array(vi)
-
-
-def effort_limits(plant) -> np.ndarray:
-    """Effort limit (N m) of each actuator, in actuation order."""
-    return np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
 
 
 def StaticBalance(plant, plant_context):

@@ -36,12 +36,11 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 
-from locosoil.models.robot import LEG_JOINTS, LEG_NAMES, foot_frame_name, leg_joint_name
+from locosoil.models.robot import LEG_JOINTS, LEG_NAMES, effort_limits, foot_frame_name, leg_joint_name
 from locosoil.models.terrains import SoilParameters
 from locosoil.systems.mpc_controller import MpcController
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
-from locosoil.systems.joint_pd_controller import effort_limits
 from locosoil.systems.soil_contact_force import SoilLaw, normal_force_derivatives
 
 N_FEET = len(LEG_NAMES)
@@ -157,7 +156,7 @@ class LegForceMpc(MpcController):
         Coriolis terms, with the feet held by the (stiff) soil: the contact-consistent dynamics
         M v_dot = S^T tau + J_c^T F_c - C - G, J_c v_dot = -Jdot_c v, solved through the
         contact-space inertia Lambda_c = (J_c M^-1 J_c^T)^-1."""
-        Minv = np.linalg.inv(osf.M)
+        Minv = osf.Minv
         Jc = np.vstack([t.J for t in tasks])
         Lc = np.linalg.inv(Jc @ Minv @ Jc.T)
         MinvJT = Minv @ Jc.T

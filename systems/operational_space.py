@@ -62,6 +62,7 @@ class OperationalSpaceModel:
     free: np.ndarray  # velocity indices in the model
     selection: np.ndarray  # indices (into free) of the actuated velocities
     M: np.ndarray
+    Minv: np.ndarray  # M^-1 (symmetrized)
     C: np.ndarray  # C(q, v) v
     G: np.ndarray  # G(q) = -tau_g
     S: np.ndarray  # S_j, n_sel x n_free
@@ -127,4 +128,4 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         p = J_dagger.T @ Gbar - Lambda @ h_g
         p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
         tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, Jbar, Lambda, J_dagger, mu, p)
-    return OperationalSpaceModel(free, sel, M, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)
+    return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)

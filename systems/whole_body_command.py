@@ -18,8 +18,13 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robot import ACTUATED_JOINTS, RobotGeometry, arm_joint_name
-from locosoil.systems.joint_pd_controller import actuated_joint_indices, effort_limits
+from locosoil.models.robot import (
+    ACTUATED_JOINTS,
+    RobotGeometry,
+    actuated_joint_indices,
+    arm_joint_name,
+    effort_limits,
+)
 
 WRIST = tuple(arm_joint_name(j) for j in ("wrist_roll", "wrist_pitch", "wrist_yaw"))
 
