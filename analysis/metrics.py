@@ -75,3 +75,24 @@ def end_effector_positions(plant, states: np.ndarray) -> np.ndarray:
         plant.SetPositions(ctx, states[:nq, k])
         out[:, k] = frame.CalcPoseInWorld(ctx).translation()
     return out
+
+
+def quaternion_to_rotation(q: np.ndarray) -> np.ndarray:
+    """R_WB (N x 3 x 3) of unit quaternions q (4 x N, qw qx qy qz)."""
+    w, x, y, z = q
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def in_trunk_frame(states: np.ndarray, p_W: np.ndarray) -> np.ndarray:
+    """p_BP (3 x N, m): world points p_W (3 x N, or 3 for a fixed point) expressed in the trunk
+    frame B of each logged state (X_WB from q[0:7])."""
+    R_WB = quaternion_to_rotation(states[0:4])
+    p_WB = states[4:7]
+    p_W = np.asarray(p_W, float)
+    if p_W.ndim == 1:
+        p_W = np.repeat(p_W[:, None], states.shape[1], axis=1)
+    return np.einsum("nji,jn->in", R_WB, p_W - p_WB)

@@ -1,7 +1,8 @@
 """The `locosoil` command line. A thin layer: it builds a Scenario and calls the diagrams.
 
 Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
-with the whole-body MPC), `demo` (the main job on its built-in default). Bad input prints one
+with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `demo` (the main job on
+its built-in default: `reproduce` into results/). Bad input prints one
 line naming the field and its allowed range, and exits with code 2.
 """
 
@@ -131,11 +132,64 @@ def cmd_reach(args):
     return 0 if r.failure is None else 1
 
 
+def cmd_reproduce(args):
+    import dataclasses
+
+    from locosoil.analysis.report import TerminalTable, WorstCase
+    from locosoil.diagrams import reproduce
+    from locosoil.diagrams.scenario import Scenario, ValidateScenario
+    from locosoil.diagrams.table_iii import CASE_DURATION, RandomCases, TableIIICases
+
+    if args.random_targets < 0:
+        raise ParameterError(f"--random-targets = {args.random_targets} is out of range: allowed an integer >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
+    ValidateScenario(defaults)
+    cases = TableIIICases(defaults)
+    if args.duration is not None:
+        cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=args.duration))
+                 for c in cases]
+    cases += RandomCases(args.random_targets, args.seed, defaults=defaults)
+    if args.cases:
+        known = [c.name for c in cases]
+        bad = [n for n in args.cases if n not in known]
+        if bad:
+            raise ParameterError(f"--cases {bad[0]!r} is unknown: allowed {', '.join(known)}")
+        cases = [c for c in cases if c.name in args.cases]
+    out = Path(args.out)
+    workers = args.workers or reproduce.DefaultWorkers(len(cases))
+    print(f"reproducing Table III: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
+    t0 = __import__("time").perf_counter()
+    try:
+        rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume)
+    except KeyboardInterrupt:
+        done = sum(1 for c in cases if reproduce.LoadFinished(out, c) is not None)
+        sys.stderr.write(f"locosoil: interrupted: {done} of {len(cases)} cases are finished in {out}/cases; "
+                         f"run the same command again to resume\n")
+        return 130
+    paths = reproduce.WriteReport(rows, out)
+    svg = reproduce.WriteDiagramSvg(out)
+    print(TerminalTable([r for r in rows if not r.get("error")]))
+    worst = WorstCase([r for r in rows if not r.get("error")])
+    if worst is not None:
+        axis = "xyz"[max(range(3), key=lambda i: worst["error_abs"][i])]
+        print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
+    failed = [r["case"] for r in rows if not r["success"]]
+    print(f"{len(rows) - len(failed)} of {len(rows)} cases succeeded"
+          + (f"; failed: {', '.join(failed)}" if failed else "")
+          + f" ({__import__('time').perf_counter() - t0:.0f} s)")
+    print(f"wrote {paths['csv']}, {paths['md']}, {out}/figures/, "
+          + ("" if args.no_replay else f"{out}/replays/, ")
+          + (f"{svg}" if svg else f"{out}/closed_loop.dot (no Graphviz `dot` here: no SVG)"))
+    return 0 if not failed else 1
+
+
 def cmd_demo(args):
-    args.terrain, args.duration, args.time_step, args.soil_scheme = "sand", 2.0, None, None
-    args.scenario_file = args.scenario_name = None
-    args.scenario_text, args.json = "{}", None
-    return cmd_stand(args)
+    """The main job on its built-in default: the Table III reproduction into results/."""
+    args.out, args.random_targets, args.seed, args.workers = "results", 0, 0, None
+    args.duration, args.cases, args.no_replay, args.no_resume = None, None, False, False
+    return cmd_reproduce(args)
 
 
 def main(argv=None) -> int:
@@ -151,7 +205,18 @@ def main(argv=None) -> int:
                    help="end-effector target (m, world); default the paper's sand target 1")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
     p.set_defaults(func=cmd_reach)
-    sub.add_parser("demo", help="the main job on its built-in default").set_defaults(func=cmd_demo)
+    p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) in parallel")
+    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--random-targets", type=int, default=0, help="random targets per terrain, beyond the paper's 3")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random targets")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: one per core)")
+    p.add_argument("--duration", type=float, default=None, help="simulated seconds per case (default 5)")
+    p.add_argument("--cases", nargs="+", default=None, help="run only these cases (e.g. sand_1 gravel_2)")
+    p.add_argument("--no-replay", action="store_true", help="skip the Meshcat HTML replays")
+    p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
+    p.set_defaults(func=cmd_reproduce)
+    sub.add_parser("demo", help="the main job on its built-in default: `reproduce` into results/").set_defaults(
+        func=cmd_demo)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

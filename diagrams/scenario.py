@@ -9,7 +9,7 @@ Every field has a default, so `Scenario()` is the built-in default.
 import dataclasses
 import math
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 from pydrake.common.yaml import yaml_load_typed
 
@@ -48,8 +48,8 @@ class Scenario:
     soil_scheme: str = "implicit"  # "implicit" (backward-Euler soil) or "explicit"
     time_step: Optional[float] = None  # s; None: 0.5 ms (paper), or the explicit bound if lower
     duration: float = 2.0  # s of simulated time
-    initial_trunk_xyz: Optional[List[float]] = None  # m, p_WB at t = 0; None: feet on z = 0
-    target: Optional[List[float]] = None  # m, p_W of the end-effector target (reach runs)
+    initial_trunk_xyz: Optional[list[float]] = None  # m, p_WB at t = 0; None: feet on z = 0
+    target: Optional[list[float]] = None  # m, p_W of the end-effector target (reach runs)
     random_seed: int = 0  # seed of every random draw in the run
     visualize: bool = False  # record a Meshcat replay
 

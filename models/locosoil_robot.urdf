@@ -10,6 +10,7 @@
     <visual>
       <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
       <geometry><box size="1.0 0.6 0.15"/></geometry>
+      <material name="trunk_colour"><color rgba="0.93 0.48 0.13 1.0"/></material>
     </visual>
   </link>
   <link name="front_left_hip"/>
@@ -22,6 +23,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="front_left_thigh_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <link name="front_left_shank">
@@ -33,6 +35,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="front_left_shank_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <joint name="front_left_hip_roll" type="revolute">
@@ -67,6 +70,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="front_right_thigh_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <link name="front_right_shank">
@@ -78,6 +82,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="front_right_shank_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <joint name="front_right_hip_roll" type="revolute">
@@ -112,6 +117,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="rear_left_thigh_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <link name="rear_left_shank">
@@ -123,6 +129,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="rear_left_shank_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <joint name="rear_left_hip_roll" type="revolute">
@@ -157,6 +164,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="rear_right_thigh_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <link name="rear_right_shank">
@@ -168,6 +176,7 @@
     <visual>
       <origin xyz="0.0 0.0 -0.2" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.4"/></geometry>
+      <material name="rear_right_shank_colour"><color rgba="0.25 0.25 0.28 1.0"/></material>
     </visual>
   </link>
   <joint name="rear_right_hip_roll" type="revolute">
@@ -202,6 +211,7 @@
     <visual>
       <origin xyz="0.0 0.0 0.45" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.9"/></geometry>
+      <material name="arm_upper_colour"><color rgba="0.15 0.35 0.75 1.0"/></material>
     </visual>
   </link>
   <link name="arm_forearm">
@@ -213,6 +223,7 @@
     <visual>
       <origin xyz="0.0 0.0 0.45" rpy="0 0 0"/>
       <geometry><box size="0.06 0.1 0.9"/></geometry>
+      <material name="arm_forearm_colour"><color rgba="0.15 0.35 0.75 1.0"/></material>
     </visual>
   </link>
   <link name="arm_wrist_1"/>
@@ -226,6 +237,7 @@
     <visual>
       <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
       <geometry><box size="0.1 0.1 0.1"/></geometry>
+      <material name="arm_gripper_colour"><color rgba="0.8 0.1 0.1 1.0"/></material>
     </visual>
   </link>
   <joint name="arm_base_yaw" type="revolute">

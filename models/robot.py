@@ -194,6 +194,20 @@ def _fmt(values) -> str:
     return " ".join(repr(float(v)) for v in values)
 
 
+# Visual colours (rgba), so a replay shows the parts apart: trunk orange, legs grey, arm blue,
+# gripper red.
+COLOURS = {"trunk": (0.93, 0.48, 0.13, 1.0), "leg": (0.25, 0.25, 0.28, 1.0),
+           "arm": (0.15, 0.35, 0.75, 1.0), "gripper": (0.8, 0.1, 0.1, 1.0)}
+
+
+def _colour(name: str) -> tuple:
+    if name == TRUNK:
+        return COLOURS["trunk"]
+    if name == "arm_gripper":
+        return COLOURS["gripper"]
+    return COLOURS["arm"] if name.startswith("arm_") else COLOURS["leg"]
+
+
 def _link(name: str, mass: float, size, com) -> str:
     if mass == 0.0:
         return f'  <link name="{name}"/>\n'
@@ -208,6 +222,7 @@ def _link(name: str, mass: float, size, com) -> str:
         f"    <visual>\n"
         f'      <origin xyz="{_fmt(com)}" rpy="0 0 0"/>\n'
         f'      <geometry><box size="{_fmt(size)}"/></geometry>\n'
+        f'      <material name="{name}_colour"><color rgba="{_fmt(_colour(name))}"/></material>\n'
         f"    </visual>\n"
         f"  </link>\n"
     )

@@ -1,4 +1,4 @@
-"""Shared fixtures: the robot in a plant, the station on sand."""
+"""Shared fixtures: the robot in a plant; the `--update-goldens` flag."""
 
 import numpy as np
 import pytest
@@ -6,6 +6,21 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
 from locosoil.models.robot import AddRobot
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--update-goldens",
+        action="store_true",
+        default=False,
+        help="rewrite tests/goldens/*.json from this run's outcomes (keeps their tolerances); "
+        "never done otherwise",
+    )
+
+
+@pytest.fixture(scope="session")
+def update_goldens(request):
+    return request.config.getoption("--update-goldens")
 
 
 @pytest.fixture(scope="session")

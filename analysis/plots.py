@@ -1,0 +1,110 @@
+"""Figures of one reach case's logs and of a reproduction's summary (matplotlib, no display).
+
+Each function takes logs as a mapping of numpy arrays (what `SaveLogs` writes: `times`, `state`,
+`ee`, `contact_state`, ...) and returns a matplotlib Figure; `SaveFigure` writes it as PNG. They
+use `matplotlib.figure.Figure` directly, never pyplot, so they run in worker processes and
+without a display.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from locosoil.analysis import metrics
+from locosoil.models.robot import LEG_NAMES
+
+AXES = ("x", "y", "z")
+
+
+def SaveFigure(fig: Figure, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def PlotEndEffector(logs, target, title: str = "") -> Figure:
+    """The Fig. 5 analogue: end-effector position per axis vs time, against the target, in the
+    world frame (top row) and relative to the trunk (bottom row, p_BE and the target's p_BT)."""
+    t, ee, state = logs["times"], logs["ee"], logs["state"]
+    target = np.asarray(target, float)
+    p_BE = metrics.in_trunk_frame(state, ee)
+    p_BT = metrics.in_trunk_frame(state, target)
+    fig = Figure(figsize=(11, 5.5), layout="constrained")
+    axs = fig.subplots(2, 3, sharex=True)
+    for i, name in enumerate(AXES):
+        ax = axs[0, i]
+        ax.plot(t, ee[i], label="end effector")
+        ax.axhline(target[i], color="k", ls="--", lw=1, label="target")
+        ax.set_title(f"world {name}")
+        ax.set_ylabel("m")
+        ax = axs[1, i]
+        ax.plot(t, p_BE[i], label="end effector")
+        ax.plot(t, p_BT[i], "k--", lw=1, label="target")
+        ax.set_title(f"trunk frame {name}")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("m")
+    axs[0, 0].legend(loc="lower right", fontsize=8)
+    fig.suptitle(title or "end-effector motion")
+    return fig
+
+
+def _two_panels(title: str, panels) -> Figure:
+    """A figure of two time plots; panels: [(subtitle, unit, [(t, y, label or None), ...]), ...]."""
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    for ax, (name, unit, lines) in zip(fig.subplots(1, 2), panels):
+        for t, y, label in lines:
+            ax.plot(t, y, label=label)
+        ax.set_title(name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(unit)
+        if any(label for _, _, label in lines):
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    return fig
+
+
+def PlotTrunk(logs, title: str = "") -> Figure:
+    """Trunk height (m) and tilt (deg) over time."""
+    t, state = logs["times"], logs["state"]
+    return _two_panels(title or "trunk", [
+        ("trunk height", "m", [(t, state[6], None)]),
+        ("trunk tilt", "deg", [(t, np.degrees(metrics.trunk_tilt(state[0:4])), None)]),
+    ])
+
+
+def PlotFeet(logs, title: str = "") -> Figure:
+    """Per-foot soil penetration d (mm) and vertical soil force f_z (N) over time."""
+    t, cs = logs["times"], logs["contact_state"]
+    return _two_panels(title or "feet", [
+        ("penetration", "mm", [(t, 1e3 * metrics.contact_field(cs, k, 0), leg) for k, leg in enumerate(LEG_NAMES)]),
+        ("vertical soil force", "N", [(t, metrics.contact_field(cs, k, 4), leg) for k, leg in enumerate(LEG_NAMES)]),
+    ])
+
+
+def PlotErrorSummary(rows) -> Figure:
+    """Our steady-state error norm beside the paper's, per case (log scale, mm).
+
+    Args:
+        rows: dicts with `case`, `error_norm` (m) and `paper_error` ([3] m, or None).
+    """
+    names = [r["case"] for r in rows]
+    ours = np.array([r["error_norm"] for r in rows]) * 1e3
+    paper = np.array([np.linalg.norm(r["paper_error"]) if r.get("paper_error") else np.nan for r in rows]) * 1e3
+    x = np.arange(len(rows))
+    fig = Figure(figsize=(max(6, 0.7 * len(rows) + 2), 4.5), layout="constrained")
+    ax = fig.subplots()
+    floor = 1e-9  # mm; a bar needs a positive height on a log axis
+    ax.bar(x - 0.2, np.maximum(ours, floor), 0.4, label="locosoil (Drake, MPC)")
+    ax.bar(x + 0.2, np.nan_to_num(paper), 0.4, label="paper (Table III)")
+    ax.axhline(5.0, color="r", ls="--", lw=1, label="5 mm (paper's best case)")
+    ax.axhline(1.0, color="g", ls=":", lw=1, label="1 mm (our goal)")
+    ax.set_yscale("log")
+    ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
+    ax.set_ylabel("steady-state error norm (mm)")
+    ax.legend(fontsize=8)
+    fig.suptitle("steady-state error: ours beside the paper's")
+    return fig

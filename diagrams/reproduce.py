@@ -1,0 +1,195 @@
+"""`Reproduce`: run reach cases in parallel processes and write the reproduction directory.
+
+Layout of the output directory (default `results/`):
+- `cases/<case>.json`: one case's outcome (ReachResult's fields, plus `case`, `paper_ee`,
+  `paper_error` and the `scenario` as YAML); written last and atomically, so a case whose JSON
+  is there is finished. A rerun with the same directory skips finished cases whose scenario is
+  unchanged: an interrupted reproduction resumes and loses nothing.
+- `cases/<case>.npz`: its logs (analysis.report.LOG_KEYS);
+- `figures/<case>_end_effector.png` (Fig. 5 analogue), `_trunk.png`, `_feet.png`;
+- `replays/<case>.html`: a self-contained Meshcat replay;
+- `table_III.csv`, `table_III.md`, `figures/error_summary.png`, `closed_loop.svg` (and `.dot`).
+
+Workers are spawned processes; each builds its own diagram from the picklable Scenario.
+"""
+
+import concurrent.futures
+import dataclasses
+import json
+import multiprocessing
+import os
+import shutil
+import subprocess
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Callable, List, Optional
+
+from pydrake.common.yaml import yaml_dump_typed
+
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.table_iii import ReachCase
+
+RESULT_VERSION = 1  # bump when a case's outcome would change for the same scenario
+
+
+def _atomic_write(path: Path, text: str):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def ScenarioText(s: Scenario) -> str:
+    return yaml_dump_typed(s)
+
+
+def CaseJsonPath(out_dir, name: str) -> Path:
+    return Path(out_dir) / "cases" / f"{name}.json"
+
+
+def LoadFinished(out_dir, case: ReachCase) -> Optional[dict]:
+    """The stored outcome of `case` if it finished with the same scenario, else None."""
+    path = CaseJsonPath(out_dir, case.name)
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if d.get("scenario") != ScenarioText(case.scenario) or d.get("version") != RESULT_VERSION or d.get("error"):
+        return None
+    return d
+
+
+def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True) -> dict:
+    """Runs one case and writes its files; returns its outcome dict (what its JSON holds).
+
+    An exception inside the run is caught and returned as a failed outcome with `error` set
+    (its JSON is written, and a resume reruns it).
+    """
+    from locosoil.analysis import plots, report
+    from locosoil.diagrams.closed_loop import RunReach
+
+    out_dir = Path(out_dir)
+    t0 = time.perf_counter()
+    base = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error,
+            "scenario": ScenarioText(case.scenario), "version": RESULT_VERSION}
+    try:
+        result, logs = RunReach(case.scenario)
+        report.SaveLogs(out_dir / "cases" / f"{case.name}.npz", logs)
+        if figures:
+            arrays = {k: getattr(logs, k) for k in report.LOG_KEYS}
+            title = f"{case.name}: {result.terrain}, target {[round(x, 4) for x in result.target]} m"
+            fig_dir = out_dir / "figures"
+            plots.SaveFigure(plots.PlotEndEffector(arrays, result.target, title), fig_dir / f"{case.name}_end_effector.png")
+            plots.SaveFigure(plots.PlotTrunk(arrays, title), fig_dir / f"{case.name}_trunk.png")
+            plots.SaveFigure(plots.PlotFeet(arrays, title), fig_dir / f"{case.name}_feet.png")
+        if replay:
+            from locosoil.analysis.replay import WriteReplay
+
+            WriteReplay(out_dir / "replays" / f"{case.name}.html", logs.times, logs.state, result.target,
+                        result.terrain, logs.ee)
+        d = {**base, **result.to_json()}
+    except Exception as e:  # noqa: BLE001  (a case must not take the reproduction down)
+        d = {**base, "terrain": case.scenario.terrain, "error": f"{type(e).__name__}: {e}",
+             "traceback": traceback.format_exc(), "success": False, "failure": f"{type(e).__name__}: {e}"}
+    d["wall_time"] = time.perf_counter() - t0
+    _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
+    return d
+
+
+def _progress_line(done: int, total: int, d: dict, stream):
+    if d.get("error"):
+        msg = f"ERROR {d['error']}"
+    else:
+        msg = f"max |err| {1e3 * max(d['error_abs']):.4f} mm, " + ("ok" if d["success"] else f"FAILED {d.get('failure') or ''}")
+    stream.write(f"[{done:>{len(str(total))}}/{total}] {d['case']:<16} {msg} ({d.get('wall_time', 0.0):.1f} s)\n")
+    stream.flush()
+
+
+def RunCases(
+    cases: List[ReachCase],
+    out_dir,
+    workers: int = 1,
+    replay: bool = True,
+    figures: bool = True,
+    resume: bool = True,
+    stream=sys.stderr,
+    on_result: Optional[Callable[[dict], None]] = None,
+) -> List[dict]:
+    """Runs `cases` (skipping finished ones when `resume`), `workers` processes at a time.
+
+    Returns the outcome dicts in the order of `cases`. A KeyboardInterrupt stops the pool and
+    re-raises; every case finished before it is on disk.
+    """
+    out_dir = Path(out_dir)
+    results = {}
+    todo = []
+    for c in cases:
+        d = LoadFinished(out_dir, c) if resume else None
+        if d is not None:
+            results[c.name] = d
+        else:
+            todo.append(c)
+    total, done = len(cases), len(results)
+    if done:
+        stream.write(f"resuming: {done} of {total} cases already finished in {out_dir}\n")
+
+    def finish(d):
+        nonlocal done
+        done += 1
+        results[d["case"]] = d
+        _progress_line(done, total, d, stream)
+        if on_result:
+            on_result(d)
+
+    if workers <= 1 or len(todo) <= 1:
+        for c in todo:
+            finish(RunCase(c, out_dir, replay, figures))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx)
+        try:
+            futures = [pool.submit(RunCase, c, out_dir, replay, figures) for c in todo]
+            for f in concurrent.futures.as_completed(futures):
+                finish(f.result())
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+    return [results[c.name] for c in cases]
+
+
+def WriteDiagramSvg(out_dir, scenario: Scenario = Scenario()) -> Optional[Path]:
+    """Writes the closed-loop diagram as `closed_loop.dot` and, when Graphviz's `dot` is on the
+    PATH, `closed_loop.svg`. Returns the SVG's path, or None without `dot`."""
+    from locosoil.diagrams.closed_loop import MakeClosedLoop
+
+    diagram, _, _ = MakeClosedLoop(dataclasses.replace(scenario, duration=0.1))
+    out_dir = Path(out_dir)
+    dot_path = out_dir / "closed_loop.dot"
+    _atomic_write(dot_path, diagram.GetGraphvizString(max_depth=2))
+    dot = shutil.which("dot")
+    if dot is None:
+        return None
+    svg = out_dir / "closed_loop.svg"
+    subprocess.run([dot, "-Tsvg", str(dot_path), "-o", str(svg)], check=True, capture_output=True)
+    return svg
+
+
+def WriteReport(rows: List[dict], out_dir) -> dict:
+    """table_III.csv, table_III.md and figures/error_summary.png of finished rows."""
+    from locosoil.analysis import plots, report
+
+    out_dir = Path(out_dir)
+    ok = [r for r in rows if not r.get("error")]
+    paths = {"csv": report.WriteCsv(ok, out_dir / "table_III.csv")}
+    md = out_dir / "table_III.md"
+    _atomic_write(md, "# Table III reproduction: ours beside the paper's\n\n" + report.MarkdownTable(ok))
+    paths["md"] = md
+    paths["summary"] = plots.SaveFigure(plots.PlotErrorSummary(ok), out_dir / "figures" / "error_summary.png")
+    return paths
+
+
+def DefaultWorkers(n_cases: int) -> int:
+    return max(1, min(n_cases, os.cpu_count() or 1))
