@@ -102,7 +102,7 @@ def _progress_line(done: int, total: int, d: dict, stream):
     if d.get("error"):
         msg = f"ERROR {d['error']}"
     else:
-        msg = f"max |err| {1e3 * max(d['error_abs']):.4f} mm, " + ("ok" if d["success"] else f"FAILED {d.get('failure') or ''}")
+        msg = f"max |err| {1e3 * max(d['error_abs']):.2e} mm, " + ("ok" if d["success"] else f"FAILED {d.get('failure') or ''}")
     stream.write(f"[{done:>{len(str(total))}}/{total}] {d['case']:<16} {msg} ({d.get('wall_time', 0.0):.1f} s)\n")
     stream.flush()
 
