@@ -1,7 +1,7 @@
 """The `locosoil` command line. A thin layer: it builds a Scenario and calls the diagrams.
 
 Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
-with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `demo` (the main job on
+with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `bench` (speed and memory figures), `demo` (the main job on
 its built-in default: `reproduce` into results/). Bad input prints one
 line naming the field and its allowed range, and exits with code 2.
 """
@@ -10,10 +10,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
-import numpy as np
+# Before numpy loads: one BLAS thread. locosoil's matrices are small and BLAS threads only
+# contend with the sweep's worker processes (README, "Hot path"); a value the user set wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, terrain_row
 
@@ -185,6 +191,26 @@ def cmd_reproduce(args):
     return 0 if not failed else 1
 
 
+def cmd_bench(args):
+    from locosoil.diagrams.bench import BenchConfig, FormatBench, RunBench
+    from locosoil.models.terrains import SOFT_TERRAINS
+
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        raise ParameterError(f"--duration = {args.duration} is out of range: allowed a finite value > 0 (s)")
+    if args.sweep_cases < 0:
+        raise ParameterError(f"--sweep-cases = {args.sweep_cases} is out of range: allowed an integer >= 0")
+    terrains = tuple(args.terrains or SOFT_TERRAINS)
+    for t in terrains:
+        if t not in TERRAIN_NAMES:
+            raise ParameterError(f"--terrains {t!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    config = BenchConfig(duration=args.duration, terrains=terrains, sweep_cases=args.sweep_cases,
+                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps)
+    result = RunBench(config)
+    print(FormatBench(result))
+    _write_json(args.json, result)
+    return 0
+
+
 def cmd_demo(args):
     """The main job on its built-in default: the Table III reproduction into results/."""
     args.out, args.random_targets, args.seed, args.workers = "results", 0, 0, None
@@ -215,6 +241,13 @@ def main(argv=None) -> int:
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat HTML replays")
     p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
     p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("bench", help="speed and memory figures (prints them; asserts nothing)")
+    p.add_argument("--json", default=None, help="write the figures as JSON here")
+    p.add_argument("--duration", type=float, default=3.0, help="simulated seconds per real-time factor")
+    p.add_argument("--terrains", nargs="+", default=None, help="default: the four soft terrains")
+    p.add_argument("--sweep-cases", type=int, default=8, help="cases per sweep-throughput figure (0: skip)")
+    p.add_argument("--soil-steps", type=int, default=3000, help="steps of the soil micro-benchmark")
+    p.set_defaults(func=cmd_bench)
     sub.add_parser("demo", help="the main job on its built-in default: `reproduce` into results/").set_defaults(
         func=cmd_demo)
     args = parser.parse_args(argv)

@@ -98,6 +98,31 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
     return d
 
 
+# The cases' matrices are small (at most 160 x 160): BLAS threads only contend with the other
+# workers (measured: one case used 1.5 CPU-s for 0.9 s of wall time with OpenBLAS's default
+# threads, 0.87 s with one). Worker processes get one BLAS thread each.
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+class SingleThreadedChildren:
+    """Context manager: processes started inside it inherit SINGLE_THREAD_ENV (unless the user
+    set those variables)."""
+
+    def __enter__(self):
+        self._saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+        for k, v in SINGLE_THREAD_ENV.items():
+            os.environ.setdefault(k, v)
+        return self
+
+    def __exit__(self, *exc):
+        for k, v in self._saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        return False
+
+
 def _progress_line(done: int, total: int, d: dict, stream):
     if d.get("error"):
         msg = f"ERROR {d['error']}"
@@ -116,11 +141,13 @@ def RunCases(
     resume: bool = True,
     stream=sys.stderr,
     on_result: Optional[Callable[[dict], None]] = None,
+    in_process: Optional[bool] = None,
 ) -> List[dict]:
     """Runs `cases` (skipping finished ones when `resume`), `workers` processes at a time.
 
     Returns the outcome dicts in the order of `cases`. A KeyboardInterrupt stops the pool and
-    re-raises; every case finished before it is on disk.
+    re-raises; every case finished before it is on disk. `in_process` (default: when one worker
+    or one case) runs the cases in this process instead of a pool.
     """
     out_dir = Path(out_dir)
     results = {}
@@ -143,14 +170,17 @@ def RunCases(
         if on_result:
             on_result(d)
 
-    if workers <= 1 or len(todo) <= 1:
+    if in_process is None:
+        in_process = workers <= 1 or len(todo) <= 1
+    if in_process:
         for c in todo:
             finish(RunCase(c, out_dir, replay, figures))
     else:
         ctx = multiprocessing.get_context("spawn")
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx)
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=max(1, min(workers, len(todo))), mp_context=ctx)
         try:
-            futures = [pool.submit(RunCase, c, out_dir, replay, figures) for c in todo]
+            with SingleThreadedChildren():  # the workers start at the first submits
+                futures = [pool.submit(RunCase, c, out_dir, replay, figures) for c in todo]
             for f in concurrent.futures.as_completed(futures):
                 finish(f.result())
         except BaseException:

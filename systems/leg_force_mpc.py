@@ -181,7 +181,7 @@ class LegForceMpc(MpcController):
         p_WB, R_WB = trunk_pose(x, self._nq)
         if xd[S["started"]][0] == 0.0 or self._p_ref is None:
             self._p_ref, self._R_ref = p_WB.copy(), R_WB
-        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet)
+        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False)
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks)

@@ -9,9 +9,11 @@ last one. Cost (eq. 11), tracking plus input rate:
 with u[-1] the input applied last. Constraints: input bounds, output bounds on y[1..N], and
 general linear constraints G_u u[k] <= g_u on every move.
 
-The program is built once (`SetModel` rebuilds its matrices when the model changes); each solve
-only updates the linear cost term and the bounds, reuses the solver object and starts from the
-shifted last plan. A failed solve returns the shifted previous plan (`status` says which) and
+The program is built once (`SetModel` rebuilds its matrices when the model changes, with H's
+Cholesky factor). Each solve first takes the unconstrained minimizer U = -H^-1 g (one
+back-substitution): the QP is convex, so when U satisfies every constraint it is the optimum,
+exactly, and the solver is skipped. Otherwise the program's linear cost term and bounds are
+updated in place and the reused solver starts from the shifted last plan. A failed solve returns the shifted previous plan (`status` says which) and
 never raises.
 """
 
@@ -22,6 +24,7 @@ import time
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
+from scipy.linalg import cho_factor, cho_solve
 
 STATUS_OPTIMAL = 0
 STATUS_FALLBACK = 1  # the solver failed; the shifted previous plan was used
@@ -96,6 +99,7 @@ class LinearMpc:
         self._built = False
         self.A = self.B = self.C = self.D = None
         self.force_failure = False  # test hook: the next solves fail as a solver failure would
+        self.last_method = None  # "unconstrained", "osqp" or "clarabel": what gave the last plan
 
     # ---- model ------------------------------------------------------------------------------
     def SetModel(self, A, B, C, D=None):
@@ -134,6 +138,10 @@ class LinearMpc:
         H = Gam.T @ Qbar @ Gam + Dd.T @ Rbar @ Dd + Rubar
         self._H = 0.5 * (H + H.T)
         self._Qbar, self._Dd, self._Rbar, self._Rubar = Qbar, Dd, Rbar, Rubar
+        # The linear term's pieces, built once per model: g = GamTQ e - DdTR E - Rubar U_ref.
+        self._GamTQ = Gam.T @ Qbar
+        self._DdTR = Dd.T @ Rbar
+        self._H_factor = cho_factor(self._H)
         self._Build()
 
     def _Build(self):
@@ -153,15 +161,44 @@ class LinearMpc:
             n = self.N * self.ny
             self._output = prog.AddLinearConstraint(self._Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
         self._prog, self._U = prog, U
+        self._U_lb, self._U_ub = lb, ub
+        self._general_stale = True
+        if self._output is not None:
+            lo_y = np.tile(self.y_min, self.N) if self.y_min is not None else np.full(self.N * self.ny, -np.inf)
+            hi_y = np.tile(self.y_max, self.N) if self.y_max is not None else np.full(self.N * self.ny, np.inf)
+            self._output_rows = np.nonzero(np.isfinite(lo_y) | np.isfinite(hi_y))[0]
+            self._Gam_out = self._Gam[self._output_rows]  # the rows with a finite bound
         self._built = True
 
     def SetGeneralConstraints(self, G_u, g_u):
-        """Replaces G_u u <= g_u (same number of rows) in place."""
+        """Replaces G_u u <= g_u (same number of rows); the program's constraint is updated
+        when the solver is next called."""
         self.G_u, self.g_u = np.asarray(G_u, float), np.asarray(g_u, float)
-        if self._general is not None:
+        self._general_stale = True
+
+    def _UpdateProgramGeneral(self):
+        if self._general is not None and self._general_stale:
             G = np.kron(np.eye(self.Nc), self.G_u)
             g = np.tile(self.g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
+        self._general_stale = False
+
+    def _Feasible(self, U, lo, hi) -> bool:
+        """Whether moves U (flat) satisfy every constraint (to a 1e-9 relative margin)."""
+        tol = 1e-9
+        lb, ub = self._U_lb, self._U_ub
+        if np.any(U < lb - tol * (1.0 + np.abs(lb))) or np.any(U > ub + tol * (1.0 + np.abs(ub))):
+            return False
+        if self.G_u is not None:
+            lhs = U.reshape(self.Nc, self.nu) @ self.G_u.T
+            if np.any(lhs > self.g_u + tol * (1.0 + np.abs(self.g_u))):
+                return False
+        if self._output is not None:
+            rows = self._output_rows
+            y = self._Gam_out @ U
+            if np.any(y < lo[rows] - tol * (1.0 + np.abs(lo[rows]))) or np.any(y > hi[rows] + tol * (1.0 + np.abs(hi[rows]))):
+                return False
+        return True
 
     def Predict(self, x0, U, w=None):
         """Outputs y[1..N] (N x ny) for moves U (Nc x nu)."""
@@ -187,28 +224,42 @@ class LinearMpc:
         e = free - R_traj
         E = np.zeros(self.Nc * self.nu)
         E[: self.nu] = u_prev
-        g = self._Gam.T @ self._Qbar @ e - self._Dd.T @ self._Rbar @ E - self._Rubar @ np.tile(u_ref, self.Nc)
-        self._cost.evaluator().UpdateCoefficients(self._H, g)
+        t0 = time.perf_counter()
+        g = self._GamTQ @ e - self._DdTR @ E - self._Rubar @ np.tile(u_ref, self.Nc)
+        lo = hi = None
         if self._output is not None:
             n = self.N * self.ny
             lo = np.full(n, -np.inf) if self.y_min is None else np.tile(self.y_min, self.N) - free
             hi = np.full(n, np.inf) if self.y_max is None else np.tile(self.y_max, self.N) - free
-            self._output.evaluator().UpdateLowerBound(lo)
-            self._output.evaluator().UpdateUpperBound(hi)
-        guess = None
-        if self._prev_plan is not None:
-            shifted = np.vstack([self._prev_plan[1:], self._prev_plan[-1:]])
-            guess = shifted.ravel()
-        t0 = time.perf_counter()
         ok = False
+        self.last_method = None
         if not self.force_failure:
-            result = self._solver.Solve(self._prog, guess, self._options)
-            ok = result.is_success()
+            # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
+            # constraint, it is the constrained optimum too, exactly; the solver is not needed.
+            U_free = cho_solve(self._H_factor, -g)
+            if self._Feasible(U_free, lo, hi):
+                ok, self.last_method = True, "unconstrained"
+                U_opt = U_free
+                cost = float(0.5 * U_free @ self._H @ U_free + g @ U_free)
+            else:
+                self._cost.evaluator().UpdateCoefficients(self._H, g)
+                if self._output is not None:
+                    self._output.evaluator().UpdateLowerBound(lo)
+                    self._output.evaluator().UpdateUpperBound(hi)
+                self._UpdateProgramGeneral()
+                guess = None
+                if self._prev_plan is not None:
+                    guess = np.vstack([self._prev_plan[1:], self._prev_plan[-1:]]).ravel()
+                result = self._solver.Solve(self._prog, guess, self._options)
+                ok = result.is_success()
+                if ok:
+                    self.last_method = self._solver_name
+                    U_opt = result.GetSolution(self._U)
+                    cost = float(result.get_optimal_cost())
         dt = time.perf_counter() - t0
         if ok:
-            plan = result.GetSolution(self._U).reshape(self.Nc, self.nu)
+            plan = U_opt.reshape(self.Nc, self.nu)
             status = STATUS_OPTIMAL
-            cost = float(result.get_optimal_cost())
         elif self._prev_plan is not None:
             plan = np.vstack([self._prev_plan[1:], self._prev_plan[-1:]])
             status, cost = STATUS_FALLBACK, float("nan")

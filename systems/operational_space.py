@@ -76,7 +76,8 @@ class OperationalSpaceModel:
         return self.tasks[frame]
 
 
-def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None, free=None):
+def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None, free=None,
+                              task_inertias=True):
     """Evaluates eqs. 5-10 at the context's state.
 
     Args:
@@ -85,11 +86,14 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         frames: names of the task frames.
         selection: velocity indices that are actuated (default: the 18 joints).
         free: velocity indices the model keeps (default: all 24); the others are held.
+        task_inertias: False skips each task's Jbar, Lambda, J_dagger, mu and p (left None):
+            a controller that needs only M^-1, C, G and the tasks' kinematics saves their cost.
     """
     nv = plant.num_velocities()
     free = np.arange(nv) if free is None else np.asarray(free)
     selection = actuated_velocity_indices(plant) if selection is None else np.asarray(selection)
-    sel = np.array([int(np.nonzero(free == i)[0][0]) for i in selection])
+    sel = np.searchsorted(free, selection) if np.all(np.diff(free) > 0) else np.array(
+        [int(np.nonzero(free == i)[0][0]) for i in selection])
     M_full = plant.CalcMassMatrix(context)
     C_full = plant.CalcBiasTerm(context)
     G_full = -plant.CalcGravityGeneralizedForces(context)
@@ -105,7 +109,7 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     S_dagger = Minv @ S.T @ Mbar  # eq. 6
     Cbar, Gbar = S_dagger.T @ C, S_dagger.T @ G  # eq. 7
     P_base = np.eye(n) - S_dagger @ S  # the unactuated drift
-    Mbar_inv = np.linalg.inv(Mbar)
+    Mbar_inv = S @ Minv @ S.T  # = Mbar^-1 by eq. 6, no second inverse
     world = plant.world_frame()
     v_full = plant.GetVelocities(context)
     tasks = {}
@@ -118,6 +122,10 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         Jdot_v = plant.CalcBiasTranslationalAcceleration(
             context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
         )[:, 0]
+        p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
+        if not task_inertias:
+            tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, None, None, None, None, None)
+            continue
         Jbar = J @ S_dagger  # eq. 7
         Lambda = np.linalg.inv(Jbar @ Mbar_inv @ Jbar.T)  # eq. 10
         Lambda = 0.5 * (Lambda + Lambda.T)
@@ -126,6 +134,5 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         h_g = -J @ P_base @ Minv @ G
         mu = J_dagger.T @ Cbar - Lambda @ h_v
         p = J_dagger.T @ Gbar - Lambda @ h_g
-        p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
         tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, Jbar, Lambda, J_dagger, mu, p)
     return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)

@@ -23,7 +23,11 @@ discrete plant will do (it is explicit in all non-contact forces). The one linea
 (I - h G W) f = F0 - G_u u + G u_free+ with G = h dF/dp + dF/du, is exact at static
 equilibrium (sinkage = load / K_N) and unconditionally stable for the linear law; feet whose
 normal force comes out negative are released and the rest re-solved; the friction cap is then
-applied. The station refuses an explicit step beyond the bound (`explicit_step_bound`).
+applied. W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
+recomputed every `mobility_refresh_steps` steps (10: 5 ms) and at initialization; between
+refreshes they lag the configuration by at most 5 ms, which only changes how closely the force
+tracks the end-of-step law in motion (at rest they are exact, and so is the equilibrium). The
+station refuses an explicit step beyond the bound (`explicit_step_bound`).
 
 Ports:
 - input `state` (plant state [q; v]) and `actuation` (the plant's actuation u, N m);
@@ -31,7 +35,8 @@ Ports:
   foot point, world frame;
 - output `contact_state`: per foot (LEG_NAMES order) [d (m), d_dot (m/s), f_x, f_y, f_z (N),
   p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values;
-- discrete state: per foot the anchor a_xy (m) and the slip accumulated (m), updated every step.
+- discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
+  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v)].
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from scipy.linalg.lapack import dgesv
 
 from locosoil.models.robot import LEG_NAMES, foot_frame_name
 from locosoil.models.terrains import ParameterError, SoilParameters
@@ -129,18 +135,97 @@ def explicit_step_bound(law: SoilLaw, effective_mass: float) -> float:
 
 
 class _Solution:
-    """Per-step result shared by the outputs and the update (a cache entry's value)."""
+    """Per-step result shared by the outputs and the update (a cache entry's value); plain
+    Python lists of floats, per foot: force (N, world), p_WF (m), v_WF (m/s), slipping."""
 
     def __init__(self, n_feet: int):
-        self.force = np.zeros((n_feet, 3))  # N, world frame
-        self.p = np.zeros((n_feet, 3))  # m, p_WF
-        self.u = np.zeros((n_feet, 3))  # m/s, v_WF
+        self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
+        self.p = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
+        self.u = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
         self.slipping = [False] * n_feet
 
     def Clone(self):  # value type for AbstractValue
         c = _Solution(len(self.slipping))
-        c.force, c.p, c.u, c.slipping = self.force.copy(), self.p.copy(), self.u.copy(), list(self.slipping)
+        c.force = [list(f) for f in self.force]
+        c.p = [list(f) for f in self.p]
+        c.u = [list(f) for f in self.u]
+        c.slipping = list(self.slipping)
         return c
+
+
+class _LegChain:
+    """One leg's kinematics in plain floats: hip_roll (x) at p_BH, hip_pitch (y), thigh of
+    length l1 along -z, knee (y), shank of length l2 along -z to the foot (models.robot)."""
+
+    def __init__(self, plant, leg: str):
+        from locosoil.models.robot import leg_joint_name
+
+        roll, pitch, knee = (plant.GetJointByName(leg_joint_name(leg, j)) for j in ("hip_roll", "hip_pitch", "knee"))
+        foot = plant.GetFrameByName(foot_frame_name(leg))
+        self.p_BH = roll.frame_on_parent().GetFixedPoseInBodyFrame().translation().tolist()
+        p_knee = knee.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+        p_foot = foot.GetFixedPoseInBodyFrame().translation()
+        axes = [j.revolute_axis().tolist() for j in (roll, pitch, knee)]
+        ok = (axes == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]
+              and np.allclose(pitch.frame_on_parent().GetFixedPoseInBodyFrame().translation(), 0.0)
+              and np.allclose(p_knee[:2], 0.0) and np.allclose(p_foot[:2], 0.0)
+              and all(f.GetFixedPoseInBodyFrame().rotation().IsExactlyIdentity()
+                      for f in (roll.frame_on_parent(), pitch.frame_on_parent(), knee.frame_on_parent(), foot)))
+        if not ok:
+            raise ValueError(f"{leg}: SoilContactForce's foot kinematics expect the locosoil leg chain")
+        self.l1, self.l2 = -float(p_knee[2]), -float(p_foot[2])
+        self.qi = [j.position_start() for j in (roll, pitch, knee)]
+        self.vi = [j.velocity_start() for j in (roll, pitch, knee)]
+
+
+def foot_kinematics(chains, x: list, nq: int):
+    """(p_WF, v_WF) of each foot (lists of [x, y, z], m and m/s) from the plant state x (a list),
+    the trunk being the floating base: q = [qw qx qy qz p_WB, ...], v = [w_WB v_WB, ...] (world).
+    Plain floats: about 1 us per foot (Drake's per-foot Eval calls cost ~4 us)."""
+    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
+    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
+    r01 = 2.0 * s * (qx * qy - qw * qz)
+    r02 = 2.0 * s * (qx * qz + qw * qy)
+    r10 = 2.0 * s * (qx * qy + qw * qz)
+    r11 = 1.0 - 2.0 * s * (qx * qx + qz * qz)
+    r12 = 2.0 * s * (qy * qz - qw * qx)
+    r20 = 2.0 * s * (qx * qz - qw * qy)
+    r21 = 2.0 * s * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * s * (qx * qx + qy * qy)
+    px, py, pz = x[4], x[5], x[6]
+    wx, wy, wz = x[nq], x[nq + 1], x[nq + 2]
+    vx, vy, vz = x[nq + 3], x[nq + 4], x[nq + 5]
+    P, U = [], []
+    for c in chains:
+        qr, qa, qk = x[c.qi[0]], x[c.qi[1]], x[c.qi[2]]
+        dr, da, dk = x[nq + c.vi[0]], x[nq + c.vi[1]], x[nq + c.vi[2]]
+        b = qa + qk
+        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
+        sr, cr = math.sin(qr), math.cos(qr)
+        sx = -c.l1 * sa - c.l2 * sb  # foot from the hip in the rolled frame (y = 0)
+        sz = -c.l1 * ca - c.l2 * cb
+        dsx = sz * da - c.l2 * cb * dk
+        dsz = -sx * da + c.l2 * sb * dk
+        # p_BF - p_BH = R_x(qr) (sx, 0, sz), and its rate.
+        bx, by, bz = sx, -sr * sz, cr * sz
+        dbx, dby, dbz = dsx, -cr * dr * sz - sr * dsz, -sr * dr * sz + cr * dsz
+        bx += c.p_BH[0]
+        by += c.p_BH[1]
+        bz += c.p_BH[2]
+        ox = r00 * bx + r01 * by + r02 * bz  # p_BF in world axes
+        oy = r10 * bx + r11 * by + r12 * bz
+        oz = r20 * bx + r21 * by + r22 * bz
+        P.append([px + ox, py + oy, pz + oz])
+        U.append([
+            vx + wy * oz - wz * oy + r00 * dbx + r01 * dby + r02 * dbz,
+            vy + wz * ox - wx * oz + r10 * dbx + r11 * dby + r12 * dbz,
+            vz + wx * oy - wy * ox + r20 * dbx + r21 * dby + r22 * dbz,
+        ])
+    return P, U
+
+
+MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
 
 
 class SoilContactForce(LeafSystem):
@@ -151,9 +236,16 @@ class SoilContactForce(LeafSystem):
         law: the resolved SoilLaw.
         time_step: the plant's step h (s); the force is updated every h.
         scheme: "implicit" (backward Euler through the feet's mobility) or "explicit".
+        mobility_refresh_steps: the implicit scheme's mobility terms (W = J M^-1 J^T, J M^-1 B
+            and J M^-1 (tau_g - C v)) are discrete state, recomputed every this many steps (and
+            at initialization); 1 recomputes them every step.
+
+    Hot path: per step, the feet's kinematics and the law run in plain floats (`foot_kinematics`),
+    the mobility is read from the discrete state, and one 12 x 12 LAPACK solve remains.
     """
 
-    def __init__(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit"):
+    def __init__(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
+                 mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS):
         super().__init__()
         if scheme not in SCHEMES:
             raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
@@ -163,18 +255,28 @@ class SoilContactForce(LeafSystem):
         self._law = law
         self._h = float(time_step)
         self._implicit = scheme == "implicit"
+        self._refresh = max(1, int(mobility_refresh_steps))
         self._ctx = plant.CreateDefaultContext()
         self._world = plant.world_frame()
         self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+        self._chains = [_LegChain(plant, leg) for leg in LEG_NAMES]
         self._bodies = [f.body().index() for f in self._feet]
         self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
         self._B = plant.MakeActuationMatrix()
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+        self._na = plant.num_actuators()
         n = len(self._feet)
+        self._zero3 = np.zeros(3)
+        self._eye = np.eye(3 * len(self._feet))
 
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
-        self._actuation_port = self.DeclareVectorInputPort("actuation", plant.num_actuators())
+        self._actuation_port = self.DeclareVectorInputPort("actuation", self._na)
         self._anchor_index = self.DeclareDiscreteState(3 * n)  # [a_x, a_y, slip] per foot
+        # Mobility: [valid, W (3n x 3n), J M^-1 B (3n x na), J M^-1 (tau_g - C v) (3n)], row-major.
+        m = 3 * n
+        self._mob_slices = (slice(1, 1 + m * m), slice(1 + m * m, 1 + m * m + m * self._na),
+                            slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
+        self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
         self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
         self._solution = self.DeclareCacheEntry(
@@ -210,121 +312,148 @@ class SoilContactForce(LeafSystem):
     def foot_effective_masses(self, plant_context) -> np.ndarray:
         """Effective masses (kg), 4 x 3: 1 / W_kk of each foot (LEG_NAMES order) along world x, y, z,
         at the plant context's configuration. The explicit bound uses the smallest."""
-        J = np.vstack([self._FootJacobian(plant_context, i) for i in range(len(self._feet))])
+        J = self._FeetJacobian(plant_context)
         M = self._plant.CalcMassMatrix(plant_context)
         W = J @ np.linalg.solve(M, J.T)
         return (1.0 / np.diag(W)).reshape(-1, 3)
 
-    def _FootJacobian(self, ctx, i):
-        return self._plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, self._feet[i], np.zeros(3), self._world, self._world
-        )
+    def _FeetJacobian(self, ctx):
+        return np.vstack([
+            self._plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, f, self._zero3, self._world, self._world)
+            for f in self._feet
+        ])
+
+    # ---- mobility (implicit scheme) -----------------------------------------------------------
+    def _CalcMobility(self, x, actuation=None):
+        """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x."""
+        ctx = self._ctx
+        self._plant.SetPositionsAndVelocities(ctx, x)
+        J = self._FeetJacobian(ctx)
+        M = self._plant.CalcMassMatrix(ctx)
+        r0 = self._plant.CalcGravityGeneralizedForces(ctx) - self._plant.CalcBiasTerm(ctx)
+        sol = np.linalg.solve(M, np.column_stack((J.T, self._B, r0)))
+        m = J.shape[0]
+        JS = J @ sol
+        return np.concatenate([[1.0], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
+
+    def _Mobility(self, context, x):
+        mob = context.get_discrete_state(self._mobility_index).get_value()
+        if mob[0] != 1.0:  # not initialized (a context used without Simulator.Initialize)
+            mob = self._CalcMobility(x)
+        m = 3 * len(self._feet)
+        a, b, c = self._mob_slices
+        return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
     # ---- the per-step solve -----------------------------------------------------------------
     def _CalcSolution(self, context, abstract):
         sol = abstract.get_mutable_value()
         law, h = self._law, self._h
-        x = self._state_port.Eval(context)
-        anchors = context.get_discrete_state(self._anchor_index).get_value()
-        ctx = self._ctx
-        self._plant.SetPositionsAndVelocities(ctx, x)
-        v = x[self._nq:]
-        n = len(self._feet)
-        contact = []
-        for i, frame in enumerate(self._feet):
-            p = self._plant.CalcPointsPositions(ctx, frame, np.zeros(3), self._world)[:, 0]
-            sol.p[i] = p
-            if -p[2] > 0.0:
-                contact.append(i)
-        sol.force[:] = 0.0
+        x_np = self._state_port.Eval(context)
+        x = x_np.tolist()
+        anchors = context.get_discrete_state(self._anchor_index).get_value().tolist()
+        P, U = foot_kinematics(self._chains, x, self._nq)
+        sol.p, sol.u = P, U
+        n = len(P)
+        contact = [i for i in range(n) if P[i][2] < 0.0]
+        sol.force = [[0.0, 0.0, 0.0] for _ in range(n)]
         sol.slipping = [False] * n
         if not contact:
-            for i in range(n):
-                sol.u[i] = self._FootJacobian(ctx, i) @ v
             return
-        J = {i: self._FootJacobian(ctx, i) for i in range(n)}
-        for i in range(n):
-            sol.u[i] = J[i] @ v
-        # Explicit law F0 and its derivatives G_p (d/dp), G_u (d/du), diagonal per foot.
-        F0, Gp, Gu = {}, {}, {}
+        # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
+        # the right side's F0 - G_u u, all flat over (foot, axis).
+        KH, BH, mu = law.K_H, law.B_H, law.mu
+        gh = -h * KH - BH
+        F0, G, rhs = [], [], []
         for i in contact:
-            p, u = sol.p[i], sol.u[i]
+            p, u = P[i], U[i]
             d, d_dot = -p[2], -u[2]
-            fz = normal_force(law, d, d_dot)
-            dx, dy = p[0] - anchors[3 * i], p[1] - anchors[3 * i + 1]
-            fx = -law.K_H * dx - law.B_H * u[0]
-            fy = -law.K_H * dy - law.B_H * u[1]
-            F0[i] = np.array([fx, fy, fz])
             k, b = normal_force_derivatives(law, d, d_dot)
-            Gp[i] = np.array([-law.K_H, -law.K_H, -k])
-            Gu[i] = np.array([-law.B_H, -law.B_H, -b])
-        active = list(contact)
+            fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
+            fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
+            fz = normal_force(law, d, d_dot)
+            F0 += (fx, fy, fz)
+            G += (gh, gh, -h * k - b)
+            rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
         if self._implicit:
-            M = self._plant.CalcMassMatrix(ctx)
-            rhs = self._B @ self._actuation_port.Eval(context) + self._plant.CalcGravityGeneralizedForces(
-                ctx
-            ) - self._plant.CalcBiasTerm(ctx)
-            Jc = np.vstack([J[i] for i in contact])
-            sol_M = np.linalg.solve(M, np.column_stack((Jc.T, rhs)))
-            W_all = Jc @ sol_M[:, :-1]  # m/(N s^2): mobility of the contact feet
-            u_free_all = Jc @ (v + h * sol_M[:, -1])  # m/s
+            W_all, JMinvB, r0 = self._Mobility(context, x_np)
+            # The feet's velocity at the end of the step without soil forces, flat over feet.
+            u_free = (np.array(U).ravel() + h * (JMinvB @ self._actuation_port.Eval(context) + r0)).tolist()
+            active = list(contact)
             while active:
-                rows = [3 * contact.index(i) + k for i in active for k in range(3)]
-                W = W_all[np.ix_(rows, rows)]
-                G = np.concatenate([h * Gp[i] + Gu[i] for i in active])
-                b_vec = np.concatenate(
-                    [F0[i] - Gu[i] * sol.u[i] for i in active]
-                ) + G * u_free_all[rows]
-                A = np.eye(len(rows)) - h * G[:, None] * W
-                f = np.linalg.solve(A, b_vec).reshape(-1, 3)
-                released = [i for i, fi in zip(active, f) if fi[2] < 0.0]
+                idx = [contact.index(i) for i in active]
+                g = [G[3 * j + k] for j in idx for k in range(3)]
+                b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
+                                  for j, i in zip(idx, active) for k in range(3)])
+                if len(active) == n:
+                    W = W_all
+                else:
+                    rows = [3 * i + k for i in active for k in range(3)]
+                    W = W_all[np.ix_(rows, rows)]
+                A = self._eye[:len(g), :len(g)] - h * np.array(g)[:, None] * W
+                lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
+                if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
+                    f = np.array([F0[3 * j + k] for j in idx for k in range(3)])
+                f = f.tolist()
+                released = [i for j, i in enumerate(active) if f[3 * j + 2] < 0.0]
                 if not released:
-                    for i, fi in zip(active, f):
-                        sol.force[i] = fi
+                    for j, i in enumerate(active):
+                        sol.force[i] = f[3 * j:3 * j + 3]
                     break
                 active = [i for i in active if i not in released]
         else:
-            for i in contact:
-                sol.force[i] = F0[i]
+            active = contact
+            for j, i in enumerate(contact):
+                sol.force[i] = F0[3 * j:3 * j + 3]
         for i in active:
-            fx, fy, slipping = cap_friction(law.mu * max(sol.force[i, 2], 0.0), sol.force[i, 0], sol.force[i, 1])
-            sol.force[i, 0], sol.force[i, 1] = fx, fy
-            sol.force[i, 2] = max(sol.force[i, 2], 0.0)
+            fx, fy, fz = sol.force[i]
+            fz = max(fz, 0.0)
+            fx, fy, slipping = cap_friction(mu * fz, fx, fy)
+            sol.force[i] = [fx, fy, fz]
             sol.slipping[i] = slipping
 
     def _CalcSpatialForces(self, context, output):
         sol = self._solution.Eval(context)
         for i, f in enumerate(self._forces):
-            f.F_Bq_W = SpatialForce(np.zeros(3), sol.force[i])
+            f.F_Bq_W = SpatialForce(self._zero3, sol.force[i])
         output.set_value(self._forces)
 
     def _CalcContactState(self, context, output: BasicVector):
         sol = self._solution.Eval(context)
-        y = output.get_mutable_value()
+        y = []
         for i in range(len(self._feet)):
-            y[8 * i + 0] = -sol.p[i, 2]
-            y[8 * i + 1] = -sol.u[i, 2]
-            y[8 * i + 2: 8 * i + 5] = sol.force[i]
-            y[8 * i + 5: 8 * i + 8] = sol.p[i]
+            p, u = sol.p[i], sol.u[i]
+            y += [-p[2], -u[2], *sol.force[i], *p]
+        output.SetFromVector(y)
 
-    # ---- anchors ----------------------------------------------------------------------------
+    # ---- anchors and mobility ---------------------------------------------------------------
     def _InitializeAnchors(self, context, discrete_state):
         sol = self._solution.Eval(context)
         a = discrete_state.get_mutable_vector(self._anchor_index).get_mutable_value()
         for i in range(len(self._feet)):
-            a[3 * i: 3 * i + 2] = sol.p[i, :2]
+            a[3 * i: 3 * i + 2] = sol.p[i][:2]
             a[3 * i + 2] = 0.0
+        if self._implicit:
+            discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                self._CalcMobility(self._state_port.Eval(context)))
 
     def _UpdateAnchors(self, context, discrete_state):
+        # Drake hands the update a copy of the current discrete state: only changes are written.
         sol = self._solution.Eval(context)
-        old = context.get_discrete_state(self._anchor_index).get_value()
-        a = discrete_state.get_mutable_vector(self._anchor_index).get_mutable_value()
-        for i in range(len(self._feet)):
-            p = sol.p[i]
-            if -p[2] <= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
-                a[3 * i: 3 * i + 2] = p[:2]
-                a[3 * i + 2] = old[3 * i + 2]
-            elif sol.slipping[i]:  # the spring alone gives the capped force
-                new = p[:2] + sol.force[i, :2] / self._law.K_H
-                a[3 * i + 2] = old[3 * i + 2] + math.hypot(new[0] - old[3 * i], new[1] - old[3 * i + 1])
-                a[3 * i: 3 * i + 2] = new
+        P, slipping = sol.p, sol.slipping
+        moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
+        if moved:
+            old = context.get_discrete_state(self._anchor_index).get_value()
+            a = discrete_state.get_mutable_vector(self._anchor_index).get_mutable_value()
+            for i in moved:
+                p = P[i]
+                if p[2] >= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
+                    a[3 * i], a[3 * i + 1] = p[0], p[1]
+                else:  # slipping: the spring alone gives the capped force
+                    fx, fy = sol.force[i][0], sol.force[i][1]
+                    nx, ny = p[0] + fx / self._law.K_H, p[1] + fy / self._law.K_H
+                    a[3 * i + 2] = old[3 * i + 2] + math.hypot(nx - old[3 * i], ny - old[3 * i + 1])
+                    a[3 * i], a[3 * i + 1] = nx, ny
+        if self._implicit and round(context.get_time() / self._h) % self._refresh == 0:
+            discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                self._CalcMobility(self._state_port.Eval(context)))

@@ -76,3 +76,21 @@ def test_output_bounds_hold_over_the_horizon():
     mpc.SetModel(A, B, np.eye(2))
     sol = mpc.Solve(np.zeros(2), np.array([1.0, 0.0]), u_prev=np.zeros(1))
     assert np.all(mpc.Predict(np.zeros(2), sol.plan)[:, 0] <= 0.05 + 1e-5)
+
+
+def test_unconstrained_path_is_the_qp_optimum_and_binding_constraints_go_to_the_solver():
+    """The closed-form path agrees with OSQP when no constraint binds (1e-6: OSQP's eps 1e-7 on
+    a problem scaled ~10); a binding bound goes to OSQP and is held."""
+    mpc, _, _ = _double_integrator(u_max=50.0)
+    x0 = np.array([0.002, -0.001])
+    fast = mpc.Solve(x0, np.zeros(2), u_prev=np.zeros(1))
+    assert mpc.last_method == "unconstrained" and np.all(np.abs(fast.plan) < 50.0)
+    mpc.Reset()
+    mpc._Feasible = lambda *a: False  # force the solver path on the same problem
+    slow = mpc.Solve(x0, np.zeros(2), u_prev=np.zeros(1))
+    assert mpc.last_method == "osqp"
+    np.testing.assert_allclose(fast.plan, slow.plan, rtol=1e-6, atol=1e-6)
+    assert fast.cost == pytest.approx(slow.cost, rel=1e-6, abs=1e-9)
+    tight, _, _ = _double_integrator(u_max=0.5)
+    sol = tight.Solve(np.array([1.0, 0.0]), np.zeros(2), u_prev=np.zeros(1))
+    assert tight.last_method == "osqp" and np.max(np.abs(sol.plan)) == pytest.approx(0.5, abs=1e-6)

@@ -55,13 +55,13 @@ def test_anchor_moves_when_the_foot_slips():
         a[3 * i: 3 * i + 2] = cs[8 * i + 5: 8 * i + 7]
     p_fl = cs[5:7]
     a[0:2] = p_fl - np.array([0.01, 0.0])  # ... but front_left's 1 cm behind: K_H * 1 cm >> mu f_z
-    sc.SetDiscreteState(a)
+    sc.SetDiscreteState(0, a)
     cs = soil.GetOutputPort("contact_state").Eval(sc)
     fx, fy, fz = cs[2:5]
     assert fz > 0
     assert np.hypot(fx, fy) == pytest.approx(info.law.mu * fz, rel=1e-9)
     assert fx < 0  # pulls the foot back towards the anchor
-    update = soil.EvalUniquePeriodicDiscreteUpdate(sc).get_value()
+    update = soil.EvalUniquePeriodicDiscreteUpdate(sc).get_vector(0).get_value()
     new_anchor = update[0:2]
     # The anchor moved so that the spring alone gives the capped force: |p - a| = mu f_z / K_H.
     assert np.linalg.norm(p_fl - new_anchor) == pytest.approx(info.law.mu * fz / info.law.K_H, rel=1e-9)
@@ -110,3 +110,30 @@ def test_concrete_refuses_an_explicit_step_beyond_the_bound():
 def test_explicit_soil_is_refused_at_the_paper_step_on_stiff_soils(terrain):
     with pytest.raises(ParameterError, match="soil_scheme: implicit"):
         ResolveStation(Scenario(terrain=terrain, soil_scheme="explicit", time_step=5e-4))
+
+
+def test_plain_float_foot_kinematics_match_drake(rng):
+    """foot_kinematics (the hot path's own leg chain) against Drake's, at random states."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from locosoil.systems.soil_contact_force import foot_kinematics
+
+    station, info, context, plant, soil = _station()
+    pc = plant.CreateDefaultContext()
+    for _ in range(5):
+        q = plant.GetPositions(pc)
+        q[0:4] = rng.normal(size=4)
+        q[0:4] /= np.linalg.norm(q[0:4])
+        q[4:7] = rng.normal(size=3)
+        q[7:] = rng.uniform(-1.0, 1.0, size=len(q) - 7)
+        v = rng.normal(size=plant.num_velocities())
+        plant.SetPositions(pc, q)
+        plant.SetVelocities(pc, v)
+        P, U = foot_kinematics(soil._chains, np.concatenate([q, v]).tolist(), plant.num_positions())
+        for i, leg in enumerate(LEG_NAMES):
+            frame = plant.GetFrameByName(f"{leg}_foot")
+            p = plant.CalcPointsPositions(pc, frame, np.zeros(3), plant.world_frame())[:, 0]
+            J = plant.CalcJacobianTranslationalVelocity(pc, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                        plant.world_frame(), plant.world_frame())
+            np.testing.assert_allclose(P[i], p, atol=1e-12)
+            np.testing.assert_allclose(U[i], J @ v, atol=1e-12)

@@ -1,0 +1,27 @@
+"""`locosoil bench`: it runs briefly and its JSON has the fields. No timing is asserted: the
+figures are the benchmark's output, not a test's pass condition."""
+
+import json
+import math
+
+from locosoil.diagrams.cli import main
+
+
+def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
+    path = tmp_path / "bench.json"
+    assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2",
+                 "--soil-steps", "50", "--json", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "(a) floor" in out and "sand" in out and "cases/min" in out
+    b = json.loads(path.read_text())
+    for key in ("time_step", "floor_realtime_factor", "terrains", "osf_model_us", "sweep_cases_per_minute",
+                "case_peak_memory_mb"):
+        assert key in b
+    r = b["terrains"]["sand"]
+    for key in ("stand_realtime_factor", "closed_loop_realtime_factor", "stand_over_floor",
+                "closed_loop_over_floor", "leg_mpc_ms", "arm_mpc_ms", "soil_step_us"):
+        assert key in r
+    for key in ("p50", "p99", "max"):
+        assert math.isfinite(r["leg_mpc_ms"][key]) and r["leg_mpc_ms"][key] > 0
+    assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}
+    assert r["soil_step_us"]["per_step_us"] > 0 and b["case_peak_memory_mb"] > 50
