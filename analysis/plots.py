@@ -108,3 +108,27 @@ def PlotErrorSummary(rows) -> Figure:
     ax.legend(fontsize=8)
     fig.suptitle("steady-state error: ours beside the paper's")
     return fig
+
+
+def PlotSweepErrors(rows) -> Figure:
+    """A sweep's steady-state error norm (mm, log scale) per terrain, one dot per case: green
+    succeeded, red failed; the 5 mm bound dashed."""
+    terrains = list(dict.fromkeys(r["terrain"] for r in rows))
+    fig = Figure(figsize=(max(5, 1.6 * len(terrains) + 2), 4.5), layout="constrained")
+    ax = fig.subplots()
+    rng = np.random.default_rng(0)
+    for i, t in enumerate(terrains):
+        rs = [r for r in rows if r["terrain"] == t and not r.get("error")]
+        err = np.maximum(np.array([r["error_norm"] for r in rs], float) * 1e3, 1e-9)
+        ok = np.array([bool(r["success"]) for r in rs])
+        x = i + 0.15 * rng.standard_normal(len(rs))
+        ax.scatter(x[ok], err[ok], s=10, color="tab:green", label="succeeded" if i == 0 else None)
+        ax.scatter(x[~ok], err[~ok], s=14, color="tab:red", marker="x", label="failed" if i == 0 else None)
+    ax.axhline(5.0, color="r", ls="--", lw=1, label="5 mm")
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(terrains)), terrains)
+    ax.set_ylabel("steady-state error norm (mm)")
+    ax.legend(fontsize=8)
+    n_ok = sum(1 for r in rows if r.get("success"))
+    fig.suptitle(f"sweep: {n_ok} of {len(rows)} cases succeeded")
+    return fig

@@ -224,8 +224,10 @@ class BenchConfig:
     soil_steps: int = 3000
 
 
-def RunBench(config: BenchConfig = BenchConfig(), stream=sys.stderr) -> dict:
-    """All the figures; a dict ready for JSON."""
+def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
+    """All the figures; a dict ready for JSON. Progress notes go to `stream` (default stderr)."""
+    stream = stream or sys.stderr
+
     def note(msg):
         stream.write(msg + "\n")
         stream.flush()

@@ -1,7 +1,7 @@
 """The `locosoil` command line. A thin layer: it builds a Scenario and calls the diagrams.
 
 Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
-with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `bench` (speed and memory figures), `demo` (the main job on
+with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `sweep` (Monte Carlo, resumable, process pool or Dask), `margins` (disturbance limits), `bench` (speed and memory figures), `demo` (the main job on
 its built-in default: `reproduce` into results/). Bad input prints one
 line naming the field and its allowed range, and exits with code 2.
 """
@@ -21,7 +21,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
-from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, terrain_row
+from locosoil.models.terrains import SOFT_TERRAINS, TERRAIN_NAMES, ParameterError, terrain_row
 
 EXIT_BAD_INPUT = 2
 
@@ -133,6 +133,9 @@ def cmd_reach(args):
     print(f"  leg MPC solve {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms (p50 / p99), arm MPC "
           f"{r.arm_mpc_solve_ms_p50:.3f} / {r.arm_mpc_solve_ms_p99:.3f} ms; fallbacks {r.mpc_fallbacks}; "
           f"ticks at a torque limit {r.saturation_ticks}")
+    if r.mpc_fallbacks:
+        print(f"  warning: {r.mpc_fallbacks} MPC solve(s) failed and took the shifted previous plan, "
+              f"the first at t = {r.first_fallback_time:.3f} s")
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
     _write_json(args.json, r.to_json())
     return 0 if r.failure is None else 1
@@ -191,6 +194,52 @@ def cmd_reproduce(args):
     return 0 if not failed else 1
 
 
+def cmd_sweep(args):
+    from locosoil.diagrams.sweep import RunSweep, SummaryText, SweepCases
+
+    if args.random_targets < 1:
+        raise ParameterError(f"--random-targets = {args.random_targets} is out of range: allowed an integer >= 1")
+    if args.seed < 0:
+        raise ParameterError(f"--seed = {args.seed} is out of range: allowed an integer >= 0")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    if not (np.isfinite(args.duration) and 0 < args.duration <= 60):
+        raise ParameterError(f"--duration = {args.duration} is out of range: allowed (0, 60] s")
+    cases = SweepCases(args.terrains, args.random_targets, args.seed, args.push or (), args.payload or (),
+                       args.noise or (), args.duration)
+    where = args.scheduler or (f"a local {args.executor} pool" if args.executor == "process" else "a LocalCluster")
+    print(f"sweep: {len(cases)} cases on {where} of {args.workers} worker(s), into {args.out}/", flush=True)
+    try:
+        rows, summary = RunSweep(cases, args.out, args.executor, args.workers, args.scheduler,
+                                 resume=not args.no_resume, figures=args.figures)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"locosoil: interrupted: finished cases are kept in {args.out}/cases; "
+                         f"run the same command again to resume\n")
+        return 130
+    print(SummaryText(summary))
+    print(f"wrote {args.out}/sweep.csv, sweep_summary.json, sweep_summary.md, figures/sweep_errors.png")
+    return 0
+
+
+def cmd_margins(args):
+    from locosoil.diagrams.margins import SEARCHES, MarginsTable, RunMargins
+
+    for t in args.terrains:
+        if t not in TERRAIN_NAMES:
+            raise ParameterError(f"--terrains {t!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    for k in args.kinds:
+        if k not in SEARCHES:
+            raise ParameterError(f"--kinds {k!r} is unknown: allowed {', '.join(SEARCHES)}")
+    if not 0 <= args.iterations <= 20:
+        raise ParameterError(f"--iterations = {args.iterations} is out of range: allowed 0 to 20")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    results = RunMargins(args.terrains, args.kinds, args.iterations, args.duration, args.workers, args.out)
+    print(MarginsTable(results))
+    print(f"wrote {args.out}/margins.json and margins.md")
+    return 0
+
+
 def cmd_bench(args):
     from locosoil.diagrams.bench import BenchConfig, FormatBench, RunBench
     from locosoil.models.terrains import SOFT_TERRAINS
@@ -241,6 +290,31 @@ def main(argv=None) -> int:
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat HTML replays")
     p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
     p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("sweep", help="Monte Carlo: random targets x terrains x disturbances, resumable")
+    p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS), help="default: the four soft terrains")
+    p.add_argument("--random-targets", type=int, default=10, help="random targets per terrain")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--push", type=float, nargs="+", default=None, metavar="N_S",
+                   help="push impulses (N s) at 2.5 s, random horizontal direction per target")
+    p.add_argument("--payload", type=float, nargs="+", default=None, metavar="KG", help="unknown payloads (kg)")
+    p.add_argument("--noise", type=float, nargs="+", default=None, metavar="SIGMA",
+                   help="state-noise sigmas (m, rad; m/s, rad/s)")
+    p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case")
+    p.add_argument("--out", default="results/sweep")
+    p.add_argument("--executor", default="process", help="process (default) or dask")
+    p.add_argument("--scheduler", default=None, help="a Dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--figures", action="store_true", help="also write each case's figures")
+    p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
+    p.set_defaults(func=cmd_sweep)
+    p = sub.add_parser("margins", help="largest push, payload, noise, stiffness error held, per terrain")
+    p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS))
+    p.add_argument("--kinds", nargs="+", default=["push", "payload", "noise", "stiffness_low", "stiffness_high"])
+    p.add_argument("--iterations", type=int, default=5, help="bisection steps per search")
+    p.add_argument("--duration", type=float, default=5.0)
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--out", default="results/margins")
+    p.set_defaults(func=cmd_margins)
     p = sub.add_parser("bench", help="speed and memory figures (prints them; asserts nothing)")
     p.add_argument("--json", default=None, help="write the figures as JSON here")
     p.add_argument("--duration", type=float, default=3.0, help="simulated seconds per real-time factor")

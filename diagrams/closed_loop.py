@@ -20,6 +20,7 @@ from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import ParameterError, terrain
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc, ArmMotionMpcParams
 from locosoil.systems.leg_force_mpc import LegForceMpc, LegForceMpcParams
+from locosoil.systems.state_noise import StateNoise
 from locosoil.systems.whole_body_command import WholeBodyCommand, WholeBodyCommandParams
 
 DEFAULT_TARGET = (1.0506, 0.2062, 1.2662)  # m, the paper's sand target 1 (Table III)
@@ -28,16 +29,40 @@ SETTLE_TOLERANCE = 5e-3  # m
 SUCCESS_ERROR = 5e-3  # m per axis
 SUCCESS_TILT_DEG = 5.0  # deg
 LOG_PERIOD = 0.005  # s
+FALL_HEIGHT = 0.2  # m: a trunk centre below this is on the ground (standing: 0.735 m)
 
 
 @dataclasses.dataclass(frozen=True)
 class ControllerConfig:
-    """The one controller configuration used for every terrain."""
+    """The one controller configuration used for every terrain. (The soil its model assumes is
+    the scenario's `controller_model`: sand by default, whatever the ground.)"""
 
     leg: LegForceMpcParams = LegForceMpcParams()
     arm: ArmMotionMpcParams = ArmMotionMpcParams()
     command: WholeBodyCommandParams = WholeBodyCommandParams()
-    model_soil: str = "sand"  # the soil the leg MPC's model assumes, whatever the ground
+
+
+def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry()):
+    """The controllers' own model of the robot: a finalized continuous MultibodyPlant of the
+    nominal robot. It has the simulated plant's state layout but none of the scenario's
+    disturbances (no payload), which is what makes them unknown to the controllers."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from locosoil.models.robot import AddRobot
+
+    plant = MultibodyPlant(0.0)
+    plant.set_name("controller_plant")
+    AddRobot(plant, geometry)
+    plant.Finalize()
+    return plant
+
+
+def ControllerSoil(scenario: Scenario):
+    """The soil of the leg MPC's model: controller_model.terrain with its stiffnesses scaled by
+    (1 + controller_model.stiffness_error)."""
+    m = scenario.controller_model
+    base = terrain(m.terrain)
+    return terrain(m.terrain, K_N=base.K_N * (1.0 + m.stiffness_error), K_H=base.K_H * (1.0 + m.stiffness_error))
 
 
 def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
@@ -65,20 +90,30 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
     builder = DiagramBuilder()
     station, info = MakeStation(scenario, meshcat=meshcat)
     builder.AddSystem(station)
-    plant = station.GetSubsystemByName("plant")
-    model_soil = terrain(config.model_soil)
+    plant = MakeControllerPlant()
+    model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
     leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
+    for mpc in (leg, arm):
+        mpc.SetFailureWindow(scenario.faults.mpc_failure)
     cmd = builder.AddSystem(WholeBodyCommand(plant, config.command))
     cmd.set_name("whole_body_command")
     tgt = builder.AddSystem(ConstantVectorSource(target))
     tgt.set_name("target")
     state = station.GetOutputPort("state")
+    measured = state  # what the controllers read
+    noise = scenario.state_noise
+    if noise.position > 0.0 or noise.velocity > 0.0:
+        sensor = builder.AddSystem(StateNoise(plant, noise.position, noise.velocity, scenario.random_seed,
+                                              info.time_step))
+        sensor.set_name("state_noise")
+        builder.Connect(state, sensor.GetInputPort("state"))
+        measured = sensor.GetOutputPort("noisy_state")
     for sys in (leg, arm, cmd):
-        builder.Connect(state, sys.GetInputPort("state"))
+        builder.Connect(measured, sys.GetInputPort("state"))
     builder.Connect(tgt.get_output_port(), arm.GetInputPort("target"))
     builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
     builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
@@ -132,6 +167,7 @@ class ReachResult:
     arm_mpc_solve_ms_p50: float
     arm_mpc_solve_ms_p99: float
     mpc_fallbacks: int  # solves that took the fallback, both MPCs
+    first_fallback_time: Optional[float]  # s, the first tick that took it (None: none did)
     saturation_ticks: int  # controller ticks with an actuator at its limit
     realtime_factor: float
     sim_step: float  # s
@@ -157,14 +193,22 @@ def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfi
     t, chunk = 0.0, 0.25
     root = simulator.get_context()
     while t < scenario.duration - 1e-12:
-        t = min(t + chunk, scenario.duration)
-        simulator.AdvanceTo(t)
+        t_next = min(t + chunk, scenario.duration)
+        try:
+            simulator.AdvanceTo(t_next)
+        except RuntimeError as e:  # e.g. the contact solver failing on a diverged state
+            failure = f"simulation error at t = {root.get_time():.4f} s: {str(e).splitlines()[0]}"
+            break
+        t = t_next
         x = plant.GetPositions(plant.GetMyContextFromRoot(root))
         if not np.all(np.isfinite(x)):
-            failure = f"non-finite state at t = {t:.3f} s"
+            failure = f"non-finite state at t = {_first_bad_time(loggers['state'].FindLog(root)):.4f} s"
             break
-        if x[6] < 0.2:
-            failure = f"trunk on the ground (height {x[6]:.3f} m) at t = {t:.3f} s"
+        if x[6] < FALL_HEIGHT:
+            log = loggers["state"].FindLog(root)
+            low = np.nonzero(log.data()[6] < FALL_HEIGHT)[0]
+            t_fall = float(log.sample_times()[low[0]]) if len(low) else t
+            failure = f"trunk on the ground (height < {FALL_HEIGHT} m) at t = {t_fall:.3f} s"
             break
     wall = time.perf_counter() - t0
     log = {k: v.FindLog(root) for k, v in loggers.items()}
@@ -180,6 +224,12 @@ def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfi
     return logs, info, wall, failure, diagram
 
 
+def _first_bad_time(log) -> float:
+    """The first logged time whose state is not finite (the chunk's end if none is logged)."""
+    bad = np.nonzero(~np.all(np.isfinite(log.data()), axis=0))[0]
+    return float(log.sample_times()[bad[0]]) if len(bad) else float("nan")
+
+
 def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall: float, failure=None):
     """The ReachResult of a run's logs (pure)."""
     target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
@@ -192,7 +242,12 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     sink = max(float(metrics.contact_field(logs.contact_state, i, 0).max()) for i in range(len(LEG_NAMES)))
     leg_ms = logs.leg_status[1][logs.mpc_times > 0]
     arm_ms = logs.arm_status[1][logs.mpc_times > 0]
+    failed = (logs.leg_status[0] != 0) | (logs.arm_status[0] != 0)
     fallbacks = int(np.sum(logs.leg_status[0] != 0) + np.sum(logs.arm_status[0] != 0))
+    # A status sample at t holds the result of the tick at t - T (discrete outputs are logged
+    # before the update of the same instant).
+    period = ControllerConfig().leg.horizon.period
+    first_fallback = float(logs.mpc_times[np.argmax(failed)] - period) if np.any(failed) else None
     simulated = float(t[-1]) if len(t) else 0.0
     success = bool(failure is None and np.all(err <= SUCCESS_ERROR) and tilt <= SUCCESS_TILT_DEG)
     return ReachResult(
@@ -203,7 +258,7 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
         foot_slip_max=slip, sinkage_max=sink,
         mpc_solve_ms_p50=metrics.percentile(leg_ms, 50), mpc_solve_ms_p99=metrics.percentile(leg_ms, 99),
         arm_mpc_solve_ms_p50=metrics.percentile(arm_ms, 50), arm_mpc_solve_ms_p99=metrics.percentile(arm_ms, 99),
-        mpc_fallbacks=fallbacks, saturation_ticks=int(logs.saturation_count),
+        mpc_fallbacks=fallbacks, first_fallback_time=first_fallback, saturation_ticks=int(logs.saturation_count),
         realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=simulated, success=success, failure=failure,
     )

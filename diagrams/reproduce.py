@@ -61,6 +61,22 @@ def LoadFinished(out_dir, case: ReachCase) -> Optional[dict]:
     return d
 
 
+CRASH_ONCE_ENV = "LOCOSOIL_CRASH_ONCE"  # fault injection for tests: a case name
+
+
+def _maybe_crash(name: str, out_dir: Path):
+    """Fault injection: when $LOCOSOIL_CRASH_ONCE names this case, the worker process dies the
+    first time it starts the case (a marker file in out_dir makes it once)."""
+    if os.environ.get(CRASH_ONCE_ENV) != name:
+        return
+    marker = out_dir / f".crashed_{name}"
+    if marker.exists():
+        return
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text("crashed once\n")
+    os._exit(70)
+
+
 def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True) -> dict:
     """Runs one case and writes its files; returns its outcome dict (what its JSON holds).
 
@@ -71,6 +87,7 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
     from locosoil.diagrams.closed_loop import RunReach
 
     out_dir = Path(out_dir)
+    _maybe_crash(case.name, out_dir)
     t0 = time.perf_counter()
     base = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error,
             "scenario": ScenarioText(case.scenario), "version": RESULT_VERSION}
@@ -127,9 +144,37 @@ def _progress_line(done: int, total: int, d: dict, stream):
     if d.get("error"):
         msg = f"ERROR {d['error']}"
     else:
-        msg = f"max |err| {1e3 * max(d['error_abs']):.2e} mm, " + ("ok" if d["success"] else f"FAILED {d.get('failure') or ''}")
-    stream.write(f"[{done:>{len(str(total))}}/{total}] {d['case']:<16} {msg} ({d.get('wall_time', 0.0):.1f} s)\n")
+        why = d.get("failure") or ("tilt > 5 deg" if d["trunk_tilt_max_deg"] > 5.0 else "error > 5 mm")
+        msg = f"max |err| {1e3 * max(d['error_abs']):.2e} mm, " + ("ok" if d["success"] else f"FAILED: {why}")
+    stream.write(f"[{done:>{len(str(total))}}/{total}] {d['case']:<24} {msg} ({d.get('wall_time', 0.0):.1f} s)\n")
     stream.flush()
+
+
+class ProcessExecutorFactory:
+    """Makes the default executor: a local pool of spawned processes, one BLAS thread each."""
+
+    kind = "process"
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+
+    def __call__(self):
+        ctx = multiprocessing.get_context("spawn")
+        return concurrent.futures.ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+
+    def close(self):
+        pass
+
+
+MAX_POOL_RESTARTS = 3  # a pool whose worker died is rebuilt at most this many times per run
+
+
+def _error_outcome(case: ReachCase, out_dir, message: str) -> dict:
+    d = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error,
+         "scenario": ScenarioText(case.scenario), "version": RESULT_VERSION, "terrain": case.scenario.terrain,
+         "error": message, "success": False, "failure": message, "wall_time": 0.0}
+    _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
+    return d
 
 
 def RunCases(
@@ -139,17 +184,29 @@ def RunCases(
     replay: bool = True,
     figures: bool = True,
     resume: bool = True,
-    stream=sys.stderr,
+    stream=None,
     on_result: Optional[Callable[[dict], None]] = None,
     in_process: Optional[bool] = None,
+    executor_factory=None,
 ) -> List[dict]:
-    """Runs `cases` (skipping finished ones when `resume`), `workers` processes at a time.
+    """Runs `cases` (skipping finished ones when `resume`) and returns their outcome dicts in the
+    order of `cases`; each is on disk as soon as it finishes (`cases/<case>.json`, atomic).
 
-    Returns the outcome dicts in the order of `cases`. A KeyboardInterrupt stops the pool and
-    re-raises; every case finished before it is on disk. `in_process` (default: when one worker
-    or one case) runs the cases in this process instead of a pool.
+    Args:
+        workers: processes of the default executor (a local spawned-process pool).
+        in_process: run here, one after the other (default: when one worker or one case and no
+            executor_factory is given).
+        executor_factory: a callable returning a concurrent.futures.Executor (e.g. a Dask
+            client's `get_executor(pure=False)`), called again if the executor breaks.
+
+    A process pool whose worker dies (BrokenProcessPool) is rebuilt and the cases still pending
+    are resubmitted, up to MAX_POOL_RESTARTS times; after that they are recorded as errors. A
+    case whose task raised in the executor (e.g. Dask's KilledWorker) is recorded as an error and
+    rerun by the next resume. A KeyboardInterrupt stops the executor and re-raises; every case
+    finished before it is on disk.
     """
     out_dir = Path(out_dir)
+    stream = stream or sys.stderr  # looked up per call: a captured stderr may have been swapped
     results = {}
     todo = []
     for c in cases:
@@ -171,22 +228,46 @@ def RunCases(
             on_result(d)
 
     if in_process is None:
-        in_process = workers <= 1 or len(todo) <= 1
+        in_process = executor_factory is None and (workers <= 1 or len(todo) <= 1)
     if in_process:
         for c in todo:
             finish(RunCase(c, out_dir, replay, figures))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=max(1, min(workers, len(todo))), mp_context=ctx)
+        return [results[c.name] for c in cases]
+    factory = executor_factory or ProcessExecutorFactory(min(workers, max(1, len(todo))))
+    pending = {c.name: c for c in todo}
+    restarts = 0
+    while pending:
+        executor = factory()
         try:
-            with SingleThreadedChildren():  # the workers start at the first submits
-                futures = [pool.submit(RunCase, c, out_dir, replay, figures) for c in todo]
+            with SingleThreadedChildren():  # pool workers start at the first submits
+                futures = {executor.submit(RunCase, c, out_dir, replay, figures): name
+                           for name, c in pending.items()}
             for f in concurrent.futures.as_completed(futures):
-                finish(f.result())
+                name = futures[f]
+                try:
+                    d = f.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise
+                except Exception as e:  # noqa: BLE001  (the executor lost this task)
+                    d = _error_outcome(pending[name], out_dir, f"{type(e).__name__}: {e}")
+                pending.pop(name, None)
+                finish(d)
+        except concurrent.futures.process.BrokenProcessPool:
+            restarts += 1
+            executor.shutdown(wait=False, cancel_futures=True)
+            if restarts > MAX_POOL_RESTARTS:
+                for name, c in list(pending.items()):
+                    finish(_error_outcome(c, out_dir, "a worker process died (pool restarted "
+                                                      f"{MAX_POOL_RESTARTS} times)"))
+                pending.clear()
+                break
+            stream.write(f"a worker process died: rebuilding the pool, resubmitting {len(pending)} "
+                         f"pending case(s)\n")
+            continue
         except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+            executor.shutdown(wait=False, cancel_futures=True)
             raise
-        pool.shutdown()
+        executor.shutdown()
     return [results[c.name] for c in cases]
 
 

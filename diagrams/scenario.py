@@ -11,7 +11,8 @@ import math
 from pathlib import Path
 from typing import Optional
 
-from pydrake.common.yaml import yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from locosoil.models.terrains import (
     TERRAIN_NAMES,
@@ -40,6 +41,42 @@ class SoilOverrides:
 
 
 @dataclasses.dataclass
+class Push:
+    """An impulsive push on the trunk: `impulse` N s along `direction` (world), spread evenly over
+    [time, time + duration) and applied at the trunk's centre of mass."""
+
+    impulse: float = 0.0  # N s; 0: no push
+    direction: list[float] = dataclasses.field(default_factory=lambda: [0.0, 1.0, 0.0])  # world
+    time: float = 2.5  # s
+    duration: float = 0.01  # s
+
+
+@dataclasses.dataclass
+class StateNoise:
+    """Zero-mean Gaussian noise on the state the controllers read, drawn afresh every plant step
+    from (random_seed, step): positions (trunk position, trunk orientation as a small rotation,
+    joint angles) and velocities."""
+
+    position: float = 0.0  # sigma, m and rad
+    velocity: float = 0.0  # sigma, m/s and rad/s
+
+
+@dataclasses.dataclass
+class ControllerModel:
+    """What the controllers' models assume, whatever the ground is."""
+
+    terrain: str = "sand"  # the soil of the leg MPC's model (a Table I name)
+    stiffness_error: float = 0.0  # the model's K_N and K_H are (1 + error) x the terrain's
+
+
+@dataclasses.dataclass
+class Faults:
+    """Injected faults."""
+
+    mpc_failure: Optional[list[float]] = None  # [t0, t1] s: every MPC solve fails in it
+
+
+@dataclasses.dataclass
 class Scenario:
     """One simulation case. Units SI; the world frame has z up, origin on the undeformed ground."""
 
@@ -52,6 +89,12 @@ class Scenario:
     target: Optional[list[float]] = None  # m, p_W of the end-effector target (reach runs)
     random_seed: int = 0  # seed of every random draw in the run
     visualize: bool = False  # record a Meshcat replay
+    # Disturbances and faults (all off by default).
+    push: Push = dataclasses.field(default_factory=Push)
+    payload: float = 0.0  # kg, a point mass at the gripper that the controllers do not know
+    state_noise: StateNoise = dataclasses.field(default_factory=StateNoise)
+    controller_model: ControllerModel = dataclasses.field(default_factory=ControllerModel)
+    faults: Faults = dataclasses.field(default_factory=Faults)
 
 
 def _load_terrain_file(path: str) -> SoilOverrides:
@@ -77,6 +120,19 @@ def ResolveSoil(scenario: Scenario) -> SoilParameters:
     )
 
 
+def _bad(field: str, value, allowed: str):
+    raise ParameterError(f"{field} = {value!r} is out of range: allowed {allowed}")
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _vector(field: str, v, n: int = 3, unit: str = "m"):
+    if not (isinstance(v, (list, tuple)) and len(v) == n and all(_number(x) for x in v)):
+        _bad(field, v, f"{n} finite numbers ({unit})")
+
+
 def ValidateScenario(s: Scenario) -> None:
     """Raises ParameterError naming the first field outside its range."""
     ResolveSoil(s)
@@ -88,8 +144,87 @@ def ValidateScenario(s: Scenario) -> None:
         raise ParameterError(f"duration = {s.duration!r} is out of range: allowed a finite value > 0 (s)")
     for field in ("initial_trunk_xyz", "target"):
         v = getattr(s, field)
-        if v is not None and (len(v) != 3 or not all(math.isfinite(x) for x in v)):
-            raise ParameterError(f"{field} = {v!r} is out of range: allowed 3 finite numbers (m)")
+        if v is not None:
+            _vector(field, v)
+    if s.initial_trunk_xyz is not None and not 0.2 <= s.initial_trunk_xyz[2] <= 2.0:
+        _bad("initial_trunk_xyz", s.initial_trunk_xyz, "a height (z) in [0.2, 2] m")
+    if not (isinstance(s.random_seed, int) and not isinstance(s.random_seed, bool) and s.random_seed >= 0):
+        _bad("random_seed", s.random_seed, "an integer >= 0")
+    p = s.push
+    if not (_number(p.impulse) and 0.0 <= p.impulse <= 1000.0):
+        _bad("push.impulse", p.impulse, "a finite value in [0, 1000] N s")
+    _vector("push.direction", p.direction, unit="world, not all zero")
+    if not any(p.direction):
+        _bad("push.direction", p.direction, "3 finite numbers, not all zero")
+    if not (_number(p.time) and p.time >= 0.0):
+        _bad("push.time", p.time, "a finite value >= 0 (s)")
+    if not (_number(p.duration) and 0.0 < p.duration <= 0.1):
+        _bad("push.duration", p.duration, "(0, 0.1] s")
+    if not (_number(s.payload) and 0.0 <= s.payload <= 20.0):
+        _bad("payload", s.payload, "a finite value in [0, 20] kg")
+    for field in ("position", "velocity"):
+        v = getattr(s.state_noise, field)
+        if not (_number(v) and 0.0 <= v <= 1.0):
+            _bad(f"state_noise.{field}", v, "a finite sigma in [0, 1] (m, rad; m/s, rad/s)")
+    m = s.controller_model
+    if m.terrain not in TERRAIN_NAMES:
+        raise ParameterError(f"controller_model.terrain = {m.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    if not (_number(m.stiffness_error) and -0.9 <= m.stiffness_error <= 10.0):
+        _bad("controller_model.stiffness_error", m.stiffness_error, "a finite value in [-0.9, 10] (fraction)")
+    w = s.faults.mpc_failure
+    if w is not None:
+        _vector("faults.mpc_failure", w, 2, "s")
+        if not 0.0 <= w[0] < w[1]:
+            _bad("faults.mpc_failure", w, "[t0, t1] with 0 <= t0 < t1 (s)")
+
+
+def _check_yaml_fields(data, schema, path: str = ""):
+    """Raises ParameterError for a YAML key that `schema` (a dataclass) does not have, naming
+    its full path (e.g. `soil.bogus`), and for a mapping where a number or a list is expected."""
+    if not isinstance(data, dict):
+        return
+    fields = {f.name: f for f in dataclasses.fields(schema)}
+    for key, value in data.items():
+        where = f"{path}{key}"
+        if key not in fields:
+            raise ParameterError(f"{where} is an unknown scenario field: allowed {', '.join(fields)}"
+                                 + (f" under {path[:-1]}" if path else ""))
+        ftype = fields[key].type
+        sub = next((t for t in (ftype, *getattr(ftype, "__args__", ())) if dataclasses.is_dataclass(t)), None)
+        if sub is not None:
+            if not isinstance(value, dict) and value is not None:
+                raise ParameterError(f"{where} = {value!r} is out of range: allowed a mapping of {', '.join(f.name for f in dataclasses.fields(sub))}")
+            _check_yaml_fields(value or {}, sub, where + ".")
+        elif isinstance(value, dict):
+            raise ParameterError(f"{where} = {value!r} is out of range: allowed a value, not a mapping")
+        elif value is not None:
+            _check_yaml_type(where, value, ftype)
+
+
+def _check_yaml_type(where: str, value, ftype):
+    """A YAML scalar or list against a field type (float, int, str, bool, list[float], Optional)."""
+    args = [a for a in getattr(ftype, "__args__", ()) if a is not type(None)]
+    base = args[0] if getattr(ftype, "__origin__", None) is not list and args else ftype
+    origin = getattr(base, "__origin__", None)
+    def is_num(x):  # YAML 1.1 reads 5.0e6 (no exponent sign) as a string; Drake converts it
+        if isinstance(x, str):
+            try:
+                float(x)
+                return True
+            except ValueError:
+                return False
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    if base is float and not is_num(value):
+        raise ParameterError(f"{where} = {value!r} is out of range: allowed a number")
+    if base is int and not (isinstance(value, int) and not isinstance(value, bool)):
+        raise ParameterError(f"{where} = {value!r} is out of range: allowed an integer")
+    if base is str and not isinstance(value, str):
+        raise ParameterError(f"{where} = {value!r} is out of range: allowed a string")
+    if base is bool and not isinstance(value, bool):
+        raise ParameterError(f"{where} = {value!r} is out of range: allowed true or false")
+    if origin is list and not (isinstance(value, list) and all(is_num(x) for x in value)):
+        raise ParameterError(f"{where} = {value!r} is out of range: allowed a list of numbers")
 
 
 def LoadScenario(
@@ -111,12 +246,30 @@ def LoadScenario(
     """
     result = dataclasses.replace(defaults) if defaults is not None else Scenario()
     try:
+        raw_text = yaml_load(data=scenario_text) if scenario_text.strip() else {}
+    except (RuntimeError, yaml.YAMLError) as e:
+        raise ParameterError(f"--scenario-text does not parse as YAML: {str(e).splitlines()[0]}") from None
+    if raw_text is not None and not isinstance(raw_text, dict):
+        raise ParameterError(f"scenario text = {scenario_text!r} is out of range: allowed a YAML mapping of fields")
+    _check_yaml_fields(raw_text or {}, Scenario)
+    if filename is not None:
+        if not Path(filename).is_file():
+            raise ParameterError(f"scenario file {filename!r} does not exist")
+        try:
+            raw_file = yaml_load(filename=filename)
+        except (RuntimeError, yaml.YAMLError) as e:
+            raise ParameterError(f"scenario file {filename}: {str(e).splitlines()[0]}") from None
+        if not isinstance(raw_file, dict) or scenario_name not in raw_file:
+            names = ", ".join(raw_file) if isinstance(raw_file, dict) else "none"
+            raise ParameterError(f"scenario_name = {scenario_name!r} is not in {filename}: allowed {names}")
+        _check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "")
+    try:
         if filename is not None:
             result = yaml_load_typed(
                 schema=Scenario, filename=filename, child_name=scenario_name, defaults=result
             )
         result = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=result)
-    except (RuntimeError, ValueError, TypeError) as e:
+    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
         raise ParameterError(f"scenario YAML: {str(e).splitlines()[0]}") from None
     ValidateScenario(result)
     return result

@@ -4,7 +4,9 @@ It is the system that the controllers close the loop around and that the analysi
 Ports of the returned Diagram:
 - input `actuation` (18, N m, the plant's actuation order: legs then arm), fed to the plant and
   to the soil (the implicit soil predicts the plant's step with it);
-- input `applied_spatial_force` is not exported: the soil owns it;
+- input `applied_spatial_force` is not exported: the soil owns it (with the scenario's push, if
+  any, through an ExternallyAppliedSpatialForceMultiplexer);
+- the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
 - outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`.
 """
 
@@ -13,16 +15,22 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    ExternallyAppliedSpatialForceMultiplexer,
+    MultibodyPlantConfig,
+)
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
-from locosoil.models.robot import AddRobot, RobotGeometry
+from locosoil.models.robot import END_EFFECTOR, AddRobot, RobotGeometry
 from locosoil.models.terrains import ParameterError, SoilParameters
 from locosoil.systems.soil_contact_force import SoilContactForce, SoilLaw, explicit_step_bound
+from locosoil.systems.trunk_push import TrunkPush
 
 GRAVITY = 9.81  # m/s^2, Table II
+PAYLOAD_RADIUS = 0.03  # m
 EXPLICIT_STEP_FRACTION = 0.5  # the explicit scheme's automatic step, as a fraction of its bound
 
 
@@ -106,12 +114,24 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
-    AddRobot(plant, g, scenario.initial_trunk_xyz)
+    instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
+    if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
+        AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
     plant.Finalize()
     soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
-    builder.Connect(soil.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    if scenario.push.impulse > 0.0:
+        p = scenario.push
+        push = builder.AddSystem(TrunkPush(plant, p.impulse, p.direction, p.time, p.duration))
+        push.set_name("trunk_push")
+        mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
+        mux.set_name("applied_force_multiplexer")
+        builder.Connect(soil.GetOutputPort("spatial_forces"), mux.get_input_port(0))
+        builder.Connect(push.GetOutputPort("spatial_forces"), mux.get_input_port(1))
+        builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+    else:
+        builder.Connect(soil.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     builder.ExportInput(plant.get_actuation_input_port(), "actuation")
     builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
     builder.ExportOutput(plant.get_state_output_port(), "state")
@@ -126,6 +146,19 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     diagram = builder.Build()
     diagram.set_name("station")
     return diagram, info
+
+
+def AddPayload(plant, instance, mass: float):
+    """Welds a payload of `mass` kg to the gripper, centred on the end-effector point (before
+    Finalize): a solid sphere of radius 3 cm, the unknown payload of the robustness protocol.
+    It adds no degree of freedom."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import SpatialInertia
+
+    ee = plant.GetFrameByName(END_EFFECTOR, instance)
+    body = plant.AddRigidBody("payload", instance, SpatialInertia.SolidSphereWithMass(mass, PAYLOAD_RADIUS))
+    plant.WeldFrames(ee, body.body_frame(), RigidTransform())
+    return body
 
 
 def AddLoggers(builder, ports: dict, period: float, slow_ports: dict = None, slow_period: float = None):

@@ -90,6 +90,7 @@ class ArmMotionMpc(MpcController):
         self._linearizations += 1
 
     def _Update(self, context, discrete_state):
+        self._ApplyFaults(context)
         P, S = self._params, self._slices
         x = self._state_port.Eval(context)
         target = self._target_port.Eval(context)

@@ -173,6 +173,7 @@ class LegForceMpc(MpcController):
         return Psi, a0
 
     def _Update(self, context, discrete_state):
+        self._ApplyFaults(context)
         P = self._params
         x = self._state_port.Eval(context)
         xd = context.get_discrete_state(self._xd).get_value().copy()

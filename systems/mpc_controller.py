@@ -15,6 +15,16 @@ class MpcController(LeafSystem):
         super().__init__()
         self._mpc = None
         self._A = self._B = self._Bw = None
+        self._failure_window = None
+
+    def SetFailureWindow(self, window):
+        """Fault injection: every solve with t0 <= t < t1 fails as a solver failure would (the
+        shifted previous plan is used and the status says so); None clears it."""
+        self._failure_window = None if window is None else (float(window[0]), float(window[1]))
+
+    def _ApplyFaults(self, context):
+        w = self._failure_window
+        self._mpc.force_failure = w is not None and w[0] <= context.get_time() < w[1]
 
     def _DeclarePackedState(self, sizes: dict, period: float, update):
         """Declares the discrete state as named slices of one vector and the periodic update."""
