@@ -132,3 +132,58 @@ def PlotSweepErrors(rows) -> Figure:
     n_ok = sum(1 for r in rows if r.get("success"))
     fig.suptitle(f"sweep: {n_ok} of {len(rows)} cases succeeded")
     return fig
+
+
+def PlotEigenvalues(result: dict) -> Figure:
+    """Eigenvalue maps of `locosoil stability`'s result: the station's (discrete, with the unit
+    circle) and the leg and arm MPCs' closed loops."""
+    fig = Figure(figsize=(12, 4.2), layout="constrained")
+    axs = fig.subplots(1, 3)
+    th = np.linspace(0, 2 * np.pi, 400)
+    panels = [("station, open loop (h = %g ms)" % (1e3 * result["time_step"]), result["open_loop_eigenvalues"]),
+              ("leg MPC closed loop (T = %g ms)" % (1e3 * result["controller_period"]),
+               result["closed_loop_eigenvalues"]["leg"]),
+              ("arm MPC closed loop", result["closed_loop_eigenvalues"]["arm"])]
+    for ax, (title, ev) in zip(axs, panels):
+        ev = np.array(ev)
+        ax.plot(np.cos(th), np.sin(th), "k-", lw=0.8, label="unit circle")
+        ax.scatter(ev[:, 0], ev[:, 1], s=14, marker="x", color="tab:blue")
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("Re z")
+        ax.set_ylabel("Im z")
+    axs[0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"eigenvalues on {result['terrain']}")
+    return fig
+
+
+def PlotStabilitySweeps(result: dict) -> Figure:
+    """Spectral radius against ground stiffness and controller period (model-based), and the
+    simulated closed loop's error decay per 20 ms against the same."""
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    if "stiffness_sweep" in result:
+        rows = result["stiffness_sweep"]["rows"]
+        a.semilogx([r["K"] for r in rows], [r["spectral_radius"] for r in rows], "o-", ms=3,
+                   label="leg MPC + model (rho)")
+    if "simulated_stiffness_sweep" in result:
+        rows = [r for r in result["simulated_stiffness_sweep"]["rows"] if r["decay_per_tick"] is not None]
+        a.semilogx([r["value"] for r in rows], [r["decay_per_tick"] for r in rows], "s--", ms=4,
+                   label="simulated: error decay / 20 ms")
+    a.axhline(1.0, color="r", lw=1, ls=":")
+    a.set_xlabel("ground K_N = K_H (N/m)")
+    a.set_ylabel("spectral radius / decay per tick")
+    a.legend(fontsize=8)
+    if "period_sweep" in result:
+        rows = result["period_sweep"]["rows"]
+        b.plot([1e3 * r["period"] for r in rows], [r["leg_spectral_radius"] for r in rows], "o-", ms=3, label="leg (rho)")
+        b.plot([1e3 * r["period"] for r in rows], [r["arm_spectral_radius"] for r in rows], "o-", ms=3, label="arm (rho)")
+    if "simulated_period_sweep" in result:
+        rows = [r for r in result["simulated_period_sweep"]["rows"] if r["decay_per_tick"] is not None]
+        b.plot([1e3 * r["value"] for r in rows], [r["decay_per_tick"] for r in rows], "s--", ms=4,
+               label="simulated: error decay / 20 ms")
+    b.axhline(1.0, color="r", lw=1, ls=":")
+    b.set_xlabel("controller period (ms)")
+    b.legend(fontsize=8)
+    fig.suptitle(f"sweeps on {result['terrain']}")
+    return fig

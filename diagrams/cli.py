@@ -1,7 +1,7 @@
 """The `locosoil` command line. A thin layer: it builds a Scenario and calls the diagrams.
 
 Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
-with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `sweep` (Monte Carlo, resumable, process pool or Dask), `margins` (disturbance limits), `bench` (speed and memory figures), `demo` (the main job on
+with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `sweep` (Monte Carlo, resumable, process pool or Dask), `margins` (disturbance limits), `stability` (linearization and modes), `bench` (speed and memory figures), `demo` (the main job on
 its built-in default: `reproduce` into results/). Bad input prints one
 line naming the field and its allowed range, and exits with code 2.
 """
@@ -240,6 +240,68 @@ def cmd_margins(args):
     return 0
 
 
+def cmd_stability(args):
+    from locosoil.diagrams.stability import TerrainStability
+
+    if args.terrain not in TERRAIN_NAMES:
+        raise ParameterError(f"--terrain {args.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    r = TerrainStability(args.terrain, sweeps=True, simulate=not args.no_simulation)
+    print(StabilityText(r, args.modes))
+    _write_json(args.json, r)
+    if args.plot:
+        from locosoil.analysis import plots
+
+        out = Path(args.plot)
+        plots.SaveFigure(plots.PlotEigenvalues(r), out / f"eigenvalues_{args.terrain}.png")
+        plots.SaveFigure(plots.PlotStabilitySweeps(r), out / f"sweeps_{args.terrain}.png")
+        print(f"wrote {out}/eigenvalues_{args.terrain}.png and sweeps_{args.terrain}.png")
+    return 0
+
+
+def StabilityText(r: dict, n_modes: int = 8) -> str:
+    """The modal table and the closed-loop figures of a TerrainStability result."""
+    def states(md):
+        return ", ".join(f"{n} {p:.2f}" for n, p in md["dominant_states"])
+
+    lines = [f"stability on {r['terrain']}: station (plant + soil) linearized about standing, discrete, "
+             f"h = {r['time_step'] * 1e3:g} ms (equilibrium residual {r['equilibrium_residual']:.1e} per step)",
+             f"open loop (constant actuation), {n_modes} least stable of {len(r['open_loop_eigenvalues'])} modes:",
+             f"  {'|z|':>9}{'f (Hz)':>10}{'zeta':>9}  dominant states (participation)"]
+    for md in r["modes"][:n_modes]:
+        z = complex(*md["eigenvalue"])
+        lines.append(f"  {abs(z):>9.5f}{md['frequency_hz']:>10.3f}{md['damping_ratio']:>9.3f}  {states(md)}")
+    lines.append("soil modes (fastest; the feet on the soil spring through knees and hips):")
+    for md in r["soil_modes"]:
+        z = complex(*md["eigenvalue"])
+        lines.append(f"  {abs(z):>9.5f}{md['frequency_hz']:>10.1f}{md['damping_ratio']:>9.3f}  {states(md)}")
+    rho, mpc, obs = r["closed_loop_spectral_radius"], r["mpc_loop_spectral_radius"], r["observer_eigenvalue"]
+    lines.append(f"closed loop, each MPC on its model with its observer (T = {r['controller_period'] * 1e3:g} ms): "
+                 f"spectral radius leg {rho['leg']:.4f}, arm {rho['arm']:.4f}")
+    lines.append(f"  without the observers: leg {mpc['leg']:.4f}, arm {mpc['arm']:.4f}; observer modes "
+                 f"leg {obs['leg']:.2f}, arm {obs['arm']:.2f}")
+    lines.append(f"  controllable: leg {r['controllable']['leg']}, arm {r['controllable']['arm']}; observable: "
+                 f"leg {r['observable']['leg']}, arm {r['observable']['arm']}")
+    lines.append("  leg MPC (model soil: sand) on other grounds: " + ", ".join(
+        f"{g} {v:.4f}" for g, v in r["leg_spectral_radius_on_ground"].items()))
+    if "stiffness_sweep" in r:
+        rows = r["stiffness_sweep"]["rows"]
+        lines.append(f"model sweep, ground K 1e4-3.4e9 N/m: rho {min(x['spectral_radius'] for x in rows):.4f}-"
+                     f"{max(x['spectral_radius'] for x in rows):.4f}; unstable below "
+                     f"{r['stiffness_sweep']['unstable_below_K'] or 'none'}")
+        rows = r["period_sweep"]["rows"]
+        lines.append("model sweep, period (ms: leg rho / arm rho): " + ", ".join(
+            f"{x['period'] * 1e3:g}: {x['leg_spectral_radius']:.3f}/{x['arm_spectral_radius']:.3f}" for x in rows)
+            + f"; unstable from {r['period_sweep']['unstable_from_period'] or 'none'}")
+    for key, label, unit in (("simulated_stiffness_sweep", "ground K", "N/m"), ("simulated_period_sweep", "period", "s")):
+        if key in r:
+            sw = r[key]
+            lines.append(f"simulated closed loop vs {label} ({unit}; error decay per 20 ms, * = unstable): " + ", ".join(
+                f"{x['value']:.3g}: {'-' if x['decay_per_tick'] is None else format(x['decay_per_tick'], '.3f')}"
+                + ("" if x["stable"] else "*") for x in sw["rows"]))
+            lines.append(f"  stable range {sw['stable_range']}; unstable at {sw['unstable_values'] or 'none'}")
+    return "\n".join(lines)
+
+
 def cmd_bench(args):
     from locosoil.diagrams.bench import BenchConfig, FormatBench, RunBench
     from locosoil.models.terrains import SOFT_TERRAINS
@@ -315,6 +377,13 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--out", default="results/margins")
     p.set_defaults(func=cmd_margins)
+    p = sub.add_parser("stability", help="linearization, modes, closed-loop eigenvalues, sweeps")
+    p.add_argument("--terrain", default="sand")
+    p.add_argument("--json", default=None)
+    p.add_argument("--plot", default=None, help="directory for the eigenvalue map and sweep curves")
+    p.add_argument("--modes", type=int, default=8, help="open-loop modes to print")
+    p.add_argument("--no-simulation", action="store_true", help="skip the simulated sweeps (~40 s)")
+    p.set_defaults(func=cmd_stability)
     p = sub.add_parser("bench", help="speed and memory figures (prints them; asserts nothing)")
     p.add_argument("--json", default=None, help="write the figures as JSON here")
     p.add_argument("--duration", type=float, default=3.0, help="simulated seconds per real-time factor")

@@ -26,7 +26,12 @@ from pydrake.systems.primitives import LogVectorOutput
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.models.robot import END_EFFECTOR, AddRobot, RobotGeometry
 from locosoil.models.terrains import ParameterError, SoilParameters
-from locosoil.systems.soil_contact_force import SoilContactForce, SoilLaw, explicit_step_bound
+from locosoil.systems.soil_contact_force import (
+    MOBILITY_REFRESH_STEPS,
+    SoilContactForce,
+    SoilLaw,
+    explicit_step_bound,
+)
 from locosoil.systems.trunk_push import TrunkPush
 
 GRAVITY = 9.81  # m/s^2, Table II
@@ -92,13 +97,18 @@ def _round_down(h: float) -> float:
     return round(math.floor(h / 10**e) * 10**e, 12)
 
 
-def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None):
+def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None,
+                soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None):
     """Builds the station Diagram for `scenario`.
 
     Args:
         scenario: the case (terrain, soil, step, initial pose).
         geometry: robot geometry (default: the URDF's, RobotGeometry()).
         meshcat: a Meshcat instance to draw into, or None.
+        soil_mobility_refresh_steps: SoilContactForce's; 0 gives the exact scheme without
+            mobility state, which `Linearize` needs (analysis.linearization builds it so).
+        soil_fixed_anchors: SoilContactForce's fixed_anchors (12), or None: with them the soil
+            has no state and the station's only state is the plant's (also for `Linearize`).
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
@@ -118,7 +128,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
         AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
     plant.Finalize()
-    soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme))
+    soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
+                                              soil_mobility_refresh_steps, soil_fixed_anchors))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
     if scenario.push.impulse > 0.0:

@@ -48,6 +48,31 @@ class ArmMotionMpcParams:
     solver: str = "osqp"
 
 
+def ArmDoubleIntegrator(Lambda_inv, T: float):
+    """(A, B, B_w) of the arm MPC's model, ZOH at period T (s): per axis a double integrator
+    x_dd = Lambda^-1 F + a_hat; B_w takes the acceleration disturbance a_hat (3)."""
+    A_c = np.zeros((6, 6))
+    A_c[0:3, 3:6] = np.eye(3)
+    B_c = np.zeros((6, 6))
+    B_c[3:6, 0:3] = Lambda_inv
+    B_c[3:6, 3:6] = np.eye(3)
+    Ad, Bd = zoh_discretize(A_c, B_c, T)
+    return Ad, Bd[:, :3], Bd[:, 3:]
+
+
+def ArmModel(mpc: LinearMpc, A, B, T: float, T0: float):
+    """The arm MPC and its model rebuilt at period T from a model (A, B) at period T0 (its
+    velocity block is T0 Lambda^-1): returns (mpc, A, B, B_w)."""
+    Lambda_inv = B[3:6] / T0 if np.allclose(A[0:3, 3:6], T0 * np.eye(3)) else None
+    if Lambda_inv is None:
+        raise ValueError("not the arm MPC's double-integrator model")
+    # B's velocity rows are exactly T0 Lambda^-1 for a ZOH double integrator.
+    A2, B2, Bw2 = ArmDoubleIntegrator(Lambda_inv, T)
+    new = LinearMpc(6, 3, 6, MpcHorizon(T, mpc.N, mpc.Nc), Q=mpc.Q, R=mpc.R, u_min=mpc.u_min, u_max=mpc.u_max)
+    new.SetModel(A2, B2, np.eye(6))
+    return new, A2, B2, Bw2
+
+
 class ArmMotionMpc(MpcController):
     """See the module docstring.
 
@@ -79,13 +104,7 @@ class ArmMotionMpc(MpcController):
             self._DeclareHeldOutput(name, key)
 
     def _Linearize(self, Lambda):
-        A_c = np.zeros((6, 6))
-        A_c[0:3, 3:6] = np.eye(3)
-        B_c = np.zeros((6, 6))
-        B_c[3:6, 0:3] = np.linalg.inv(Lambda)
-        B_c[3:6, 3:6] = np.eye(3)  # the acceleration disturbance a_hat
-        Ad, Bd = zoh_discretize(A_c, B_c, self._T)
-        self._A, self._B, self._Bw = Ad, Bd[:, :3], Bd[:, 3:]
+        self._A, self._B, self._Bw = ArmDoubleIntegrator(np.linalg.inv(Lambda), self._T)
         self._mpc.SetModel(self._A, self._B, np.eye(6))
         self._linearizations += 1
 

@@ -69,6 +69,26 @@ class LegForceMpcParams:
     solver: str = "osqp"
 
 
+def LegModel(Psi, K, Bs, T: float):
+    """(A, B, B_w) of the leg MPC's model, ZOH at period T (s): the trunk driven by the foot
+    forces through Psi (6 x 12), the feet's sinkage through the soil B_i d_dot + K_i d = f_z,i;
+    B_w takes the base's drift and disturbance accelerations (6)."""
+    nu = 3 * N_FEET
+    A_c = np.zeros((NX, NX))
+    A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
+    A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
+    B_c = np.zeros((NX, nu))
+    B_c[6:12] = Psi
+    Bw_c = np.zeros((NX, 6))
+    Bw_c[6:12] = np.eye(6)
+    for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
+        tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
+        A_c[12 + i, 12 + i] = -1.0 / tau_soil
+        B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
+    Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), T)
+    return Ad, Bd_all[:, :nu], Bd_all[:, nu:]
+
+
 def trunk_pose(x, nq):
     """(p_WB, R_WB) from the plant state."""
     q = x[:nq]
@@ -133,22 +153,15 @@ class LegForceMpc(MpcController):
 
     # ---- model ------------------------------------------------------------------------------
     def _Linearize(self, Psi, K, Bs):
-        nu = 3 * N_FEET
-        A_c = np.zeros((NX, NX))
-        A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
-        A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
-        B_c = np.zeros((NX, nu))
-        B_c[6:12] = Psi
-        Bw_c = np.zeros((NX, 6))
-        Bw_c[6:12] = np.eye(6)  # the base's drift and disturbance accelerations
-        for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
-            tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
-            A_c[12 + i, 12 + i] = -1.0 / tau_soil
-            B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
-        Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), self._T)
-        self._A, self._B, self._Bw = Ad, Bd_all[:, :nu], Bd_all[:, nu:]
+        self._A, self._B, self._Bw = LegModel(Psi, K, Bs, self._T)
+        self._Psi, self._soil_K, self._soil_B = Psi.copy(), list(K), list(Bs)
         self._mpc.SetModel(self._A, self._B, np.eye(NX))
         self._linearizations += 1
+
+    @property
+    def model_terms(self):
+        """(Psi, soil K_i, soil B_i) of the model in use (analysis.stability rebuilds it)."""
+        return self._Psi, self._soil_K, self._soil_B
 
     def TrunkResponse(self, osf, tasks):
         """(Psi, a0): the trunk's acceleration [w_dot; v_dot] = Psi f + a0 under the leg torques

@@ -46,10 +46,12 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.math import SpatialForce_
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.framework import BasicVector, LeafSystem_, ValueProducer
+from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.linalg.lapack import dgesv
 
 from locosoil.models.robot import LEG_NAMES, foot_frame_name
@@ -115,11 +117,12 @@ def horizontal_force(law: SoilLaw, f_z: float, dx: float, dy: float, vx: float, 
 
 
 def cap_friction(cap: float, fx: float, fy: float):
-    """(f_x, f_y, slipping): the horizontal force scaled onto the friction circle of radius cap."""
-    norm = math.hypot(fx, fy)
-    if norm <= cap:
+    """(f_x, f_y, slipping): the horizontal force scaled onto the friction circle of radius cap.
+    (Compares squares first, so it also runs on AutoDiffXd without a sqrt at zero.)"""
+    n2 = fx * fx + fy * fy
+    if n2 <= cap * cap:
         return fx, fy, False
-    s = cap / norm if norm > 0.0 else 0.0
+    s = cap / n2**0.5 if n2 > 0.0 else 0.0 * fx
     return fx * s, fy * s, True
 
 
@@ -178,10 +181,11 @@ class _LegChain:
         self.vi = [j.velocity_start() for j in (roll, pitch, knee)]
 
 
-def foot_kinematics(chains, x: list, nq: int):
+def foot_kinematics(chains, x: list, nq: int, sin=math.sin, cos=math.cos):
     """(p_WF, v_WF) of each foot (lists of [x, y, z], m and m/s) from the plant state x (a list),
     the trunk being the floating base: q = [qw qx qy qz p_WB, ...], v = [w_WB v_WB, ...] (world).
-    Plain floats: about 1 us per foot (Drake's per-foot Eval calls cost ~4 us)."""
+    Plain floats: about 1 us per foot (Drake's per-foot Eval calls cost ~4 us). With
+    pydrake.math's sin and cos it runs on AutoDiffXd as well."""
     qw, qx, qy, qz = x[0], x[1], x[2], x[3]
     s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
@@ -201,8 +205,8 @@ def foot_kinematics(chains, x: list, nq: int):
         qr, qa, qk = x[c.qi[0]], x[c.qi[1]], x[c.qi[2]]
         dr, da, dk = x[nq + c.vi[0]], x[nq + c.vi[1]], x[nq + c.vi[2]]
         b = qa + qk
-        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
-        sr, cr = math.sin(qr), math.cos(qr)
+        sa, ca, sb, cb = sin(qa), cos(qa), sin(b), cos(b)
+        sr, cr = sin(qr), cos(qr)
         sx = -c.l1 * sa - c.l2 * sb  # foot from the hip in the rolled frame (y = 0)
         sz = -c.l1 * ca - c.l2 * cb
         dsx = sz * da - c.l2 * cb * dk
@@ -228,232 +232,348 @@ def foot_kinematics(chains, x: list, nq: int):
 MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
 
 
-class SoilContactForce(LeafSystem):
-    """Foot-ground reaction of the deformable terrain; see the module docstring.
+def _value(x) -> float:
+    return x.value() if isinstance(x, AutoDiffXd) else x
 
-    Args:
-        plant: the finalized MultibodyPlant with the locosoil robot (a model instance).
-        law: the resolved SoilLaw.
-        time_step: the plant's step h (s); the force is updated every h.
-        scheme: "implicit" (backward Euler through the feet's mobility) or "explicit".
-        mobility_refresh_steps: the implicit scheme's mobility terms (W = J M^-1 J^T, J M^-1 B
-            and J M^-1 (tau_g - C v)) are discrete state, recomputed every this many steps (and
-            at initialization); 1 recomputes them every step.
 
-    Hot path: per step, the feet's kinematics and the law run in plain floats (`foot_kinematics`),
-    the mobility is read from the discrete state, and one 12 x 12 LAPACK solve remains.
-    """
+def solve_generic(A, B):
+    """X with A X = B by Gaussian elimination with partial pivoting, for object arrays (e.g. of
+    AutoDiffXd), where numpy's LAPACK solvers do not apply. A: n x n, B: n or n x m."""
+    A = [list(r) for r in np.asarray(A, dtype=object)]
+    B = np.asarray(B, dtype=object)
+    vec = B.ndim == 1
+    B = [list(r) for r in (B.reshape(-1, 1) if vec else B)]
+    n, m = len(A), len(B[0])
+    for k in range(n):
+        piv = max(range(k, n), key=lambda i: abs(_value(A[i][k])))
+        A[k], A[piv] = A[piv], A[k]
+        B[k], B[piv] = B[piv], B[k]
+        akk = A[k][k]
+        for i in range(k + 1, n):
+            if _value(A[i][k]) == 0.0 and not isinstance(A[i][k], AutoDiffXd):
+                continue
+            f = A[i][k] / akk
+            Ai, Ak = A[i], A[k]
+            for j in range(k, n):
+                Ai[j] = Ai[j] - f * Ak[j]
+            Bi, Bk = B[i], B[k]
+            for j in range(m):
+                Bi[j] = Bi[j] - f * Bk[j]
+    X = [[None] * m for _ in range(n)]
+    for i in reversed(range(n)):
+        for j in range(m):
+            acc = B[i][j]
+            for k in range(i + 1, n):
+                acc = acc - A[i][k] * X[k][j]
+            X[i][j] = acc / A[i][i]
+    X = np.array(X, dtype=object)
+    return X[:, 0] if vec else X
 
-    def __init__(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
-                 mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS):
-        super().__init__()
-        if scheme not in SCHEMES:
-            raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
-        if not (time_step > 0.0 and math.isfinite(time_step)):
-            raise ParameterError(f"time_step = {time_step!r} is out of range: allowed a finite value > 0 (s)")
-        self._plant = plant
-        self._law = law
-        self._h = float(time_step)
-        self._implicit = scheme == "implicit"
-        self._refresh = max(1, int(mobility_refresh_steps))
-        self._ctx = plant.CreateDefaultContext()
-        self._world = plant.world_frame()
-        self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-        self._chains = [_LegChain(plant, leg) for leg in LEG_NAMES]
-        self._bodies = [f.body().index() for f in self._feet]
-        self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
-        self._B = plant.MakeActuationMatrix()
-        self._nq, self._nv = plant.num_positions(), plant.num_velocities()
-        self._na = plant.num_actuators()
-        n = len(self._feet)
-        self._zero3 = np.zeros(3)
-        self._eye = np.eye(3 * len(self._feet))
 
-        self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
-        self._actuation_port = self.DeclareVectorInputPort("actuation", self._na)
-        self._anchor_index = self.DeclareDiscreteState(3 * n)  # [a_x, a_y, slip] per foot
-        # Mobility: [valid, W (3n x 3n), J M^-1 B (3n x na), J M^-1 (tau_g - C v) (3n)], row-major.
-        m = 3 * n
-        self._mob_slices = (slice(1, 1 + m * m), slice(1 + m * m, 1 + m * m + m * self._na),
-                            slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
-        self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
-        self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
-        self._solution = self.DeclareCacheEntry(
-            description="soil solution",
-            value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(_Solution(n)), calc=self._CalcSolution
-            ),
-            prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()},
-        )
-        forces = [ExternallyAppliedSpatialForce() for _ in range(n)]
-        for f, body, p in zip(forces, self._bodies, self._p_BF):
-            f.body_index = body
-            f.p_BoBq_B = p
-        self._forces = forces
-        self.DeclareAbstractOutputPort(
-            "spatial_forces",
-            lambda: AbstractValue.Make(list(forces)),
-            self._CalcSpatialForces,
-            prerequisites_of_calc={self._solution.ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            "contact_state", 8 * n, self._CalcContactState, prerequisites_of_calc={self._solution.ticket()}
-        )
+@TemplateSystem.define("SoilContactForce_", T_list=[float, AutoDiffXd])
+def SoilContactForce_(T):
+    class Impl(LeafSystem_[T]):
+        """Foot-ground reaction of the deformable terrain; see the module docstring.
 
-    @property
-    def law(self) -> SoilLaw:
-        return self._law
+        Args:
+            plant: the finalized MultibodyPlant with the locosoil robot (a model instance).
+            law: the resolved SoilLaw.
+            time_step: the plant's step h (s); the force is updated every h.
+            scheme: "implicit" (backward Euler through the feet's mobility) or "explicit".
+            mobility_refresh_steps: the implicit scheme's mobility terms (W = J M^-1 J^T, J M^-1 B
+                and J M^-1 (tau_g - C v)) are discrete state, recomputed every this many steps (and
+                at initialization); 0: no such state, they are computed from the current state at
+                every evaluation (the exact scheme, which `Linearize` needs).
 
-    @property
-    def time_step(self) -> float:
-        return self._h
+        Hot path: per step, the feet's kinematics and the law run in plain floats (`foot_kinematics`),
+        the mobility is read from the discrete state, and one 12 x 12 LAPACK solve remains.
 
-    def foot_effective_masses(self, plant_context) -> np.ndarray:
-        """Effective masses (kg), 4 x 3: 1 / W_kk of each foot (LEG_NAMES order) along world x, y, z,
-        at the plant context's configuration. The explicit bound uses the smallest."""
-        J = self._FeetJacobian(plant_context)
-        M = self._plant.CalcMassMatrix(plant_context)
-        W = J @ np.linalg.solve(M, J.T)
-        return (1.0 / np.diag(W)).reshape(-1, 3)
+        Scalar types: float and AutoDiffXd (TemplateSystem). The AutoDiffXd instance runs the same
+        law and kinematics on AutoDiffXd (pydrake.math's sin and cos), takes the mobility from an
+        AutoDiffXd copy of the plant and solves by `solve_generic`; build it with
+        mobility_refresh_steps=0 to linearize.
+        """
 
-    def _FeetJacobian(self, ctx):
-        return np.vstack([
-            self._plant.CalcJacobianTranslationalVelocity(
-                ctx, JacobianWrtVariable.kV, f, self._zero3, self._world, self._world)
-            for f in self._feet
-        ])
+        def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
+                       mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, fixed_anchors=None,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if scheme not in SCHEMES:
+                raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
+            if not (time_step > 0.0 and math.isfinite(time_step)):
+                raise ParameterError(f"time_step = {time_step!r} is out of range: allowed a finite value > 0 (s)")
+            self._plant = plant
+            self._law = law
+            self._h = float(time_step)
+            self._implicit = scheme == "implicit"
+            self._scheme = scheme
+            self._refresh_arg = int(mobility_refresh_steps)
+            self._refresh = max(1, int(mobility_refresh_steps))
+            self._stateful_mobility = self._implicit and self._refresh_arg > 0
+            # Fixed anchors (12: [a_x, a_y, slip] per foot) replace the anchor state: the feet
+            # stick (no slip, no lift-off), and the system is stateless, as a linearization about
+            # a standing equilibrium needs (Linearize takes one discrete state group: the plant's).
+            self._fixed_anchors = None if fixed_anchors is None else [float(a) for a in fixed_anchors]
+            if self._fixed_anchors is not None and self._stateful_mobility:
+                raise ValueError("fixed_anchors needs mobility_refresh_steps=0 (a stateless soil)")
+            self._float = T == float
+            self._ctx = plant.CreateDefaultContext()
+            if self._float:
+                self._sin, self._cos = math.sin, math.cos
+            else:
+                from pydrake.math import cos, sin
 
-    # ---- mobility (implicit scheme) -----------------------------------------------------------
-    def _CalcMobility(self, x, actuation=None):
-        """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x."""
-        ctx = self._ctx
-        self._plant.SetPositionsAndVelocities(ctx, x)
-        J = self._FeetJacobian(ctx)
-        M = self._plant.CalcMassMatrix(ctx)
-        r0 = self._plant.CalcGravityGeneralizedForces(ctx) - self._plant.CalcBiasTerm(ctx)
-        sol = np.linalg.solve(M, np.column_stack((J.T, self._B, r0)))
-        m = J.shape[0]
-        JS = J @ sol
-        return np.concatenate([[1.0], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
+                self._sin, self._cos = sin, cos
+                self._plant_T = plant.ToAutoDiffXd()
+                self._ctx_T = self._plant_T.CreateDefaultContext()
+                self._feet_T = [self._plant_T.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+            self._world = plant.world_frame()
+            self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+            self._chains = [_LegChain(plant, leg) for leg in LEG_NAMES]
+            self._bodies = [f.body().index() for f in self._feet]
+            self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
+            self._B = plant.MakeActuationMatrix()
+            self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+            self._na = plant.num_actuators()
+            n = len(self._feet)
+            self._zero3 = np.zeros(3) if self._float else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
+            self._eye = np.eye(3 * len(self._feet))
 
-    def _Mobility(self, context, x):
-        mob = context.get_discrete_state(self._mobility_index).get_value()
-        if mob[0] != 1.0:  # not initialized (a context used without Simulator.Initialize)
-            mob = self._CalcMobility(x)
-        m = 3 * len(self._feet)
-        a, b, c = self._mob_slices
-        return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
+            self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+            self._actuation_port = self.DeclareVectorInputPort("actuation", self._na)
+            if self._fixed_anchors is None:
+                self._anchor_index = self.DeclareDiscreteState(3 * n)  # [a_x, a_y, slip] per foot
+            # Mobility: [valid, W (3n x 3n), J M^-1 B (3n x na), J M^-1 (tau_g - C v) (3n)], row-major.
+            m = 3 * n
+            self._mob_slices = (slice(1, 1 + m * m), slice(1 + m * m, 1 + m * m + m * self._na),
+                                slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
+            if self._stateful_mobility:
+                self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m)
+            if self._fixed_anchors is None:
+                self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
+                self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
+            self._solution = self.DeclareCacheEntry(
+                description="soil solution",
+                value_producer=ValueProducer(
+                    allocate=lambda: AbstractValue.Make(_Solution(n)), calc=self._CalcSolution
+                ),
+                prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()},
+            )
+            forces = [ExternallyAppliedSpatialForce_[T]() for _ in range(n)]
+            for f, body, p in zip(forces, self._bodies, self._p_BF):
+                f.body_index = body
+                f.p_BoBq_B = p
+            self._forces = forces
+            self.DeclareAbstractOutputPort(
+                "spatial_forces",
+                lambda: AbstractValue.Make(list(forces)),
+                self._CalcSpatialForces,
+                prerequisites_of_calc={self._solution.ticket()},
+            )
+            self.DeclareVectorOutputPort(
+                "contact_state", 8 * n, self._CalcContactState, prerequisites_of_calc={self._solution.ticket()}
+            )
 
-    # ---- the per-step solve -----------------------------------------------------------------
-    def _CalcSolution(self, context, abstract):
-        sol = abstract.get_mutable_value()
-        law, h = self._law, self._h
-        x_np = self._state_port.Eval(context)
-        x = x_np.tolist()
-        anchors = context.get_discrete_state(self._anchor_index).get_value().tolist()
-        P, U = foot_kinematics(self._chains, x, self._nq)
-        sol.p, sol.u = P, U
-        n = len(P)
-        contact = [i for i in range(n) if P[i][2] < 0.0]
-        sol.force = [[0.0, 0.0, 0.0] for _ in range(n)]
-        sol.slipping = [False] * n
-        if not contact:
-            return
-        # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
-        # the right side's F0 - G_u u, all flat over (foot, axis).
-        KH, BH, mu = law.K_H, law.B_H, law.mu
-        gh = -h * KH - BH
-        F0, G, rhs = [], [], []
-        for i in contact:
-            p, u = P[i], U[i]
-            d, d_dot = -p[2], -u[2]
-            k, b = normal_force_derivatives(law, d, d_dot)
-            fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
-            fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
-            fz = normal_force(law, d, d_dot)
-            F0 += (fx, fy, fz)
-            G += (gh, gh, -h * k - b)
-            rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
-        if self._implicit:
-            W_all, JMinvB, r0 = self._Mobility(context, x_np)
-            # The feet's velocity at the end of the step without soil forces, flat over feet.
-            u_free = (np.array(U).ravel() + h * (JMinvB @ self._actuation_port.Eval(context) + r0)).tolist()
-            active = list(contact)
-            while active:
-                idx = [contact.index(i) for i in active]
-                g = [G[3 * j + k] for j in idx for k in range(3)]
-                b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
-                                  for j, i in zip(idx, active) for k in range(3)])
-                if len(active) == n:
-                    W = W_all
-                else:
-                    rows = [3 * i + k for i in active for k in range(3)]
-                    W = W_all[np.ix_(rows, rows)]
-                A = self._eye[:len(g), :len(g)] - h * np.array(g)[:, None] * W
-                lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
-                if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
-                    f = np.array([F0[3 * j + k] for j in idx for k in range(3)])
-                f = f.tolist()
-                released = [i for j, i in enumerate(active) if f[3 * j + 2] < 0.0]
-                if not released:
-                    for j, i in enumerate(active):
-                        sol.force[i] = f[3 * j:3 * j + 3]
-                    break
-                active = [i for i in active if i not in released]
-        else:
-            active = contact
-            for j, i in enumerate(contact):
-                sol.force[i] = F0[3 * j:3 * j + 3]
-        for i in active:
-            fx, fy, fz = sol.force[i]
-            fz = max(fz, 0.0)
-            fx, fy, slipping = cap_friction(mu * fz, fx, fy)
-            sol.force[i] = [fx, fy, fz]
-            sol.slipping[i] = slipping
+        @property
+        def law(self) -> SoilLaw:
+            return self._law
 
-    def _CalcSpatialForces(self, context, output):
-        sol = self._solution.Eval(context)
-        for i, f in enumerate(self._forces):
-            f.F_Bq_W = SpatialForce(self._zero3, sol.force[i])
-        output.set_value(self._forces)
+        @property
+        def time_step(self) -> float:
+            return self._h
 
-    def _CalcContactState(self, context, output: BasicVector):
-        sol = self._solution.Eval(context)
-        y = []
-        for i in range(len(self._feet)):
-            p, u = sol.p[i], sol.u[i]
-            y += [-p[2], -u[2], *sol.force[i], *p]
-        output.SetFromVector(y)
+        def anchors(self, context) -> np.ndarray:
+            """[a_x, a_y, slip] per foot (12), from the state or the fixed anchors."""
+            if self._fixed_anchors is not None:
+                return np.array(self._fixed_anchors)
+            return np.array(context.get_discrete_state(self._anchor_index).get_value())
 
-    # ---- anchors and mobility ---------------------------------------------------------------
-    def _InitializeAnchors(self, context, discrete_state):
-        sol = self._solution.Eval(context)
-        a = discrete_state.get_mutable_vector(self._anchor_index).get_mutable_value()
-        for i in range(len(self._feet)):
-            a[3 * i: 3 * i + 2] = sol.p[i][:2]
-            a[3 * i + 2] = 0.0
-        if self._implicit:
-            discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                self._CalcMobility(self._state_port.Eval(context)))
+        def foot_effective_masses(self, plant_context) -> np.ndarray:
+            """Effective masses (kg), 4 x 3: 1 / W_kk of each foot (LEG_NAMES order) along world x, y, z,
+            at the plant context's configuration. The explicit bound uses the smallest."""
+            J = self._FeetJacobian(plant_context)
+            M = self._plant.CalcMassMatrix(plant_context)
+            W = J @ np.linalg.solve(M, J.T)
+            return (1.0 / np.diag(W)).reshape(-1, 3)
 
-    def _UpdateAnchors(self, context, discrete_state):
-        # Drake hands the update a copy of the current discrete state: only changes are written.
-        sol = self._solution.Eval(context)
-        P, slipping = sol.p, sol.slipping
-        moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
-        if moved:
-            old = context.get_discrete_state(self._anchor_index).get_value()
-            a = discrete_state.get_mutable_vector(self._anchor_index).get_mutable_value()
-            for i in moved:
-                p = P[i]
-                if p[2] >= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
-                    a[3 * i], a[3 * i + 1] = p[0], p[1]
-                else:  # slipping: the spring alone gives the capped force
-                    fx, fy = sol.force[i][0], sol.force[i][1]
-                    nx, ny = p[0] + fx / self._law.K_H, p[1] + fy / self._law.K_H
-                    a[3 * i + 2] = old[3 * i + 2] + math.hypot(nx - old[3 * i], ny - old[3 * i + 1])
-                    a[3 * i], a[3 * i + 1] = nx, ny
-        if self._implicit and round(context.get_time() / self._h) % self._refresh == 0:
-            discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                self._CalcMobility(self._state_port.Eval(context)))
+        def _FeetJacobian(self, ctx):
+            return np.vstack([
+                self._plant.CalcJacobianTranslationalVelocity(
+                    ctx, JacobianWrtVariable.kV, f, np.zeros(3), self._world, self._world)
+                for f in self._feet
+            ])
+
+        # ---- mobility (implicit scheme) -----------------------------------------------------------
+        def _CalcMobility(self, x, actuation=None):
+            """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x."""
+            if not self._float:
+                return self._CalcMobilityAutoDiff(x)
+            ctx = self._ctx
+            self._plant.SetPositionsAndVelocities(ctx, x)
+            J = self._FeetJacobian(ctx)
+            M = self._plant.CalcMassMatrix(ctx)
+            r0 = self._plant.CalcGravityGeneralizedForces(ctx) - self._plant.CalcBiasTerm(ctx)
+            sol = np.linalg.solve(M, np.column_stack((J.T, self._B, r0)))
+            m = J.shape[0]
+            JS = J @ sol
+            return np.concatenate([[1.0], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
+
+        def _CalcMobilityAutoDiff(self, x):
+            plant, ctx = self._plant_T, self._ctx_T
+            plant.SetPositionsAndVelocities(ctx, x)
+            world = plant.world_frame()
+            zero = np.array([AutoDiffXd(0.0)] * 3, dtype=object)
+            J = np.vstack([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, zero, world, world)
+                           for f in self._feet_T])
+            M = plant.CalcMassMatrix(ctx)
+            r0 = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx)
+            sol = solve_generic(M, np.column_stack((J.T, self._B.astype(object), r0)))
+            m = J.shape[0]
+            JS = J.dot(sol)
+            return np.concatenate([[AutoDiffXd(1.0)], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
+
+        def _Mobility(self, context, x):
+            if self._stateful_mobility:
+                mob = context.get_discrete_state(self._mobility_index).get_value()
+                if _value(mob[0]) != 1.0:  # not initialized (a context used without Simulator.Initialize)
+                    mob = self._CalcMobility(x)
+            else:
+                mob = self._CalcMobility(x)
+            m = 3 * len(self._feet)
+            a, b, c = self._mob_slices
+            return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
+
+        # ---- the per-step solve -----------------------------------------------------------------
+        def _CalcSolution(self, context, abstract):
+            sol = abstract.get_mutable_value()
+            law, h = self._law, self._h
+            x_np = self._state_port.Eval(context)
+            x = x_np.tolist()
+            if self._fixed_anchors is not None:
+                anchors = self._fixed_anchors
+            else:
+                anchors = context.get_discrete_state(self._anchor_index).get_value().tolist()
+            P, U = foot_kinematics(self._chains, x, self._nq, self._sin, self._cos)
+            sol.p, sol.u = P, U
+            n = len(P)
+            contact = [i for i in range(n) if P[i][2] < 0.0]
+            sol.force = [[0.0, 0.0, 0.0] for _ in range(n)]
+            sol.slipping = [False] * n
+            if not contact:
+                return
+            # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
+            # the right side's F0 - G_u u, all flat over (foot, axis).
+            KH, BH, mu = law.K_H, law.B_H, law.mu
+            gh = -h * KH - BH
+            F0, G, rhs = [], [], []
+            for i in contact:
+                p, u = P[i], U[i]
+                d, d_dot = -p[2], -u[2]
+                k, b = normal_force_derivatives(law, d, d_dot)
+                fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
+                fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
+                fz = normal_force(law, d, d_dot)
+                F0 += (fx, fy, fz)
+                G += (gh, gh, -h * k - b)
+                rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
+            if self._implicit:
+                W_all, JMinvB, r0 = self._Mobility(context, x_np)
+                # The feet's velocity at the end of the step without soil forces, flat over feet.
+                act = self._actuation_port.Eval(context)
+                u_free = (np.array(U, dtype=float if self._float else object).ravel()
+                          + h * (JMinvB.dot(act) + r0)).tolist()
+                active = list(contact)
+                while active:
+                    idx = [contact.index(i) for i in active]
+                    g = [G[3 * j + k] for j in idx for k in range(3)]
+                    b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
+                                      for j, i in zip(idx, active) for k in range(3)],
+                                     dtype=float if self._float else object)
+                    if len(active) == n:
+                        W = W_all
+                    else:
+                        rows = [3 * i + k for i in active for k in range(3)]
+                        W = W_all[np.ix_(rows, rows)]
+                    A = self._eye[:len(g), :len(g)] - h * np.array(g, dtype=b_vec.dtype)[:, None] * W
+                    if self._float:
+                        lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
+                        if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
+                            f = np.array([F0[3 * j + k] for j in idx for k in range(3)])
+                    else:
+                        f = solve_generic(A, b_vec)
+                    f = f.tolist()
+                    released = [i for j, i in enumerate(active) if f[3 * j + 2] < 0.0]
+                    if not released:
+                        for j, i in enumerate(active):
+                            sol.force[i] = f[3 * j:3 * j + 3]
+                        break
+                    active = [i for i in active if i not in released]
+            else:
+                active = contact
+                for j, i in enumerate(contact):
+                    sol.force[i] = F0[3 * j:3 * j + 3]
+            for i in active:
+                fx, fy, fz = sol.force[i]
+                fz = max(fz, 0.0)
+                fx, fy, slipping = cap_friction(mu * fz, fx, fy)
+                sol.force[i] = [fx, fy, fz]
+                sol.slipping[i] = slipping
+
+        def _CalcSpatialForces(self, context, output):
+            sol = self._solution.Eval(context)
+            for i, f in enumerate(self._forces):
+                f.F_Bq_W = SpatialForce_[T](self._zero3, np.array(sol.force[i], dtype=float if self._float else object))
+            output.set_value(self._forces)
+
+        def _CalcContactState(self, context, output: BasicVector):
+            sol = self._solution.Eval(context)
+            y = []
+            for i in range(len(self._feet)):
+                p, u = sol.p[i], sol.u[i]
+                y += [-p[2], -u[2], *sol.force[i], *p]
+            output.SetFromVector(y if self._float else np.array(y, dtype=object))
+
+        # ---- anchors and mobility ---------------------------------------------------------------
+        def _InitializeAnchors(self, context, discrete_state):
+            sol = self._solution.Eval(context)
+            a = discrete_state.get_mutable_vector(self._anchor_index)
+            for i in range(len(self._feet)):
+                a.SetAtIndex(3 * i, sol.p[i][0])
+                a.SetAtIndex(3 * i + 1, sol.p[i][1])
+                a.SetAtIndex(3 * i + 2, 0.0 * sol.p[i][0])
+            if self._stateful_mobility:
+                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                    self._CalcMobility(self._state_port.Eval(context)))
+
+        def _UpdateAnchors(self, context, discrete_state):
+            # Drake hands the update a copy of the current discrete state: only changes are written.
+            sol = self._solution.Eval(context)
+            P, slipping = sol.p, sol.slipping
+            moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
+            if moved:
+                old = context.get_discrete_state(self._anchor_index).get_value()
+                a = discrete_state.get_mutable_vector(self._anchor_index)
+                for i in moved:
+                    p = P[i]
+                    if p[2] >= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
+                        a.SetAtIndex(3 * i, p[0])
+                        a.SetAtIndex(3 * i + 1, p[1])
+                    else:  # slipping: the spring alone gives the capped force
+                        fx, fy = sol.force[i][0], sol.force[i][1]
+                        nx, ny = p[0] + fx / self._law.K_H, p[1] + fy / self._law.K_H
+                        dx, dy = nx - old[3 * i], ny - old[3 * i + 1]
+                        a.SetAtIndex(3 * i + 2, old[3 * i + 2] + (dx * dx + dy * dy) ** 0.5)
+                        a.SetAtIndex(3 * i, nx)
+                        a.SetAtIndex(3 * i + 1, ny)
+            if self._stateful_mobility and round(_value(context.get_time()) / self._h) % self._refresh == 0:
+                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                    self._CalcMobility(self._state_port.Eval(context)))
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._plant, other._law, other._h, other._scheme, other._refresh_arg,
+                            other._fixed_anchors, converter=converter)
+
+    return Impl
+
+
+SoilContactForce = SoilContactForce_[None]  # the float instantiation

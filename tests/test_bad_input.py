@@ -70,6 +70,7 @@ BAD = [
     (["margins", "--terrains", "mud"], "--terrains"),
     (["bench", "--duration", "-1"], "--duration"),
     (["bench", "--terrains", "mud"], "--terrains"),
+    (["stability", "--terrain", "mud"], "--terrain"),
     (["nonsense"], "invalid choice"),
 ]
 

@@ -1,0 +1,249 @@
+"""`TerrainStability`: the station's modes and the MPCs' closed loops on one terrain, plus the
+stiffness and controller-period sweeps. It builds and simulates the diagrams; the algebra is in
+analysis.linearization and analysis.stability.
+
+The controllers' models are taken from the closed loop standing still (target = the end
+effector's standing position) after 0.1 s: the leg MPC's (A, B, B_w, Psi) and the arm MPC's.
+"Ground" models: the leg MPC's model rebuilt with another soil's K_i, B_i in its sinkage rows,
+while the gains stay those of the model soil (sand): the paper's one-controller-for-all claim.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from locosoil.analysis import stability
+from locosoil.analysis.linearization import LinearizeStation, StandingEquilibrium
+from locosoil.diagrams.scenario import Scenario
+from locosoil.models.robot import LEG_NAMES, RobotGeometry
+from locosoil.models.terrains import SOFT_TERRAINS, terrain
+from locosoil.systems.leg_force_mpc import NX, LegModel
+from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon
+from locosoil.systems.soil_contact_force import SoilLaw, normal_force_derivatives
+
+STIFFNESS_SWEEP = np.logspace(4, np.log10(3.4e9), 24)  # N/m, K_N = K_H of the ground
+PERIOD_SWEEP = np.array([0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05])  # s
+LEG_STATE_NAMES = ([f"trunk_p_{a}" for a in "xyz"] + [f"trunk_theta_{a}" for a in "xyz"]
+                   + [f"trunk_w_{a}" for a in "xyz"] + [f"trunk_v_{a}" for a in "xyz"]
+                   + [f"{leg}_sinkage" for leg in LEG_NAMES])
+ARM_STATE_NAMES = [f"ee_p_{a}" for a in "xyz"] + [f"ee_v_{a}" for a in "xyz"]
+
+
+@dataclasses.dataclass
+class ControllerModels:
+    leg_A: np.ndarray
+    leg_B: np.ndarray
+    leg_Bw: np.ndarray
+    leg_Psi: np.ndarray
+    leg_soil_K: list
+    leg_soil_B: list
+    leg_mpc: LinearMpc
+    leg_observer_gain: float
+    arm_A: np.ndarray
+    arm_B: np.ndarray
+    arm_Bw: np.ndarray
+    arm_mpc: LinearMpc
+    arm_observer_gain: float
+
+
+def ControllerModelsAt(scenario: Scenario) -> ControllerModels:
+    """The two MPCs' models after 0.1 s of standing still on the scenario's terrain."""
+    from pydrake.systems.analysis import Simulator
+
+    from locosoil.diagrams.closed_loop import ControllerConfig, MakeClosedLoop
+
+    g = RobotGeometry()
+    ee = (g.arm_mount[0] + 0.608, 0.0, 1.046)  # the standing end-effector position (models.robot)
+    s = dataclasses.replace(scenario, duration=0.1, target=list(ee))
+    diagram, _, _ = MakeClosedLoop(s)
+    Simulator(diagram).AdvanceTo(0.1)
+    leg = diagram.GetSubsystemByName("leg_force_mpc")
+    arm = diagram.GetSubsystemByName("arm_motion_mpc")
+    A, B, _, _, Bw = leg.linearization()
+    Psi, K, Bs = leg.model_terms
+    a_A, a_B, _, _, a_Bw = arm.linearization()
+    cfg = ControllerConfig()
+    return ControllerModels(A, B, Bw, Psi, K, Bs, leg.mpc, cfg.leg.observer_gain, a_A, a_B, a_Bw, arm.mpc,
+                            cfg.arm.observer_gain)
+
+
+def GroundSinkageTerms(soil, load: float) -> tuple:
+    """(K_i, B_i) of a soil's normal law linearized at the standing load per foot (N)."""
+    law = SoilLaw.FromParameters(soil, soil.static_sinkage(load))
+    d = soil.static_sinkage(load)
+    k, b = normal_force_derivatives(law, d, 1e-9)  # penetrating side: the damper acts
+    return [k] * len(LEG_NAMES), [max(b, 1e-9)] * len(LEG_NAMES)
+
+
+def LegLoopOnGround(m: ControllerModels, K, Bs, period: float | None = None, mpc: LinearMpc | None = None):
+    """The leg MPC's closed-loop matrix when the ground's sinkage terms are (K, Bs)."""
+    T = period or m.leg_mpc.horizon.period
+    A, B, Bw = LegModel(m.leg_Psi, K, Bs, T)
+    gains = stability.MpcFeedback(mpc or m.leg_mpc)
+    return stability.LegClosedLoop(gains, A, B, Bw, m.leg_Psi, m.leg_observer_gain)
+
+
+def LegMpcAtPeriod(m: ControllerModels, T: float) -> LinearMpc:
+    """The leg MPC rebuilt at period T (same weights, horizon 10, control horizon 3)."""
+    base = m.leg_mpc
+    A, B, _ = LegModel(m.leg_Psi, m.leg_soil_K, m.leg_soil_B, T)
+    mpc = LinearMpc(NX, base.nu, NX, MpcHorizon(T, base.N, base.Nc), Q=base.Q, R=base.R, Ru=base.Ru,
+                    u_min=base.u_min, u_max=base.u_max, y_max=base.y_max, G_u=base.G_u, g_u=base.g_u)
+    mpc.SetModel(A, B, np.eye(NX))
+    return mpc
+
+
+def _least_damped(Acl, T):
+    modes = stability.Modes(Acl, [str(i) for i in range(Acl.shape[0])], T)
+    finite = [md for md in modes if np.isfinite(md.frequency_hz)]
+    return min(finite, key=lambda md: md.damping_ratio) if finite else modes[0]
+
+
+def TerrainStability(name: str, sweeps: bool = True, simulate: bool = True) -> dict:
+    """Everything `locosoil stability` reports for one terrain, as JSON-ready data. `sweeps`:
+    the model-based stiffness and period sweeps (fast); `simulate`: the same sweeps on the full
+    closed loop in simulation (~40 s)."""
+    scenario = Scenario(terrain=name)
+    eq = StandingEquilibrium(scenario)
+    lin = LinearizeStation(scenario, eq)
+    modes = stability.Modes(lin.A, lin.state_names, lin.time_step,
+                            velocity_states=stability.VelocityStates(lin.state_names))
+    m = ControllerModelsAt(scenario)
+    leg_gains = stability.MpcFeedback(m.leg_mpc)
+    arm_gains = stability.MpcFeedback(m.arm_mpc)
+    leg_cl = stability.LegClosedLoop(leg_gains, m.leg_A, m.leg_B, m.leg_Bw, m.leg_Psi, m.leg_observer_gain)
+    arm_cl = stability.ArmClosedLoop(arm_gains, m.arm_A, m.arm_B, m.arm_Bw, m.arm_observer_gain)
+    T = m.leg_mpc.horizon.period
+    leg_names = stability.ClosedLoopStateNames(LEG_STATE_NAMES, m.leg_B.shape[1], m.leg_Bw.shape[1])
+    arm_names = stability.ClosedLoopStateNames(ARM_STATE_NAMES, m.arm_B.shape[1], m.arm_Bw.shape[1])
+    load = RobotGeometry().total_mass * 9.81 / 4
+    grounds = {}
+    for g in SOFT_TERRAINS + ("concrete",):
+        K, Bs = GroundSinkageTerms(terrain(g), load)
+        grounds[g] = stability.SpectralRadius(LegLoopOnGround(m, K, Bs))
+    out = {
+        "terrain": name,
+        "time_step": lin.time_step,
+        "equilibrium_residual": lin.equilibrium_residual,
+        "open_loop_eigenvalues": [[float(z.real), float(z.imag)] for z in np.linalg.eigvals(lin.A)],
+        "open_loop_spectral_radius": stability.SpectralRadius(lin.A),
+        "modes": [md.to_json() for md in modes],
+        "closed_loop_spectral_radius": {"leg": stability.SpectralRadius(leg_cl), "arm": stability.SpectralRadius(arm_cl)},
+        # Without the observer's block (1 - L): the MPC's state feedback on its model alone.
+        "mpc_loop_spectral_radius": {"leg": stability.SpectralRadius(leg_cl[:-6, :-6]),
+                                     "arm": stability.SpectralRadius(arm_cl[:-3, :-3])},
+        "observer_eigenvalue": {"leg": 1.0 - m.leg_observer_gain, "arm": 1.0 - m.arm_observer_gain},
+        "soil_modes": SoilModes(modes),
+        "closed_loop_eigenvalues": {
+            "leg": [[float(z.real), float(z.imag)] for z in np.linalg.eigvals(leg_cl)],
+            "arm": [[float(z.real), float(z.imag)] for z in np.linalg.eigvals(arm_cl)]},
+        "closed_loop_modes": {"leg": [md.to_json() for md in stability.Modes(leg_cl, leg_names, T)[:6]],
+                              "arm": [md.to_json() for md in stability.Modes(arm_cl, arm_names, T)[:6]]},
+        "controller_period": T,
+        "controllable": {"leg": stability.IsControllable(m.leg_A, m.leg_B),
+                         "arm": stability.IsControllable(m.arm_A, m.arm_B)},
+        "observable": {"leg": stability.IsObservable(m.leg_A, m.leg_mpc.C),
+                       "arm": stability.IsObservable(m.arm_A, m.arm_mpc.C)},
+        "leg_model_soil": "sand",
+        "leg_spectral_radius_on_ground": grounds,
+    }
+    if sweeps:
+        out["stiffness_sweep"] = StiffnessSweep(m)
+        out["period_sweep"] = PeriodSweep(m)
+    if simulate:
+        out["simulated_stiffness_sweep"] = SimulatedSweep("stiffness", SIM_STIFFNESS, name)
+        out["simulated_period_sweep"] = SimulatedSweep("period", SIM_PERIODS, name)
+    return out
+
+
+def SoilModes(modes, count: int = 4) -> list:
+    """The station's fastest modes (largest |s|): the feet bouncing on the soil spring through the
+    knees and hips. With the backward-Euler soil they are real (overdamped) at h = 0.5 ms."""
+    finite = [md for md in modes if np.isfinite(md.frequency_hz)]
+    return [md.to_json() for md in sorted(finite, key=lambda md: -abs(md.s))[:count]]
+
+
+SIM_STIFFNESS = np.logspace(4, np.log10(3.4e9), 10)  # N/m
+SIM_PERIODS = np.array([0.005, 0.01, 0.02, 0.025, 0.03, 0.035, 0.04, 0.05])  # s
+
+
+def _decay_per_tick(times, ee, target, t0: float, T: float):
+    """Per-tick factor of the end-effector error's decay after t0 (a log-linear fit), or None."""
+    err = np.linalg.norm(ee - np.asarray(target)[:, None], axis=0)
+    mask = (times >= t0) & (err > 0)
+    if mask.sum() < 10:
+        return None
+    slope = np.polyfit(times[mask], np.log(err[mask]), 1)[0]
+    return float(np.exp(slope * T))
+
+
+def SimulatedSweep(kind: str, values, terrain_name: str = "sand", duration: float = 3.0) -> dict:
+    """The full closed loop (Drake simulation, not a model) reaching the terrain's case-1 target
+    for `duration` s, with the ground's K_N = K_H = value (kind "stiffness", sand's damping) or
+    both MPCs at period = value (kind "period"). Per value: held (error < 5 mm, no fall), the
+    final error, and the error's decay per 20 ms after 2 s (a log-linear fit): above 1 the loop
+    is unstable even where the error is still small at the end."""
+    from locosoil.diagrams.closed_loop import ControllerConfig, RunReach
+    from locosoil.diagrams.scenario import SoilOverrides
+    from locosoil.models.terrains import PaperTableIII
+    from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
+    from locosoil.systems.leg_force_mpc import LegForceMpcParams
+
+    (case,) = [c for c in PaperTableIII() if c.terrain == (terrain_name if terrain_name != "concrete" else "sand")
+               and c.case == 1]
+    rows = []
+    for v in values:
+        s = Scenario(terrain=terrain_name, duration=duration, target=list(case.target))
+        config = ControllerConfig()
+        if kind == "stiffness":
+            s.soil = SoilOverrides(K_N=float(v), K_H=float(v))
+        else:
+            h = MpcHorizon(float(v), 10, 3)
+            config = ControllerConfig(leg=LegForceMpcParams(horizon=h), arm=ArmMotionMpcParams(horizon=h))
+        r, logs = RunReach(s, config)
+        held = r.failure is None and max(r.error_abs) <= 5e-3
+        rows.append({"value": float(v), "held": bool(held), "error_max": float(max(r.error_abs)),
+                     "failure": r.failure, "tilt_max_deg": r.trunk_tilt_max_deg,
+                     "decay_per_tick": _decay_per_tick(logs.times, logs.ee, case.target, 2.0, 0.02) if held else None})
+    for r in rows:
+        r["stable"] = bool(r["held"] and r["decay_per_tick"] is not None and r["decay_per_tick"] < 1.0)
+    stable = [r["value"] for r in rows if r["stable"]]
+    unstable = [r["value"] for r in rows if not r["stable"]]
+    return {"kind": kind, "rows": rows, "stable_range": [min(stable), max(stable)] if stable else None,
+            "unstable_values": unstable}
+
+
+def StiffnessSweep(m: ControllerModels, stiffness=STIFFNESS_SWEEP) -> dict:
+    """Leg closed loop (gains of the sand model) on grounds of K_N = K_H = K with sand's damping."""
+    sand = terrain("sand")
+    rows = []
+    for K in stiffness:
+        ground = dataclasses.replace(sand, K_N=float(K), K_H=float(K))
+        Kd, Bd = GroundSinkageTerms(ground, RobotGeometry().total_mass * 9.81 / 4)
+        Acl = LegLoopOnGround(m, Kd, Bd)
+        md = _least_damped(Acl, m.leg_mpc.horizon.period)
+        rows.append({"K": float(K), "spectral_radius": stability.SpectralRadius(Acl),
+                     "least_damped": {"frequency_hz": md.frequency_hz, "damping_ratio": md.damping_ratio}})
+    unstable = [r["K"] for r in rows if r["spectral_radius"] >= 1.0]
+    return {"rows": rows, "unstable_below_K": max(unstable) if unstable else None}
+
+
+def PeriodSweep(m: ControllerModels, periods=PERIOD_SWEEP) -> dict:
+    """Leg and arm closed loops with the MPCs rebuilt at each period (their own models)."""
+    from locosoil.systems.arm_motion_mpc import ArmModel
+
+    rows = []
+    for T in periods:
+        leg_mpc = LegMpcAtPeriod(m, float(T))
+        Acl = LegLoopOnGround(m, m.leg_soil_K, m.leg_soil_B, float(T), leg_mpc)
+        arm_mpc, aA, aB, aBw = ArmModel(m.arm_mpc, m.arm_A, m.arm_B, float(T), m.arm_mpc.horizon.period)
+        Aarm = stability.ArmClosedLoop(stability.MpcFeedback(arm_mpc), aA, aB, aBw, m.arm_observer_gain)
+        md = _least_damped(Acl, float(T))
+        rows.append({"period": float(T), "leg_spectral_radius": stability.SpectralRadius(Acl),
+                     "arm_spectral_radius": stability.SpectralRadius(Aarm),
+                     "leg_decay_rate": float(-np.log(stability.SpectralRadius(Acl)) / T),
+                     "leg_least_damped": {"frequency_hz": md.frequency_hz, "damping_ratio": md.damping_ratio}})
+    unstable = [r["period"] for r in rows if max(r["leg_spectral_radius"], r["arm_spectral_radius"]) >= 1.0]
+    return {"rows": rows, "unstable_from_period": min(unstable) if unstable else None}
