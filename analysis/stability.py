@@ -105,15 +105,15 @@ class MpcGains:
 def MpcFeedback(mpc) -> MpcGains:
     """The unconstrained first-move law of a LinearMpc (after SetModel)."""
     nu, Nc, N = mpc.nu, mpc.Nc, mpc.N
-    Hinv = np.linalg.inv(mpc._H)
-    S0 = Hinv[:nu]  # first move's rows of H^-1
-    G = mpc._GamTQ
+    c = mpc.CondensedMatrices()
+    S0 = np.linalg.inv(c["H"])[:nu]  # first move's rows of H^-1
+    G = c["GamTQ"]
     E0 = np.zeros((Nc * nu, nu))
     E0[:nu] = np.eye(nu)
     tile_y = np.tile(np.eye(mpc.ny), (N, 1))
     tile_u = np.tile(np.eye(nu), (Nc, 1))
-    return MpcGains(Kx=-S0 @ G @ mpc._Phi, Ku=S0 @ mpc._DdTR @ E0, Kw=-S0 @ G @ mpc._W,
-                    Kr=S0 @ G @ tile_y, Kref=S0 @ mpc._Rubar @ tile_u)
+    return MpcGains(Kx=-S0 @ G @ c["Phi"], Ku=S0 @ c["DdTR"] @ E0, Kw=-S0 @ G @ c["W"],
+                    Kr=S0 @ G @ tile_y, Kref=S0 @ c["Rubar"] @ tile_u)
 
 
 def _closed(A, B, Kx, Ku, Ke, L, n_e):

@@ -148,6 +148,7 @@ class ReachLogs:
     arm_status: np.ndarray
     foot_forces: np.ndarray
     saturation_count: float
+    controller_period: float = 0.02  # s, the MPCs' tick
 
 
 @dataclasses.dataclass
@@ -220,6 +221,7 @@ def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfi
         mpc_times=log["leg_status"].sample_times(), leg_status=log["leg_status"].data(),
         arm_status=log["arm_status"].data(), foot_forces=log["foot_forces"].data(),
         saturation_count=float(log["saturation_count"].data()[0, -1]) if log["saturation_count"].num_samples() else 0.0,
+        controller_period=config.leg.horizon.period,
     )
     return logs, info, wall, failure, diagram
 
@@ -246,7 +248,7 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     fallbacks = int(np.sum(logs.leg_status[0] != 0) + np.sum(logs.arm_status[0] != 0))
     # A status sample at t holds the result of the tick at t - T (discrete outputs are logged
     # before the update of the same instant).
-    period = ControllerConfig().leg.horizon.period
+    period = logs.controller_period
     first_fallback = float(logs.mpc_times[np.argmax(failed)] - period) if np.any(failed) else None
     simulated = float(t[-1]) if len(t) else 0.0
     success = bool(failure is None and np.all(err <= SUCCESS_ERROR) and tilt <= SUCCESS_TILT_DEG)

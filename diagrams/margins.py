@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Optional
 
 from locosoil.diagrams.scenario import ControllerModel, Push, Scenario, StateNoise
-from locosoil.models.terrains import SOFT_TERRAINS, PaperTableIII
+from locosoil.diagrams.table_iii import CaseOneTarget
+from locosoil.models.terrains import SOFT_TERRAINS
 
 HELD_ERROR = 5e-3  # m per axis
 # disturbance -> (unit, the range searched [held end, failing end])
@@ -33,8 +34,7 @@ SEARCHES = {
 
 def DisturbedScenario(terrain: str, kind: str, value: float, duration: float = 5.0) -> Scenario:
     """The case-1 target of `terrain` with one disturbance set to `value`."""
-    (case,) = [c for c in PaperTableIII() if c.terrain == terrain and c.case == 1]
-    s = Scenario(terrain=terrain, target=list(case.target), duration=duration)
+    s = Scenario(terrain=terrain, target=CaseOneTarget(terrain), duration=duration)
     if kind == "push":
         s.push = Push(impulse=value, direction=[0.0, 1.0, 0.0], time=2.5, duration=0.01)
     elif kind == "payload":

@@ -54,9 +54,12 @@ def ControllerModelsAt(scenario: Scenario) -> ControllerModels:
 
     from locosoil.diagrams.closed_loop import ControllerConfig, MakeClosedLoop
 
-    g = RobotGeometry()
-    ee = (g.arm_mount[0] + 0.608, 0.0, 1.046)  # the standing end-effector position (models.robot)
-    s = dataclasses.replace(scenario, duration=0.1, target=list(ee))
+    from locosoil.diagrams.closed_loop import MakeControllerPlant
+    from locosoil.models.robot import END_EFFECTOR
+
+    plant = MakeControllerPlant()
+    ee = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(plant.CreateDefaultContext()).translation()
+    s = dataclasses.replace(scenario, duration=0.1, target=ee.tolist())  # stand still
     diagram, _, _ = MakeClosedLoop(s)
     Simulator(diagram).AdvanceTo(0.1)
     leg = diagram.GetSubsystemByName("leg_force_mpc")
@@ -187,15 +190,14 @@ def SimulatedSweep(kind: str, values, terrain_name: str = "sand", duration: floa
     is unstable even where the error is still small at the end."""
     from locosoil.diagrams.closed_loop import ControllerConfig, RunReach
     from locosoil.diagrams.scenario import SoilOverrides
-    from locosoil.models.terrains import PaperTableIII
+    from locosoil.diagrams.table_iii import CaseOneTarget
     from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
     from locosoil.systems.leg_force_mpc import LegForceMpcParams
 
-    (case,) = [c for c in PaperTableIII() if c.terrain == (terrain_name if terrain_name != "concrete" else "sand")
-               and c.case == 1]
+    target = CaseOneTarget(terrain_name)
     rows = []
     for v in values:
-        s = Scenario(terrain=terrain_name, duration=duration, target=list(case.target))
+        s = Scenario(terrain=terrain_name, duration=duration, target=target)
         config = ControllerConfig()
         if kind == "stiffness":
             s.soil = SoilOverrides(K_N=float(v), K_H=float(v))
@@ -206,7 +208,7 @@ def SimulatedSweep(kind: str, values, terrain_name: str = "sand", duration: floa
         held = r.failure is None and max(r.error_abs) <= 5e-3
         rows.append({"value": float(v), "held": bool(held), "error_max": float(max(r.error_abs)),
                      "failure": r.failure, "tilt_max_deg": r.trunk_tilt_max_deg,
-                     "decay_per_tick": _decay_per_tick(logs.times, logs.ee, case.target, 2.0, 0.02) if held else None})
+                     "decay_per_tick": _decay_per_tick(logs.times, logs.ee, target, 2.0, 0.02) if held else None})
     for r in rows:
         r["stable"] = bool(r["held"] and r["decay_per_tick"] is not None and r["decay_per_tick"] < 1.0)
     stable = [r["value"] for r in rows if r["stable"]]

@@ -62,6 +62,13 @@ def TableIIICases(defaults: Optional[Scenario] = None) -> List[ReachCase]:
     return cases
 
 
+def CaseOneTarget(terrain_name: str) -> list:
+    """The paper's case-1 target on a terrain (m, world); sand's for a terrain Table III lacks
+    (concrete, a YAML soil)."""
+    rows = {c.terrain: c for c in PaperTableIII() if c.case == 1}
+    return list(rows.get(terrain_name, rows["sand"]).target)
+
+
 def RandomTargets(count: int, seed: int, geometry: RobotGeometry = RobotGeometry()) -> np.ndarray:
     """`count` targets (count x 3, m, world) drawn uniformly by volume from the workspace region
     above, each checked reachable (check_reachable) and with an arm IK solution.

@@ -200,6 +200,12 @@ class LinearMpc:
                 return False
         return True
 
+    def CondensedMatrices(self) -> dict:
+        """The condensed QP's matrices (after SetModel): outputs y = Phi x0 + Gam U + W w; cost
+        1/2 U' H U + g' U with g = GamTQ e - DdTR E - Rubar U_ref (module docstring)."""
+        return {"Phi": self._Phi, "Gam": self._Gam, "W": self._W, "H": self._H, "GamTQ": self._GamTQ,
+                "DdTR": self._DdTR, "Rubar": self._Rubar}
+
     def Predict(self, x0, U, w=None):
         """Outputs y[1..N] (N x ny) for moves U (Nc x nu)."""
         w = np.zeros(self.nx) if w is None else w

@@ -134,3 +134,20 @@ def test_closed_loop_spectral_radius_predicts_a_perturbations_decay():
     # Measured: 0.970 per 20 ms in simulation, 0.970 predicted (the leg observer's 1 - 0.03).
     assert per_tick == pytest.approx(rho, rel=0.10)
     assert r.success
+
+
+def test_mpc_feedback_gains_reproduce_the_solvers_first_move(rng):
+    """MpcFeedback's linear law is the MPC itself when no constraint binds (to 1e-9)."""
+    from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+
+    A_c = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-2.0, -1.0, -0.5]])
+    A, B = zoh_discretize(A_c, np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), 0.02)
+    mpc = LinearMpc(3, 2, 3, MpcHorizon(), Q=[10.0, 1.0, 0.1], R=0.01, Ru=0.001)
+    mpc.SetModel(A, B, np.eye(3))
+    K = stability.MpcFeedback(mpc)
+    for _ in range(5):
+        x0, u_prev, w, r, u_ref = (rng.normal(size=n) for n in (3, 2, 3, 3, 2))
+        sol = mpc.Solve(x0, r, u_prev, w=w, u_ref=u_ref)
+        assert mpc.last_method == "unconstrained"
+        law = K.Kx @ x0 + K.Ku @ u_prev + K.Kw @ w + K.Kr @ r + K.Kref @ u_ref
+        np.testing.assert_allclose(law, sol.u, rtol=1e-9, atol=1e-12)
