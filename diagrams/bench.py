@@ -9,7 +9,8 @@ Per soft terrain, at the step it uses (the paper's 0.5 ms), the real-time factor
 and, from (c)'s status logs, each MPC's solve time p50 / p99 / max. Also: the soil system's time
 per step (its output and its update, alone, the actuation fixed), the OSF model's evaluation time,
 the sweep throughput with 1 and 2 worker processes, and the peak memory of one case.
-Timings are wall-clock (time.perf_counter); nothing here asserts on them.
+Timings are wall-clock (time.perf_counter); nothing here asserts on them. This machine's timings
+vary by up to 2x between identical runs, so each real-time factor is the fastest of `repeats`.
 """
 
 import dataclasses
@@ -43,8 +44,18 @@ def _rtf(diagram, duration: float):
     return duration / (time.perf_counter() - t0), simulator
 
 
-def FloorRealtimeFactor(duration: float, time_step: float = PAPER_TIME_STEP) -> float:
+def _best(make, repeats: int):
+    """The fastest of `repeats` runs of make() -> (rtf, extra): this machine's timings vary by up to
+    2x between identical runs (other tenants), and the fastest is the least disturbed."""
+    return max((make() for _ in range(max(1, repeats))), key=lambda r: r[0])
+
+
+def FloorRealtimeFactor(duration: float, time_step: float = PAPER_TIME_STEP, repeats: int = 1) -> float:
     """(a): the plant with the PD baseline, no soil system (the robot falls freely)."""
+    return _best(lambda: (_FloorOnce(duration, time_step), None), repeats)[0]
+
+
+def _FloorOnce(duration: float, time_step: float) -> float:
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=time_step, use_sampled_output_ports=False), builder)
     AddRobot(plant)
@@ -63,16 +74,22 @@ def FloorRealtimeFactor(duration: float, time_step: float = PAPER_TIME_STEP) -> 
     return _rtf(diagram, duration)[0]
 
 
-def StandRealtimeFactor(terrain: str, duration: float) -> float:
+def StandRealtimeFactor(terrain: str, duration: float, repeats: int = 1) -> float:
     """(b): station + PD baseline (the standing loop, with its loggers)."""
-    diagram, _, _ = BuildStandingLoop(Scenario(terrain=terrain, duration=duration))
-    return _rtf(diagram, duration)[0]
+    def once():
+        diagram, _, _ = BuildStandingLoop(Scenario(terrain=terrain, duration=duration))
+        return _rtf(diagram, duration)[0], None
+    return _best(once, repeats)[0]
 
 
-def ClosedLoopFigures(terrain: str, duration: float) -> dict:
-    """(c): the closed loop reaching the default target; its RTF and the MPCs' solve times (ms)."""
-    diagram, _, loggers = MakeClosedLoop(Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET)))
-    rtf, simulator = _rtf(diagram, duration)
+def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1) -> dict:
+    """(c): the closed loop reaching the default target; its RTF and the MPCs' solve times (ms),
+    from the fastest of `repeats` runs."""
+    def once():
+        diagram, _, loggers = MakeClosedLoop(Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET)))
+        rtf, simulator = _rtf(diagram, duration)
+        return rtf, (simulator, loggers)
+    rtf, (simulator, loggers) = _best(once, repeats)
     root = simulator.get_context()
     out = {"realtime_factor": rtf}
     for name in ("leg", "arm"):
@@ -222,6 +239,7 @@ class BenchConfig:
     sweep_cases: int = 8  # cases per throughput figure
     sweep_duration: float = 2.0  # s per sweep case
     soil_steps: int = 3000
+    repeats: int = 2  # RTF figures: the fastest of this many runs
 
 
 def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
@@ -234,12 +252,13 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
 
     out = {"time_step": PAPER_TIME_STEP, "duration": config.duration, "terrains": {}}
     note("floor (a): plant + PD, no soil ...")
-    out["floor_realtime_factor"] = FloorRealtimeFactor(config.duration)
+    out["floor_realtime_factor"] = FloorRealtimeFactor(config.duration, repeats=config.repeats)
+    out["repeats"] = config.repeats
     for t in config.terrains:
         note(f"{t}: station + PD (b), closed loop (c), soil step ...")
-        row = {"stand_realtime_factor": StandRealtimeFactor(t, config.duration)}
+        row = {"stand_realtime_factor": StandRealtimeFactor(t, config.duration, config.repeats)}
         row.update({f"closed_loop_{k}" if k == "realtime_factor" else k: v
-                    for k, v in ClosedLoopFigures(t, config.duration).items()})
+                    for k, v in ClosedLoopFigures(t, config.duration, config.repeats).items()})
         row["soil_step_us"] = SoilStepMicroseconds(t, config.soil_steps)
         row["stand_over_floor"] = row["stand_realtime_factor"] / out["floor_realtime_factor"]
         row["closed_loop_over_floor"] = row["closed_loop_realtime_factor"] / out["floor_realtime_factor"]
@@ -260,7 +279,8 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
 
 def FormatBench(b: dict) -> str:
     """The benchmark's table."""
-    lines = [f"step {b['time_step'] * 1e3:g} ms, {b['duration']:g} s simulated per figure; "
+    lines = [f"step {b['time_step'] * 1e3:g} ms, {b['duration']:g} s simulated per figure (fastest of "
+             f"{b.get('repeats', 1)}); "
              f"(a) floor: plant + PD, no soil: real-time factor {b['floor_realtime_factor']:.2f}",
              f"{'terrain':<14}{'RTF (b)':>9}{'(b)/(a)':>9}{'RTF (c)':>9}{'(c)/(a)':>9}"
              f"{'leg MPC p50/p99/max ms':>25}{'arm MPC p50/p99/max ms':>25}{'soil us/step':>14}"]

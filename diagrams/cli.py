@@ -314,8 +314,10 @@ def cmd_bench(args):
     for t in terrains:
         if t not in TERRAIN_NAMES:
             raise ParameterError(f"--terrains {t!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    if args.repeats < 1:
+        raise ParameterError(f"--repeats = {args.repeats} is out of range: allowed an integer >= 1")
     config = BenchConfig(duration=args.duration, terrains=terrains, sweep_cases=args.sweep_cases,
-                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps)
+                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps, repeats=args.repeats)
     result = RunBench(config)
     print(FormatBench(result))
     _write_json(args.json, result)
@@ -390,6 +392,7 @@ def main(argv=None) -> int:
     p.add_argument("--terrains", nargs="+", default=None, help="default: the four soft terrains")
     p.add_argument("--sweep-cases", type=int, default=8, help="cases per sweep-throughput figure (0: skip)")
     p.add_argument("--soil-steps", type=int, default=3000, help="steps of the soil micro-benchmark")
+    p.add_argument("--repeats", type=int, default=2, help="real-time factors: the fastest of this many runs")
     p.set_defaults(func=cmd_bench)
     sub.add_parser("demo", help="the main job on its built-in default: `reproduce` into results/").set_defaults(
         func=cmd_demo)

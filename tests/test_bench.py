@@ -9,7 +9,7 @@ from locosoil.diagrams.cli import main
 
 def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     path = tmp_path / "bench.json"
-    assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2",
+    assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2", "--repeats", "1",
                  "--soil-steps", "50", "--json", str(path)]) == 0
     out = capsys.readouterr().out
     assert "(a) floor" in out and "sand" in out and "cases/min" in out
