@@ -44,7 +44,7 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
 
 
 def _scenario(args):
-    from locosoil.diagrams.scenario import LoadScenario, Scenario, ValidateScenario
+    from locosoil.diagrams.scenario import LoadScenario, ValidateScenario
 
     if (args.scenario_file is None) != (args.scenario_name is None):
         raise ParameterError("--scenario-file and --scenario-name go together")
@@ -373,7 +373,8 @@ def main(argv=None) -> int:
     p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("margins", help="largest push, payload, noise, stiffness error held, per terrain")
     p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS))
-    p.add_argument("--kinds", nargs="+", default=["push", "payload", "noise", "stiffness_low", "stiffness_high"])
+    p.add_argument("--kinds", nargs="+", default=["push", "push_back", "payload", "noise", "stiffness_low",
+                                                  "stiffness_high"])
     p.add_argument("--iterations", type=int, default=5, help="bisection steps per search")
     p.add_argument("--duration", type=float, default=5.0)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)

@@ -3,8 +3,9 @@ controller configuration holds, per terrain, found by bisection.
 
 "Held" means the run did not fall or diverge and the end-effector error is back under 5 mm per
 axis (mean over the last 0.5 s). Every search runs the paper's case-1 target of the terrain for
-`duration` s; a push acts at 2.5 s, sideways (+y, the narrower side of the stance: 0.6 m against
-0.8 m), spread over 10 ms. The stiffness search gives the controller's model the ground's own
+`duration` s; a push acts at 2.5 s, spread over 10 ms, sideways (+y, the narrower side of the
+stance: 0.6 m against 0.8 m; kind "push") or backwards (-x, against the reaching arm; kind
+"push_back", the weakest direction in the random-direction sweeps). The stiffness search gives the controller's model the ground's own
 soil with K_N and K_H scaled by (1 + error), below and above 0. (The paper's mismatch, a model
 built for sand on every ground, is the default of every case: Table III.)
 
@@ -24,7 +25,8 @@ from locosoil.models.terrains import SOFT_TERRAINS
 HELD_ERROR = 5e-3  # m per axis
 # disturbance -> (unit, the range searched [held end, failing end])
 SEARCHES = {
-    "push": ("N s", (0.0, 200.0)),
+    "push": ("N s", (0.0, 200.0)),  # sideways, +y
+    "push_back": ("N s", (0.0, 200.0)),  # backwards, -x
     "payload": ("kg", (0.0, 20.0)),
     "noise": ("sigma (m, rad; m/s, rad/s)", (0.0, 0.05)),
     "stiffness_low": ("fraction", (0.0, -0.9)),
@@ -35,8 +37,9 @@ SEARCHES = {
 def DisturbedScenario(terrain: str, kind: str, value: float, duration: float = 5.0) -> Scenario:
     """The case-1 target of `terrain` with one disturbance set to `value`."""
     s = Scenario(terrain=terrain, target=CaseOneTarget(terrain), duration=duration)
-    if kind == "push":
-        s.push = Push(impulse=value, direction=[0.0, 1.0, 0.0], time=2.5, duration=0.01)
+    if kind in ("push", "push_back"):
+        direction = [0.0, 1.0, 0.0] if kind == "push" else [-1.0, 0.0, 0.0]
+        s.push = Push(impulse=value, direction=direction, time=2.5, duration=0.01)
     elif kind == "payload":
         s.payload = value
     elif kind == "noise":

@@ -126,7 +126,7 @@ class LegForceMpc(MpcController):
                                 for l in LEG_NAMES for j in LEG_JOINTS])
         self._feet = [foot_frame_name(l) for l in LEG_NAMES]
         self._tau_max = effort_limits(plant)[:12]  # N m, the legs' actuators come first
-        mu, fmin, fmax = params.friction, params.f_min, params.f_max
+        fmin, fmax = params.f_min, params.f_max
         u_min = np.tile([-fmax, -fmax, fmin], N_FEET)
         u_max = np.tile([fmax, fmax, fmax], N_FEET)
         Q = np.concatenate([np.full(3, params.q_position), np.full(3, params.q_orientation),

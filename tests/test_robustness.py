@@ -13,7 +13,6 @@ from locosoil.diagrams.scenario import LoadScenario
 from locosoil.diagrams.station import MakeStation
 from locosoil.diagrams.table_iii import ReachCase
 from locosoil.systems.state_noise import StateNoise
-from locosoil.systems.trunk_push import TrunkPush
 
 pytestmark = pytest.mark.slow
 

@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 
 from locosoil.models.terrains import ParameterError, SoilParameters, terrain, TERRAIN_NAMES

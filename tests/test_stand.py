@@ -1,6 +1,5 @@
 """The PD standing baseline on every terrain: no blow-up, sinkage = load / K_N, no tilt."""
 
-import numpy as np
 import pytest
 
 from locosoil.diagrams.scenario import Scenario
