@@ -9,8 +9,8 @@ last one. Cost (eq. 11), tracking plus input rate:
 with u[-1] the input applied last. Constraints: input bounds, output bounds on y[1..N], and
 general linear constraints G_u u[k] <= g_u on every move.
 
-The program is built once (`SetModel` rebuilds its matrices when the model changes, with H's
-Cholesky factor). Each solve first takes the unconstrained minimizer U = -H^-1 g (one
+The program is built once; `SetModel` recomputes the condensed matrices (and H's Cholesky
+factor) and updates the program's cost and output rows in place. Each solve first takes the unconstrained minimizer U = -H^-1 g (one
 back-substitution): the QP is convex, so when U satisfies every constraint it is the optimum,
 exactly, and the solver is skipped. Otherwise the program's linear cost term and bounds are
 updated in place and the reused solver starts from the shifted last plan. A failed solve returns the shifted previous plan (`status` says which) and
@@ -142,7 +142,19 @@ class LinearMpc:
         self._GamTQ = Gam.T @ Qbar
         self._DdTR = Dd.T @ Rbar
         self._H_factor = cho_factor(self._H)
-        self._Build()
+        if self._built:
+            self._UpdateProgram()
+        else:
+            self._Build()
+
+    def _UpdateProgram(self):
+        """A new model into the program built once: the cost's Hessian and the output rows'
+        coefficients are updated in place (their bounds are set at every solve)."""
+        self._cost.evaluator().UpdateCoefficients(self._H, np.zeros(self.Nc * self.nu))
+        if self._output is not None:
+            n = self.N * self.ny
+            self._output.evaluator().UpdateCoefficients(self._Gam, np.full(n, -np.inf), np.full(n, np.inf))
+            self._Gam_out = self._Gam[self._output_rows]
 
     def _Build(self):
         prog = MathematicalProgram()

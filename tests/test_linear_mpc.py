@@ -94,3 +94,20 @@ def test_unconstrained_path_is_the_qp_optimum_and_binding_constraints_go_to_the_
     tight, _, _ = _double_integrator(u_max=0.5)
     sol = tight.Solve(np.array([1.0, 0.0]), np.zeros(2), u_prev=np.zeros(1))
     assert tight.last_method == "osqp" and np.max(np.abs(sol.plan)) == pytest.approx(0.5, abs=1e-6)
+
+
+def test_a_new_model_updates_the_program_in_place():
+    """SetModel on a built MPC keeps its MathematicalProgram and solves as a fresh one would."""
+    A2, B2 = zoh_discretize(np.array([[0.0, 1.0], [-1.0, -0.2]]), np.array([[0.0], [2.0]]), T)
+    mpc = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-2, u_min=[-0.5], u_max=[0.5], y_max=[0.05, np.inf])
+    mpc.SetModel(*zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T), np.eye(2))
+    prog = mpc._prog
+    mpc.SetModel(A2, B2, np.eye(2))
+    assert mpc._prog is prog
+    fresh = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-2, u_min=[-0.5], u_max=[0.5], y_max=[0.05, np.inf])
+    fresh.SetModel(A2, B2, np.eye(2))
+    for x0 in (np.array([0.002, 0.0]), np.array([1.0, 0.0])):  # unconstrained, then bound-active
+        a = mpc.Solve(x0, np.array([0.04, 0.0]), u_prev=np.zeros(1))
+        b = fresh.Solve(x0, np.array([0.04, 0.0]), u_prev=np.zeros(1))
+        assert mpc.last_method == fresh.last_method
+        np.testing.assert_allclose(a.plan, b.plan, rtol=1e-6, atol=1e-7)
