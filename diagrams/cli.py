@@ -299,6 +299,15 @@ def StabilityText(r: dict, n_modes: int = 8) -> str:
                 f"{x['value']:.3g}: {'-' if x['decay_per_tick'] is None else format(x['decay_per_tick'], '.3f')}"
                 + ("" if x["stable"] else "*") for x in sw["rows"]))
             lines.append(f"  stable range {sw['stable_range']}; unstable at {sw['unstable_values'] or 'none'}")
+    if "full_loop" in r:
+        fl = r["full_loop"]
+        lines.append(f"full closed loop, tick map linearized by finite differences of the simulator "
+                     f"({fl['rows'][0]['states']} states, {fl['rows'][0]['neutral_modes']} neutral):")
+        for x in fl["rows"]:
+            flip = "-" if x["flip_eigenvalue"] is None else f"{x['flip_eigenvalue'][0]:.3f}"
+            lines.append(f"  T = {x['period'] * 1e3:g} ms: spectral radius {x['spectral_radius']:.4f} "
+                         f"({x['per_20ms']:.4f} per 20 ms), flip mode {flip}")
+        lines.append(f"  unstable from {fl['unstable_from_period'] or 'none'} s")
     return "\n".join(lines)
 
 
@@ -385,7 +394,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", default=None)
     p.add_argument("--plot", default=None, help="directory for the eigenvalue map and sweep curves")
     p.add_argument("--modes", type=int, default=8, help="open-loop modes to print")
-    p.add_argument("--no-simulation", action="store_true", help="skip the simulated sweeps (~40 s)")
+    p.add_argument("--no-simulation", action="store_true",
+                   help="skip the simulated sweeps and the full loop's linearization (~50 s)")
     p.set_defaults(func=cmd_stability)
     p = sub.add_parser("bench", help="speed and memory figures (prints them; asserts nothing)")
     p.add_argument("--json", default=None, help="write the figures as JSON here")

@@ -107,7 +107,8 @@ def _least_damped(Acl, T):
 def TerrainStability(name: str, sweeps: bool = True, simulate: bool = True) -> dict:
     """Everything `locosoil stability` reports for one terrain, as JSON-ready data. `sweeps`:
     the model-based stiffness and period sweeps (fast); `simulate`: the same sweeps on the full
-    closed loop in simulation (~40 s)."""
+    closed loop in simulation, and the full loop's tick map linearized by finite differences of
+    the simulator at each period (~50 s)."""
     scenario = Scenario(terrain=name)
     eq = StandingEquilibrium(scenario)
     lin = LinearizeStation(scenario, eq)
@@ -158,6 +159,7 @@ def TerrainStability(name: str, sweeps: bool = True, simulate: bool = True) -> d
     if simulate:
         out["simulated_stiffness_sweep"] = SimulatedSweep("stiffness", SIM_STIFFNESS, name)
         out["simulated_period_sweep"] = SimulatedSweep("period", SIM_PERIODS, name)
+        out["full_loop"] = FullLoopFigures(name)
     return out
 
 
@@ -248,4 +250,142 @@ def PeriodSweep(m: ControllerModels, periods=PERIOD_SWEEP) -> dict:
                      "leg_decay_rate": float(-np.log(stability.SpectralRadius(Acl)) / T),
                      "leg_least_damped": {"frequency_hz": md.frequency_hz, "damping_ratio": md.damping_ratio}})
     unstable = [r["period"] for r in rows if max(r["leg_spectral_radius"], r["arm_spectral_radius"]) >= 1.0]
+    return {"rows": rows, "unstable_from_period": min(unstable) if unstable else None}
+
+
+# ---- the full closed loop, linearized by finite differences of the simulator over one tick ----
+LEG_KEYS = ("tau", "f", "d_hat", "x_prev", "a0")  # the leg MPC's states that carry over a tick
+ARM_KEYS = ("tau", "F", "a_hat", "x_prev")
+
+
+def _log_quaternion(q):
+    """Rotation vector of a unit quaternion (w, x, y, z)."""
+    w, v = q[0], np.asarray(q[1:4])
+    n = np.linalg.norm(v)
+    return np.zeros(3) if n < 1e-15 else 2.0 * np.arctan2(n, w) * v / n
+
+
+class FullLoopMap:
+    """The closed loop's map over one controller tick, x_k -> x_k+1, at a settled reach, in the
+    coordinates z = [trunk rotation vector (3, about the settled orientation), the rest of q (21),
+    v (24), the soil's anchors (12), the leg MPC's held torques, forces, disturbance estimate,
+    last measurement and drift (52), the arm MPC's (18)]. The soil's mobility terms are recomputed
+    from the perturbed plant state (as a refresh would); the MPCs' other internals (their models,
+    references, warm starts) are held, as small perturbations do not change them."""
+
+    def __init__(self, scenario, config=None, settle: float = 3.0):
+        from pydrake.systems.analysis import Simulator
+
+        from locosoil.diagrams.closed_loop import ControllerConfig, MakeClosedLoop
+
+        self.config = config or ControllerConfig()
+        self.T = self.config.leg.horizon.period
+        self.diagram, _, _ = MakeClosedLoop(dataclasses.replace(scenario, duration=settle + 1.0), self.config)
+        sim = Simulator(self.diagram)
+        settle = round(settle / self.T) * self.T  # on a tick: the map starts right at an update
+        sim.AdvanceTo(settle)
+        self.context = sim.get_context().Clone()
+        d = self.diagram
+        self.station = d.GetSubsystemByName("station")
+        self.plant = self.station.GetSubsystemByName("plant")
+        self.soil = self.station.GetSubsystemByName("soil")
+        self.leg = d.GetSubsystemByName("leg_force_mpc")
+        self.arm = d.GetSubsystemByName("arm_motion_mpc")
+        self.q0 = self.plant.GetPositions(self.plant.GetMyContextFromRoot(self.context))[0:4].copy()
+        self.z0 = self.Extract(self.context)
+
+    def Extract(self, context) -> np.ndarray:
+        pc = self.plant.GetMyContextFromRoot(context)
+        x = self.plant.GetPositionsAndVelocities(pc)
+        from locosoil.systems.state_noise import _quaternion_times_rotation_vector
+
+        q0_inv = np.array([self.q0[0], -self.q0[1], -self.q0[2], -self.q0[3]])
+        # rotation of q relative to q0, in world: q = exp(theta) q0  =>  exp(theta) = q q0^-1
+        rel = _quaternion_times_rotation_vector(q0_inv, np.zeros(3))
+        w1, x1, y1, z1 = x[0:4]
+        w2, x2, y2, z2 = rel
+        qq = np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                       w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+        parts = [_log_quaternion(qq), x[4:]]
+        sc = self.soil.GetMyContextFromRoot(context)
+        parts.append(self.soil.anchors(sc))
+        for sys, keys in ((self.leg, LEG_KEYS), (self.arm, ARM_KEYS)):
+            st = sys.packed_state(sys.GetMyContextFromRoot(context))
+            parts += [st[k] for k in keys]
+        return np.concatenate(parts)
+
+    def _Set(self, context, z):
+        from locosoil.systems.state_noise import _quaternion_times_rotation_vector
+
+        pc = self.plant.GetMyMutableContextFromRoot(context)
+        nq = self.plant.num_positions()
+        q = np.concatenate([_quaternion_times_rotation_vector(self.q0, z[0:3]), z[3:nq - 1]])
+        v = z[nq - 1:nq - 1 + self.plant.num_velocities()]
+        self.plant.SetPositionsAndVelocities(pc, np.concatenate([q, v]))
+        o = nq - 1 + self.plant.num_velocities()
+        sc = self.soil.GetMyMutableContextFromRoot(context)
+        sc.SetDiscreteState(0, z[o:o + 12])
+        sc.SetDiscreteState(1, self.soil._CalcMobility(np.concatenate([q, v])))
+        o += 12
+        for sys, keys in ((self.leg, LEG_KEYS), (self.arm, ARM_KEYS)):
+            c = sys.GetMyMutableContextFromRoot(context)
+            xd = c.get_discrete_state(sys._xd).get_value().copy()
+            for k in keys:
+                sl = sys._slices[k]
+                n = sl.stop - sl.start
+                xd[sl] = z[o:o + n]
+                o += n
+            c.SetDiscreteState(sys._xd, xd)
+
+    def Step(self, z) -> np.ndarray:
+        """z_k+1 from z_k: one tick of the full simulation."""
+        from pydrake.systems.analysis import InitializeParams, Simulator
+
+        ctx = self.context.Clone()
+        self._Set(ctx, z)
+        sim = Simulator(self.diagram, ctx)
+        sim.Initialize(InitializeParams(suppress_initialization_events=True))
+        sim.AdvanceTo(self.context.get_time() + self.T)
+        return self.Extract(sim.get_context())
+
+    def Jacobian(self, eps: float = 1e-7) -> np.ndarray:
+        """d z_k+1 / d z_k by central differences (eps in each coordinate's unit)."""
+        n = len(self.z0)
+        J = np.zeros((n, n))
+        for i in range(n):
+            dz = np.zeros(n)
+            dz[i] = eps
+            J[:, i] = (self.Step(self.z0 + dz) - self.Step(self.z0 - dz)) / (2 * eps)
+        return J
+
+
+FULL_LOOP_PERIODS = np.array([0.02, 0.025, 0.03, 0.035, 0.04])  # s
+
+
+def FullLoopFigures(terrain_name: str, periods=FULL_LOOP_PERIODS, settle: float = 2.0) -> dict:
+    """The full closed loop's tick map linearized (FullLoopMap) at the case-1 reach, settled, for
+    each controller period: spectral radius over the live modes (the 12 anchor coordinates are
+    neutral, eigenvalue 1: the stance may sit anywhere), its most negative real eigenvalue (the
+    flip mode that a long zero-order hold drives through -1), and per 20 ms for comparison."""
+    from locosoil.diagrams.closed_loop import ControllerConfig
+    from locosoil.diagrams.table_iii import CaseOneTarget
+    from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
+    from locosoil.systems.leg_force_mpc import LegForceMpcParams
+
+    rows = []
+    for T in periods:
+        h = MpcHorizon(float(T), 10, 3)
+        cfg = ControllerConfig(leg=LegForceMpcParams(horizon=h), arm=ArmMotionMpcParams(horizon=h))
+        m = FullLoopMap(Scenario(terrain=terrain_name, target=CaseOneTarget(terrain_name)), cfg, settle)
+        ev = np.linalg.eigvals(m.Jacobian())
+        neutral = np.abs(ev - 1.0) < 1e-6
+        live = ev[~neutral]
+        neg = live[live.real < 0]
+        flip = neg[np.argmax(np.abs(neg))] if len(neg) else None
+        rho = float(np.abs(live).max())
+        rows.append({"period": float(T), "spectral_radius": rho, "per_20ms": rho ** (0.02 / float(T)),
+                     "neutral_modes": int(neutral.sum()), "states": len(m.z0),
+                     "flip_eigenvalue": None if flip is None else [float(flip.real), float(flip.imag)],
+                     "fixed_point_residual": float(np.abs(m.Step(m.z0) - m.z0).max())})
+    unstable = [r["period"] for r in rows if r["spectral_radius"] >= 1.0]
     return {"rows": rows, "unstable_from_period": min(unstable) if unstable else None}

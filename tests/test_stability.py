@@ -151,3 +151,20 @@ def test_mpc_feedback_gains_reproduce_the_solvers_first_move(rng):
         assert mpc.last_method == "unconstrained"
         law = K.Kx @ x0 + K.Ku @ u_prev + K.Kw @ w + K.Kr @ r + K.Kref @ u_ref
         np.testing.assert_allclose(law, sol.u, rtol=1e-9, atol=1e-12)
+
+
+def test_full_closed_loop_tick_map_has_the_observer_as_its_slowest_mode():
+    """The whole closed loop (robot, soil, both MPCs, command), linearized by finite differences of
+    the simulator over one 20 ms tick at a settled reach: its slowest live mode is the leg
+    observer's 1 - 0.03 that the MPC-model analysis predicts (measured 0.9701), the 12 anchor
+    coordinates are neutral (eigenvalue 1), and the flip mode sits inside the unit circle
+    (measured -0.760)."""
+    from locosoil.diagrams.stability import FullLoopMap
+
+    m = FullLoopMap(Scenario(terrain="sand", target=[1.0506, 0.2062, 1.2662]), settle=2.0)
+    ev = np.linalg.eigvals(m.Jacobian())
+    neutral = np.abs(ev - 1.0) < 1e-6
+    assert neutral.sum() == 12
+    live = ev[~neutral]
+    assert np.abs(live).max() == pytest.approx(0.97, rel=0.01)
+    assert -1.0 < live.real.min() < -0.5
