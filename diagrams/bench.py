@@ -186,7 +186,8 @@ def SweepThroughput(workers: int, cases: int, duration: float) -> dict:
             tempfile.TemporaryDirectory() as out:
         # One warm-up per worker: a barrier of `workers` tasks that each take a while.
         with SingleThreadedChildren():
-            list(pool.map(_warm_worker_barrier, [workers] * workers))
+            for f in [pool.submit(_warm_worker_barrier) for _ in range(workers)]:
+                f.result()
         startup = time.perf_counter() - t0
         t1 = time.perf_counter()
         futures = [pool.submit(RunCase, c, out, False, False) for c in todo]
@@ -196,7 +197,7 @@ def SweepThroughput(workers: int, cases: int, duration: float) -> dict:
     return {"cases_per_minute": 60.0 * cases / wall, "startup_s": startup}
 
 
-def _warm_worker_barrier(n_workers: int) -> float:
+def _warm_worker_barrier() -> float:
     # Long enough (> the pool's dispatch) that every worker takes one of the n warm-up tasks.
     took = _warm_worker()
     time.sleep(0.5)

@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 # Before numpy loads: one BLAS thread. locosoil's matrices are small and BLAS threads only
@@ -169,7 +170,7 @@ def cmd_reproduce(args):
     out = Path(args.out)
     workers = args.workers or reproduce.DefaultWorkers(len(cases))
     print(f"reproducing Table III: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
-    t0 = __import__("time").perf_counter()
+    t0 = time.perf_counter()
     try:
         rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume)
     except KeyboardInterrupt:
@@ -187,7 +188,7 @@ def cmd_reproduce(args):
     failed = [r["case"] for r in rows if not r["success"]]
     print(f"{len(rows) - len(failed)} of {len(rows)} cases succeeded"
           + (f"; failed: {', '.join(failed)}" if failed else "")
-          + f" ({__import__('time').perf_counter() - t0:.0f} s)")
+          + f" ({time.perf_counter() - t0:.0f} s)")
     print(f"wrote {paths['csv']}, {paths['md']}, {out}/figures/, "
           + ("" if args.no_replay else f"{out}/replays/, ")
           + (f"{svg}" if svg else f"{out}/closed_loop.dot (no Graphviz `dot` here: no SVG)"))

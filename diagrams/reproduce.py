@@ -108,8 +108,8 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
                         result.terrain, logs.ee)
         d = {**base, **result.to_json()}
     except Exception as e:  # noqa: BLE001  (a case must not take the reproduction down)
-        d = {**base, "terrain": case.scenario.terrain, "error": f"{type(e).__name__}: {e}",
-             "traceback": traceback.format_exc(), "success": False, "failure": f"{type(e).__name__}: {e}"}
+        return _error_outcome(case, out_dir, f"{type(e).__name__}: {e}", traceback.format_exc(),
+                              time.perf_counter() - t0)
     d["wall_time"] = time.perf_counter() - t0
     _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
     return d
@@ -169,10 +169,11 @@ class ProcessExecutorFactory:
 MAX_POOL_RESTARTS = 3  # a pool whose worker died is rebuilt at most this many times per run
 
 
-def _error_outcome(case: ReachCase, out_dir, message: str) -> dict:
+def _error_outcome(case: ReachCase, out_dir, message: str, trace: str = "", wall_time: float = 0.0) -> dict:
+    """A case that raised instead of finishing: written (a resume reruns it) and returned."""
     d = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error,
          "scenario": ScenarioText(case.scenario), "version": RESULT_VERSION, "terrain": case.scenario.terrain,
-         "error": message, "success": False, "failure": message, "wall_time": 0.0}
+         "error": message, "traceback": trace, "success": False, "failure": message, "wall_time": wall_time}
     _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
     return d
 

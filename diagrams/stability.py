@@ -297,16 +297,11 @@ class FullLoopMap:
     def Extract(self, context) -> np.ndarray:
         pc = self.plant.GetMyContextFromRoot(context)
         x = self.plant.GetPositionsAndVelocities(pc)
-        from locosoil.systems.state_noise import _quaternion_times_rotation_vector
+        from locosoil.systems.state_noise import quaternion_multiply
 
+        # The rotation of q relative to q0, in world: q = exp(theta) q0, so exp(theta) = q q0^-1.
         q0_inv = np.array([self.q0[0], -self.q0[1], -self.q0[2], -self.q0[3]])
-        # rotation of q relative to q0, in world: q = exp(theta) q0  =>  exp(theta) = q q0^-1
-        rel = _quaternion_times_rotation_vector(q0_inv, np.zeros(3))
-        w1, x1, y1, z1 = x[0:4]
-        w2, x2, y2, z2 = rel
-        qq = np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                       w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-        parts = [_log_quaternion(qq), x[4:]]
+        parts = [_log_quaternion(quaternion_multiply(x[0:4], q0_inv)), x[4:]]
         sc = self.soil.GetMyContextFromRoot(context)
         parts.append(self.soil.anchors(sc))
         for sys, keys in ((self.leg, LEG_KEYS), (self.arm, ARM_KEYS)):
@@ -315,11 +310,11 @@ class FullLoopMap:
         return np.concatenate(parts)
 
     def _Set(self, context, z):
-        from locosoil.systems.state_noise import _quaternion_times_rotation_vector
+        from locosoil.systems.state_noise import rotate_quaternion
 
         pc = self.plant.GetMyMutableContextFromRoot(context)
         nq = self.plant.num_positions()
-        q = np.concatenate([_quaternion_times_rotation_vector(self.q0, z[0:3]), z[3:nq - 1]])
+        q = np.concatenate([rotate_quaternion(self.q0, z[0:3]), z[3:nq - 1]])
         v = z[nq - 1:nq - 1 + self.plant.num_velocities()]
         self.plant.SetPositionsAndVelocities(pc, np.concatenate([q, v]))
         o = nq - 1 + self.plant.num_velocities()

@@ -63,11 +63,9 @@ def ArmDoubleIntegrator(Lambda_inv, T: float):
 def ArmModel(mpc: LinearMpc, A, B, T: float, T0: float):
     """The arm MPC and its model rebuilt at period T from a model (A, B) at period T0 (its
     velocity block is T0 Lambda^-1): returns (mpc, A, B, B_w)."""
-    Lambda_inv = B[3:6] / T0 if np.allclose(A[0:3, 3:6], T0 * np.eye(3)) else None
-    if Lambda_inv is None:
+    if not np.allclose(A[0:3, 3:6], T0 * np.eye(3)):
         raise ValueError("not the arm MPC's double-integrator model")
-    # B's velocity rows are exactly T0 Lambda^-1 for a ZOH double integrator.
-    A2, B2, Bw2 = ArmDoubleIntegrator(Lambda_inv, T)
+    A2, B2, Bw2 = ArmDoubleIntegrator(B[3:6] / T0, T)  # B's velocity rows are T0 Lambda^-1
     new = LinearMpc(6, 3, 6, MpcHorizon(T, mpc.N, mpc.Nc), Q=mpc.Q, R=mpc.R, u_min=mpc.u_min, u_max=mpc.u_max)
     new.SetModel(A2, B2, np.eye(6))
     return new, A2, B2, Bw2

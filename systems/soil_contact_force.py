@@ -138,8 +138,9 @@ def explicit_step_bound(law: SoilLaw, effective_mass: float) -> float:
 
 
 class _Solution:
-    """Per-step result shared by the outputs and the update (a cache entry's value); plain
-    Python lists of floats, per foot: force (N, world), p_WF (m), v_WF (m/s), slipping."""
+    """Per-step result shared by the outputs and the update (a cache entry's value); Python
+    lists of scalars (float or AutoDiffXd), per foot: force (N, world), p_WF (m), v_WF (m/s),
+    slipping."""
 
     def __init__(self, n_feet: int):
         self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
@@ -404,7 +405,7 @@ def SoilContactForce_(T):
             ])
 
         # ---- mobility (implicit scheme) -----------------------------------------------------------
-        def _CalcMobility(self, x, actuation=None):
+        def _CalcMobility(self, x):
             """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x."""
             if not self._float:
                 return self._CalcMobilityAutoDiff(x)
@@ -522,7 +523,8 @@ def SoilContactForce_(T):
         def _CalcSpatialForces(self, context, output):
             sol = self._solution.Eval(context)
             for i, f in enumerate(self._forces):
-                f.F_Bq_W = SpatialForce_[T](self._zero3, np.array(sol.force[i], dtype=float if self._float else object))
+                force = sol.force[i] if self._float else np.array(sol.force[i], dtype=object)
+                f.F_Bq_W = SpatialForce_[T](self._zero3, force)
             output.set_value(self._forces)
 
         def _CalcContactState(self, context, output: BasicVector):

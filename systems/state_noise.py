@@ -13,19 +13,23 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 
-def _quaternion_times_rotation_vector(q, theta):
-    """q (w, x, y, z) composed with the rotation exp(theta) expressed in world: exp(theta) * q."""
-    angle = float(np.linalg.norm(theta))
-    if angle == 0.0:
-        return q
-    axis = theta / angle
-    d = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
-    w1, x1, y1, z1 = d
-    w2, x2, y2, z2 = q
+def quaternion_multiply(a, b):
+    """The Hamilton product a * b of quaternions (w, x, y, z)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
     return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
                      w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def rotate_quaternion(q, theta):
+    """q (w, x, y, z) composed with the rotation exp(theta) expressed in world: exp(theta) * q."""
+    angle = float(np.linalg.norm(theta))
+    if angle == 0.0:
+        return np.asarray(q, float)
+    d = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * np.asarray(theta) / angle])
+    return quaternion_multiply(d, q)
 
 
 class StateNoise(LeafSystem):
@@ -50,7 +54,7 @@ class StateNoise(LeafSystem):
     def _Calc(self, context, output):
         x = self._in.Eval(context).copy()
         dq, dv = self.sample(context.get_time())
-        x[0:4] = _quaternion_times_rotation_vector(x[0:4], dq[0:3])
+        x[0:4] = rotate_quaternion(x[0:4], dq[0:3])
         x[4:self._nq] += dq[3:]
         x[self._nq:] += dv
         output.SetFromVector(x)
