@@ -2,14 +2,15 @@
 
 Logs are numpy arrays as Drake's VectorLog gives them: `data` with one column per sample,
 `times` (s). State layout is the plant's: q = [qw qx qy qz x y z, joints], v = [w, v, joints].
-contact_state rows are SoilContactForce's: per foot [d, d_dot, f_x, f_y, f_z, p_x, p_y, p_z].
+contact_state rows are SoilContactForce's, read by leg and field name through
+`locosoil.systems.contact_state`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-CONTACT_STRIDE = 8
+from locosoil.systems.contact_state import contact_field, foot_position
 
 
 def trunk_tilt(quaternions: np.ndarray) -> np.ndarray:
@@ -23,22 +24,23 @@ def trunk_tilt(quaternions: np.ndarray) -> np.ndarray:
     return np.arccos(cos_tilt)
 
 
-def contact_field(contact_state: np.ndarray, foot: int, field: int) -> np.ndarray:
-    """One field (index into [d, d_dot, f_x, f_y, f_z, p_x, p_y, p_z]) of one foot, per sample."""
-    return contact_state[CONTACT_STRIDE * foot + field]
-
-
 def window_mean(times: np.ndarray, values: np.ndarray, window: float) -> np.ndarray:
     """Mean of `values` (... x N) over the samples with t >= t_end - window (s)."""
     mask = times >= times[-1] - window - 1e-12
     return values[..., mask].mean(axis=-1)
 
 
-def foot_slip(contact_state: np.ndarray, foot: int) -> np.ndarray:
-    """Horizontal displacement (m) of a foot from its position at the first sample."""
-    px = contact_field(contact_state, foot, 5)
-    py = contact_field(contact_state, foot, 6)
-    return np.hypot(px - px[0], py - py[0])
+def foot_slip(contact_state: np.ndarray, leg: str) -> np.ndarray:
+    """Horizontal displacement (m) of a foot (by leg name) from its position at the first sample."""
+    p = foot_position(contact_state, leg)
+    return np.hypot(p[0] - p[0, 0], p[1] - p[1, 0])
+
+
+def max_over_legs(contact_state: np.ndarray, field: str) -> float:
+    """The largest value of one contact-state field (e.g. "d") over every foot and sample."""
+    from locosoil.models.robot import LEG_NAMES
+
+    return max(float(np.max(contact_field(contact_state, leg, field))) for leg in LEG_NAMES)
 
 
 def steady_state_error(times, positions, target, window: float = 0.5) -> np.ndarray:

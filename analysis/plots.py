@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from locosoil.analysis import metrics
 from locosoil.models.robot import LEG_NAMES
+from locosoil.systems.contact_state import contact_field
 
 AXES = ("x", "y", "z")
 
@@ -80,8 +81,8 @@ def PlotFeet(logs, title: str = "") -> Figure:
     """Per-foot soil penetration d (mm) and vertical soil force f_z (N) over time."""
     t, cs = logs["times"], logs["contact_state"]
     return _two_panels(title or "feet", [
-        ("penetration", "mm", [(t, 1e3 * metrics.contact_field(cs, k, 0), leg) for k, leg in enumerate(LEG_NAMES)]),
-        ("vertical soil force", "N", [(t, metrics.contact_field(cs, k, 4), leg) for k, leg in enumerate(LEG_NAMES)]),
+        ("penetration", "mm", [(t, 1e3 * contact_field(cs, leg, "d"), leg) for leg in LEG_NAMES]),
+        ("vertical soil force", "N", [(t, contact_field(cs, leg, "f_z"), leg) for leg in LEG_NAMES]),
     ])
 
 

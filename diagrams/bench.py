@@ -25,7 +25,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.analysis.metrics import percentile
-from locosoil.diagrams.closed_loop import DEFAULT_TARGET, MakeClosedLoop
+from locosoil.diagrams.closed_loop import DEFAULT_TARGET, FixScenarioInputs, MakeClosedLoop
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, Scenario
 from locosoil.diagrams.stand import BuildStandingLoop
 from locosoil.diagrams.station import MakeStation
@@ -35,9 +35,12 @@ from locosoil.systems.joint_pd_controller import JointPdController, JointPdParam
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
 
 
-def _rtf(diagram, duration: float):
-    """(real-time factor of AdvanceTo(duration), the simulator); Initialize not timed."""
+def _rtf(diagram, duration: float, scenario=None):
+    """(real-time factor of AdvanceTo(duration), the simulator); Initialize not timed. A closed
+    loop's inputs are fixed from `scenario`."""
     simulator = Simulator(diagram)
+    if scenario is not None:
+        FixScenarioInputs(diagram, simulator.get_mutable_context(), scenario)
     simulator.Initialize()
     t0 = time.perf_counter()
     simulator.AdvanceTo(duration)
@@ -86,8 +89,9 @@ def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1) -> dict:
     """(c): the closed loop reaching the default target; its RTF and the MPCs' solve times (ms),
     from the fastest of `repeats` runs."""
     def once():
-        diagram, _, loggers = MakeClosedLoop(Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET)))
-        rtf, simulator = _rtf(diagram, duration)
+        scenario = Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET))
+        diagram, _, loggers = MakeClosedLoop(scenario)
+        rtf, simulator = _rtf(diagram, duration, scenario)
         return rtf, (simulator, loggers)
     rtf, (simulator, loggers) = _best(once, repeats)
     root = simulator.get_context()

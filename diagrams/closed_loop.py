@@ -1,7 +1,9 @@
 """The closed loop: station + leg-force MPC + arm-motion MPC + whole-body command + loggers.
 
-`MakeClosedLoop(scenario)` wires it; `RunReach(scenario)` simulates one reach case and returns a
-ReachResult whose `to_json()` has the fields of one case's outcome (README, "Outcome fields").
+`MakeClosedLoop(scenario)` wires it as a Diagram with exported ports (README, "Ports");
+`FixScenarioInputs(diagram, context, scenario)` gives its `target` input the scenario's target;
+`RunReach(scenario)` simulates one reach case and returns a ReachResult whose `to_json()` has the
+fields of one case's outcome (README, "Outcome fields").
 """
 
 import dataclasses
@@ -11,17 +13,17 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation, StationInfo
 from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import ParameterError, terrain
-from locosoil.systems.arm_motion_mpc import ArmMotionMpc, ArmMotionMpcParams
-from locosoil.systems.leg_force_mpc import LegForceMpc, LegForceMpcParams
+from locosoil.systems.arm_motion_mpc import ArmMotionMpc
+from locosoil.systems.end_effector_position import EndEffectorPosition
+from locosoil.systems.leg_force_mpc import LegForceMpc
 from locosoil.systems.state_noise import StateNoise
-from locosoil.systems.whole_body_command import WholeBodyCommand, WholeBodyCommandParams
+from locosoil.systems.whole_body_command import WholeBodyCommand
 
 DEFAULT_TARGET = (1.0506, 0.2062, 1.2662)  # m, the paper's sand target 1 (Table III)
 STEADY_WINDOW = 0.5  # s, the steady-state error is the mean over the last 0.5 s
@@ -30,16 +32,6 @@ SUCCESS_ERROR = 5e-3  # m per axis
 SUCCESS_TILT_DEG = 5.0  # deg
 LOG_PERIOD = 0.005  # s
 FALL_HEIGHT = 0.2  # m: a trunk centre below this is on the ground (standing: 0.735 m)
-
-
-@dataclasses.dataclass(frozen=True)
-class ControllerConfig:
-    """The one controller configuration used for every terrain. (The soil its model assumes is
-    the scenario's `controller_model`: sand by default, whatever the ground.)"""
-
-    leg: LegForceMpcParams = LegForceMpcParams()
-    arm: ArmMotionMpcParams = ArmMotionMpcParams()
-    command: WholeBodyCommandParams = WholeBodyCommandParams()
 
 
 def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry()):
@@ -78,15 +70,26 @@ def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
         )
 
 
-def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
-    """Wires the whole-body closed loop for `scenario`.
+def MakeClosedLoop(scenario: Scenario, meshcat=None):
+    """Wires the whole-body closed loop for `scenario` (its soil, disturbances and `controller`
+    settings).
+
+    Ports of the returned Diagram "closed_loop":
+    - inputs `target` (3, m, world: the end effector's target; FixValue it, or connect a
+      source; `FixScenarioInputs` fixes the scenario's), `applied_spatial_force` (a list of
+      ExternallyAppliedSpatialForce: extra disturbances on the robot; optional);
+    - outputs `robot_state` ([q; v], 49), `end_effector_position` (3, m, world),
+      `contact_state` (32; locosoil.systems.contact_state reads it by leg and field),
+      `leg_mpc_status`, `arm_mpc_status` ([solver status, solve time (ms), linearizations]),
+      `actuation` (18, N m), `foot_forces` (12, N, the leg MPC's commanded forces), `ee_force`
+      (3, N), `body_poses` (the plant's).
 
     Returns:
-        (diagram, info, loggers): loggers by name: "state", "contact_state", "actuation",
-        "leg_status", "arm_status", "foot_forces", "ee_force", "saturation_count".
+        (diagram, info, loggers): loggers by name: "state", "end_effector_position",
+        "contact_state", "actuation" (every 5 ms); "leg_status", "arm_status", "foot_forces",
+        "ee_force", "saturation_count" (every controller period).
     """
-    target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
-    check_reachable(target)
+    config = scenario.controller
     builder = DiagramBuilder()
     station, info = MakeStation(scenario, meshcat=meshcat)
     builder.AddSystem(station)
@@ -101,8 +104,9 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
         mpc.SetFailureWindow(scenario.faults.mpc_failure)
     cmd = builder.AddSystem(WholeBodyCommand(plant, config.command))
     cmd.set_name("whole_body_command")
-    tgt = builder.AddSystem(ConstantVectorSource(target))
-    tgt.set_name("target")
+    ee = builder.AddSystem(EndEffectorPosition(station.GetSubsystemByName("plant")))
+    ee.set_name("end_effector_position")
+    builder.Connect(station.GetOutputPort("body_poses"), ee.GetInputPort("body_poses"))
     state = station.GetOutputPort("state")
     measured = state  # what the controllers read
     noise = scenario.state_noise
@@ -114,15 +118,22 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
         measured = sensor.GetOutputPort("noisy_state")
     for sys in (leg, arm, cmd):
         builder.Connect(measured, sys.GetInputPort("state"))
-    builder.Connect(tgt.get_output_port(), arm.GetInputPort("target"))
+    builder.ExportInput(arm.GetInputPort("target"), "target")
+    builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
     builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    for name, port in (("robot_state", state), ("end_effector_position", ee.get_output_port()),
+                       ("contact_state", station.GetOutputPort("contact_state")),
+                       ("leg_mpc_status", leg.GetOutputPort("status")), ("arm_mpc_status", arm.GetOutputPort("status")),
+                       ("actuation", cmd.GetOutputPort("actuation")), ("foot_forces", leg.GetOutputPort("foot_forces")),
+                       ("ee_force", arm.GetOutputPort("ee_force")), ("body_poses", station.GetOutputPort("body_poses"))):
+        builder.ExportOutput(port, name)
     period = config.leg.horizon.period
     loggers = AddLoggers(
         builder,
-        {"state": state, "contact_state": station.GetOutputPort("contact_state"),
-         "actuation": cmd.GetOutputPort("actuation")},
+        {"state": state, "end_effector_position": ee.get_output_port(),
+         "contact_state": station.GetOutputPort("contact_state"), "actuation": cmd.GetOutputPort("actuation")},
         LOG_PERIOD,
         {"leg_status": leg.GetOutputPort("status"), "arm_status": arm.GetOutputPort("status"),
          "foot_forces": leg.GetOutputPort("foot_forces"), "ee_force": arm.GetOutputPort("ee_force"),
@@ -132,6 +143,20 @@ def MakeClosedLoop(scenario: Scenario, config: ControllerConfig = ControllerConf
     diagram = builder.Build()
     diagram.set_name("closed_loop")
     return diagram, info, loggers
+
+
+def ScenarioTarget(scenario: Scenario) -> np.ndarray:
+    """The scenario's end-effector target (m, world; the paper's sand target 1 when unset),
+    checked reachable (ParameterError otherwise)."""
+    target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
+    check_reachable(target)
+    return target
+
+
+def FixScenarioInputs(diagram, context, scenario: Scenario):
+    """Fixes the closed loop's `target` input in `context` (the root Context) to the scenario's
+    target (ScenarioTarget). `applied_spatial_force` stays free: unconnected, it adds nothing."""
+    diagram.GetInputPort("target").FixValue(context, ScenarioTarget(scenario))
 
 
 @dataclasses.dataclass
@@ -182,10 +207,14 @@ class ReachResult:
         return d
 
 
-def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
-    """Runs the closed loop; returns (logs, info, wall time (s), failure or None)."""
-    diagram, info, loggers = MakeClosedLoop(scenario, config, meshcat)
+def SimulateReach(scenario: Scenario, meshcat=None):
+    """Runs the closed loop; returns (logs, info, wall time (s), failure or None, diagram). With
+    scenario.visualize and a `meshcat`, it paces the run at scenario.realtime_rate."""
+    diagram, info, loggers = MakeClosedLoop(scenario, meshcat)
     simulator = Simulator(diagram)
+    FixScenarioInputs(diagram, simulator.get_mutable_context(), scenario)
+    if scenario.visualize and meshcat is not None:
+        simulator.set_target_realtime_rate(scenario.realtime_rate)
     simulator.Initialize()
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure = None
@@ -221,7 +250,7 @@ def SimulateReach(scenario: Scenario, config: ControllerConfig = ControllerConfi
         mpc_times=log["leg_status"].sample_times(), leg_status=log["leg_status"].data(),
         arm_status=log["arm_status"].data(), foot_forces=log["foot_forces"].data(),
         saturation_count=float(log["saturation_count"].data()[0, -1]) if log["saturation_count"].num_samples() else 0.0,
-        controller_period=config.leg.horizon.period,
+        controller_period=scenario.controller.leg.horizon.period,
     )
     return logs, info, wall, failure, diagram
 
@@ -234,14 +263,14 @@ def _first_bad_time(log) -> float:
 
 def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall: float, failure=None):
     """The ReachResult of a run's logs (pure)."""
-    target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
+    target = ScenarioTarget(scenario)
     t = logs.times
     err = metrics.steady_state_error(t, logs.ee, target, STEADY_WINDOW)
     ee_final = metrics.window_mean(t, logs.ee, STEADY_WINDOW)
     tilt = np.degrees(metrics.trunk_tilt(logs.state[0:4])).max()
     height = logs.state[6]
-    slip = max(float(metrics.foot_slip(logs.contact_state, i).max()) for i in range(len(LEG_NAMES)))
-    sink = max(float(metrics.contact_field(logs.contact_state, i, 0).max()) for i in range(len(LEG_NAMES)))
+    slip = max(float(metrics.foot_slip(logs.contact_state, leg).max()) for leg in LEG_NAMES)
+    sink = metrics.max_over_legs(logs.contact_state, "d")
     leg_ms = logs.leg_status[1][logs.mpc_times > 0]
     arm_ms = logs.arm_status[1][logs.mpc_times > 0]
     failed = (logs.leg_status[0] != 0) | (logs.arm_status[0] != 0)
@@ -266,7 +295,7 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     )
 
 
-def RunReach(scenario: Scenario, config: ControllerConfig = ControllerConfig(), meshcat=None):
+def RunReach(scenario: Scenario, meshcat=None):
     """Simulates one reach case. Returns (ReachResult, ReachLogs)."""
-    logs, info, wall, failure, _ = SimulateReach(scenario, config, meshcat)
+    logs, info, wall, failure, _ = SimulateReach(scenario, meshcat)
     return SummarizeReach(scenario, info, logs, wall, failure), logs

@@ -2,7 +2,12 @@
 
 A scenario file holds several named scenarios; `LoadScenario(filename=..., scenario_name=...,
 scenario_text=...)` reads one, applies inline YAML overrides on top and checks every field.
-Every field has a default, so `Scenario()` is the built-in default.
+Every field has a default, so `Scenario()` is the built-in default. The scenario carries
+everything a run needs, the controllers' settings included (`controller`: the leg MPC, the arm
+MPC and the whole-body command); the CLI only overrides the fields whose flags were passed.
+Every file a user passes (scenario files, terrain files) is checked the same way: a YAML syntax
+error, an unknown field or a value out of range is one ParameterError naming the file and the
+line or field.
 """
 
 
@@ -20,6 +25,9 @@ from locosoil.models.terrains import (
     SoilParameters,
     terrain,
 )
+from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
+from locosoil.systems.leg_force_mpc import LegForceMpcParams
+from locosoil.systems.whole_body_command import WholeBodyCommandParams
 
 SCENARIOS_DIR = Path(__file__).resolve().parent / "scenarios"
 PAPER_TIME_STEP = 5e-4  # s, Table II simulation sampling time
@@ -77,6 +85,16 @@ class Faults:
 
 
 @dataclasses.dataclass
+class ControllerConfig:
+    """The one controller configuration used for every terrain (the soil its model assumes is
+    `controller_model`: sand by default, whatever the ground)."""
+
+    leg: LegForceMpcParams = dataclasses.field(default_factory=LegForceMpcParams)  # the leg-force MPC
+    arm: ArmMotionMpcParams = dataclasses.field(default_factory=ArmMotionMpcParams)  # the arm-motion MPC
+    command: WholeBodyCommandParams = dataclasses.field(default_factory=WholeBodyCommandParams)  # damping, wrist PD
+
+
+@dataclasses.dataclass
 class Scenario:
     """One simulation case. Units SI; the world frame has z up, origin on the undeformed ground."""
 
@@ -88,7 +106,9 @@ class Scenario:
     initial_trunk_xyz: Optional[list[float]] = None  # m, p_WB at t = 0; None: feet on z = 0
     target: Optional[list[float]] = None  # m, p_W of the end-effector target (reach runs)
     random_seed: int = 0  # seed of every random draw in the run
-    visualize: bool = False  # record a Meshcat replay
+    visualize: bool = False  # a live Meshcat view of the run (the CLI's --meshcat); its URL is printed
+    realtime_rate: float = 1.0  # target real-time rate while visualize is on (0: as fast as it goes)
+    controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)  # the MPCs' settings
     # Disturbances and faults (all off by default).
     push: Push = dataclasses.field(default_factory=Push)
     payload: float = 0.0  # kg, a point mass at the gripper that the controllers do not know
@@ -97,8 +117,36 @@ class Scenario:
     faults: Faults = dataclasses.field(default_factory=Faults)
 
 
+def _yaml_error(e) -> str:
+    """One line of a YAML error: the line and column, and the problem."""
+    mark = getattr(e, "problem_mark", None)
+    problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+    return f"line {mark.line + 1}, column {mark.column + 1}: {problem}" if mark is not None else problem
+
+
+def _read_yaml_file(path: str, what: str):
+    """The YAML data of a user's file; ParameterError naming it (and the line) when it does not
+    exist or does not parse."""
+    if not Path(path).is_file():
+        raise ParameterError(f"{what} {path!r} does not exist")
+    try:
+        return yaml_load(filename=path)
+    except (RuntimeError, yaml.YAMLError) as e:
+        raise ParameterError(f"{what} {path}: does not parse as YAML: {_yaml_error(e)}") from None
+
+
 def _load_terrain_file(path: str) -> SoilOverrides:
-    return yaml_load_typed(schema=SoilOverrides, filename=path)
+    """A terrain file's soil fields, checked: syntax, unknown fields and types (ParameterError
+    naming the file and the line or field)."""
+    raw = _read_yaml_file(path, "terrain file")
+    if not isinstance(raw, dict):
+        allowed = ", ".join(f.name for f in dataclasses.fields(SoilOverrides))
+        raise ParameterError(f"terrain file {path}: allowed a YAML mapping of soil fields ({allowed})")
+    _check_yaml_fields(raw, SoilOverrides, label=f"terrain file {path}: ", kind="soil")
+    try:
+        return yaml_load_typed(schema=SoilOverrides, filename=path)
+    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
+        raise ParameterError(f"terrain file {path}: {str(e).splitlines()[0]}") from None
 
 
 def ResolveSoil(scenario: Scenario) -> SoilParameters:
@@ -108,13 +156,16 @@ def ResolveSoil(scenario: Scenario) -> SoilParameters:
     name = scenario.terrain
     if name in TERRAIN_NAMES:
         return terrain(name, **overrides)
-    if name.endswith((".yaml", ".yml")) and Path(name).is_file():
+    if name.endswith((".yaml", ".yml")):
         base = dataclasses.asdict(_load_terrain_file(name))
         missing = [k for k in ("K_N", "B_N", "K_H", "B_H") if base[k] is None and overrides[k] is None]
         if missing:
-            raise ParameterError(f"terrain file {name}: soil.{missing[0]} is missing: allowed a finite value")
+            raise ParameterError(f"terrain file {name}: {missing[0]} is missing: allowed a finite value")
         base.update({k: v for k, v in overrides.items() if v is not None})
-        return SoilParameters(name=Path(name).stem, **{k: v for k, v in base.items() if v is not None})
+        try:
+            return SoilParameters(name=Path(name).stem, **{k: v for k, v in base.items() if v is not None})
+        except ParameterError as e:
+            raise ParameterError(f"terrain file {name}: {e}") from None
     raise ParameterError(
         f"terrain = {name!r} is unknown: allowed {', '.join(TERRAIN_NAMES)} or a .yaml file"
     )
@@ -171,6 +222,10 @@ def ValidateScenario(s: Scenario) -> None:
         raise ParameterError(f"controller_model.terrain = {m.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
     if not (_number(m.stiffness_error) and -0.9 <= m.stiffness_error <= 10.0):
         _bad("controller_model.stiffness_error", m.stiffness_error, "a finite value in [-0.9, 10] (fraction)")
+    if not isinstance(s.visualize, bool):
+        _bad("visualize", s.visualize, "true or false")
+    _check_range("realtime_rate", s.realtime_rate, 0.0, 100.0, "(0: as fast as it goes)")
+    ValidateController(s.controller)
     w = s.faults.mpc_failure
     if w is not None:
         _vector("faults.mpc_failure", w, 2, "s")
@@ -178,27 +233,32 @@ def ValidateScenario(s: Scenario) -> None:
             _bad("faults.mpc_failure", w, "[t0, t1] with 0 <= t0 < t1 (s)")
 
 
-def _check_yaml_fields(data, schema, path: str = ""):
+def _check_yaml_fields(data, schema, path: str = "", label: str = "", kind: str = "scenario"):
     """Raises ParameterError for a YAML key that `schema` (a dataclass) does not have, naming
-    its full path (e.g. `soil.bogus`), and for a mapping where a number or a list is expected."""
+    its full path (e.g. `soil.bogus`), and for a mapping where a number or a list is expected.
+    `label` prefixes the message (e.g. the file's name)."""
     if not isinstance(data, dict):
         return
     fields = {f.name: f for f in dataclasses.fields(schema)}
     for key, value in data.items():
         where = f"{path}{key}"
         if key not in fields:
-            raise ParameterError(f"{where} is an unknown scenario field: allowed {', '.join(fields)}"
+            raise ParameterError(f"{label}{where} is an unknown {kind} field: allowed {', '.join(fields)}"
                                  + (f" under {path[:-1]}" if path else ""))
         ftype = fields[key].type
         sub = next((t for t in (ftype, *getattr(ftype, "__args__", ())) if dataclasses.is_dataclass(t)), None)
         if sub is not None:
             if not isinstance(value, dict) and value is not None:
-                raise ParameterError(f"{where} = {value!r} is out of range: allowed a mapping of {', '.join(f.name for f in dataclasses.fields(sub))}")
-            _check_yaml_fields(value or {}, sub, where + ".")
+                raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a mapping of "
+                                     f"{', '.join(f.name for f in dataclasses.fields(sub))}")
+            _check_yaml_fields(value or {}, sub, where + ".", label, kind)
         elif isinstance(value, dict):
-            raise ParameterError(f"{where} = {value!r} is out of range: allowed a value, not a mapping")
+            raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a value, not a mapping")
         elif value is not None:
-            _check_yaml_type(where, value, ftype)
+            try:
+                _check_yaml_type(where, value, ftype)
+            except ParameterError as e:
+                raise ParameterError(f"{label}{e}") from None
 
 
 def _check_yaml_type(where: str, value, ftype):
@@ -248,21 +308,16 @@ def LoadScenario(
     try:
         raw_text = yaml_load(data=scenario_text) if scenario_text.strip() else {}
     except (RuntimeError, yaml.YAMLError) as e:
-        raise ParameterError(f"--scenario-text does not parse as YAML: {str(e).splitlines()[0]}") from None
+        raise ParameterError(f"--scenario-text does not parse as YAML: {_yaml_error(e)}") from None
     if raw_text is not None and not isinstance(raw_text, dict):
         raise ParameterError(f"scenario text = {scenario_text!r} is out of range: allowed a YAML mapping of fields")
     _check_yaml_fields(raw_text or {}, Scenario)
     if filename is not None:
-        if not Path(filename).is_file():
-            raise ParameterError(f"scenario file {filename!r} does not exist")
-        try:
-            raw_file = yaml_load(filename=filename)
-        except (RuntimeError, yaml.YAMLError) as e:
-            raise ParameterError(f"scenario file {filename}: {str(e).splitlines()[0]}") from None
+        raw_file = _read_yaml_file(filename, "scenario file")
         if not isinstance(raw_file, dict) or scenario_name not in raw_file:
             names = ", ".join(raw_file) if isinstance(raw_file, dict) else "none"
             raise ParameterError(f"scenario_name = {scenario_name!r} is not in {filename}: allowed {names}")
-        _check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "")
+        _check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "", label=f"scenario file {filename}: ")
     try:
         if filename is not None:
             result = yaml_load_typed(
@@ -273,3 +328,46 @@ def LoadScenario(
         raise ParameterError(f"scenario YAML: {str(e).splitlines()[0]}") from None
     ValidateScenario(result)
     return result
+
+
+def _check_range(field: str, value, lo: float, hi: float, unit: str, lo_open: bool = False):
+    ok = _number(value) and (lo < value if lo_open else lo <= value) and value <= hi
+    if not ok:
+        _bad(field, value, f"{'(' if lo_open else '['}{lo:g}, {hi:g}] {unit}".rstrip())
+
+
+def _check_horizon(field: str, h):
+    _check_range(f"{field}.period", h.period, 0.0, 0.5, "s", lo_open=True)
+    for name, v in (("prediction", h.prediction), ("control", h.control)):
+        if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 100):
+            _bad(f"{field}.{name}", v, "an integer in [1, 100] (steps)")
+    if h.control > h.prediction:
+        _bad(f"{field}.control", h.control, f"an integer in [1, prediction = {h.prediction}] (steps)")
+
+
+def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
+    """Raises ParameterError naming the first controller field outside its range."""
+    leg, arm, cmd = c.leg, c.arm, c.command
+    _check_horizon(f"{path}.leg.horizon", leg.horizon)
+    _check_horizon(f"{path}.arm.horizon", arm.horizon)
+    for name in ("q_position", "q_orientation", "q_velocity", "q_angular_velocity", "r_rate", "r_reference"):
+        _check_range(f"{path}.leg.{name}", getattr(leg, name), 0.0, 1e12, "(a weight >= 0)")
+    _check_range(f"{path}.leg.friction", leg.friction, 0.0, 2.0, "(mu)", lo_open=True)
+    _check_range(f"{path}.leg.f_min", leg.f_min, 0.0, 1e4, "N")
+    _check_range(f"{path}.leg.f_max", leg.f_max, leg.f_min, 1e5, "N (>= f_min)", lo_open=True)
+    _check_range(f"{path}.leg.max_sinkage", leg.max_sinkage, 0.0, 1.0, "m", lo_open=True)
+    _check_range(f"{path}.leg.observer_gain", leg.observer_gain, 0.0, 1.0, "(fraction per tick)")
+    _check_range(f"{path}.leg.relinearize_distance", leg.relinearize_distance, 0.0, 1.0, "m")
+    _check_range(f"{path}.leg.relinearize_angle", leg.relinearize_angle, 0.0, 3.2, "rad")
+    for name in ("q_position", "q_velocity", "r_rate"):
+        _check_range(f"{path}.arm.{name}", getattr(arm, name), 0.0, 1e12, "(a weight >= 0)")
+    _check_range(f"{path}.arm.f_max", arm.f_max, 0.0, 1e4, "N", lo_open=True)
+    _check_range(f"{path}.arm.observer_gain", arm.observer_gain, 0.0, 1.0, "(fraction per tick)")
+    _check_range(f"{path}.arm.relinearize_angle", arm.relinearize_angle, 0.0, 3.2, "rad")
+    _check_range(f"{path}.arm.approach_time", arm.approach_time, 0.0, 60.0, "s")
+    for name, p in (("leg", leg), ("arm", arm)):
+        if p.solver not in ("osqp", "clarabel"):
+            raise ParameterError(f"{path}.{name}.solver = {p.solver!r} is unknown: allowed osqp, clarabel")
+    for name in ("leg_damping", "arm_damping", "wrist_kp", "wrist_kd"):
+        _check_range(f"{path}.command.{name}", getattr(cmd, name), 0.0, 1e4, "(>= 0, SI)")
+    _check_range(f"{path}.command.period", cmd.period, 0.0, 0.5, "s", lo_open=True)

@@ -15,13 +15,13 @@ import dataclasses
 import numpy as np
 
 from locosoil.analysis import stability
-from locosoil.analysis.linearization import LinearizeStation, StandingEquilibrium
+from locosoil.diagrams.linearization import LinearizeStation, StandingEquilibrium
 from locosoil.diagrams.scenario import Scenario
 from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import SOFT_TERRAINS, terrain
 from locosoil.systems.leg_force_mpc import NX, LegModel
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon
-from locosoil.systems.soil_contact_force import SoilLaw, normal_force_derivatives
+from locosoil.systems.soil_law import SoilLaw, normal_force_derivatives
 
 STIFFNESS_SWEEP = np.logspace(4, np.log10(3.4e9), 24)  # N/m, K_N = K_H of the ground
 PERIOD_SWEEP = np.array([0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05])  # s
@@ -52,24 +52,26 @@ def ControllerModelsAt(scenario: Scenario) -> ControllerModels:
     """The two MPCs' models after 0.1 s of standing still on the scenario's terrain."""
     from pydrake.systems.analysis import Simulator
 
-    from locosoil.diagrams.closed_loop import ControllerConfig, MakeClosedLoop
-
-    from locosoil.diagrams.closed_loop import MakeControllerPlant
+    from locosoil.diagrams.closed_loop import FixScenarioInputs, MakeClosedLoop, MakeControllerPlant
     from locosoil.models.robot import END_EFFECTOR
 
     plant = MakeControllerPlant()
     ee = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(plant.CreateDefaultContext()).translation()
     s = dataclasses.replace(scenario, duration=0.1, target=ee.tolist())  # stand still
     diagram, _, _ = MakeClosedLoop(s)
-    Simulator(diagram).AdvanceTo(0.1)
+    sim = Simulator(diagram)
+    FixScenarioInputs(diagram, sim.get_mutable_context(), s)
+    sim.AdvanceTo(0.1)
+    root = sim.get_context()
     leg = diagram.GetSubsystemByName("leg_force_mpc")
     arm = diagram.GetSubsystemByName("arm_motion_mpc")
-    A, B, _, _, Bw = leg.linearization()
-    Psi, K, Bs = leg.model_terms
-    a_A, a_B, _, _, a_Bw = arm.linearization()
-    cfg = ControllerConfig()
-    return ControllerModels(A, B, Bw, Psi, K, Bs, leg.mpc, cfg.leg.observer_gain, a_A, a_B, a_Bw, arm.mpc,
-                            cfg.arm.observer_gain)
+    leg_ctx, arm_ctx = leg.GetMyContextFromRoot(root), arm.GetMyContextFromRoot(root)
+    A, B, _, _, Bw = leg.linearization(leg_ctx)
+    Psi, K, Bs = leg.model_terms(leg_ctx)
+    a_A, a_B, _, _, a_Bw = arm.linearization(arm_ctx)
+    cfg = s.controller
+    return ControllerModels(A, B, Bw, Psi, K, Bs, leg.MpcAt(leg_ctx), cfg.leg.observer_gain, a_A, a_B, a_Bw,
+                            arm.MpcAt(arm_ctx), cfg.arm.observer_gain)
 
 
 def GroundSinkageTerms(soil, load: float) -> tuple:
@@ -93,7 +95,7 @@ def LegMpcAtPeriod(m: ControllerModels, T: float) -> LinearMpc:
     base = m.leg_mpc
     A, B, _ = LegModel(m.leg_Psi, m.leg_soil_K, m.leg_soil_B, T)
     mpc = LinearMpc(NX, base.nu, NX, MpcHorizon(T, base.N, base.Nc), Q=base.Q, R=base.R, Ru=base.Ru,
-                    u_min=base.u_min, u_max=base.u_max, y_max=base.y_max, G_u=base.G_u, g_u=base.g_u)
+                    u_min=base.u_min, u_max=base.u_max, y_max=base.y_max)
     mpc.SetModel(A, B, np.eye(NX))
     return mpc
 
@@ -190,23 +192,19 @@ def SimulatedSweep(kind: str, values, terrain_name: str = "sand", duration: floa
     both MPCs at period = value (kind "period"). Per value: held (error < 5 mm, no fall), the
     final error, and the error's decay per 20 ms after 2 s (a log-linear fit): above 1 the loop
     is unstable even where the error is still small at the end."""
-    from locosoil.diagrams.closed_loop import ControllerConfig, RunReach
+    from locosoil.diagrams.closed_loop import RunReach
     from locosoil.diagrams.scenario import SoilOverrides
     from locosoil.diagrams.table_iii import CaseOneTarget
-    from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
-    from locosoil.systems.leg_force_mpc import LegForceMpcParams
 
     target = CaseOneTarget(terrain_name)
     rows = []
     for v in values:
         s = Scenario(terrain=terrain_name, duration=duration, target=target)
-        config = ControllerConfig()
         if kind == "stiffness":
             s.soil = SoilOverrides(K_N=float(v), K_H=float(v))
         else:
-            h = MpcHorizon(float(v), 10, 3)
-            config = ControllerConfig(leg=LegForceMpcParams(horizon=h), arm=ArmMotionMpcParams(horizon=h))
-        r, logs = RunReach(s, config)
+            s.controller = WithPeriod(s.controller, float(v))
+        r, logs = RunReach(s)
         held = r.failure is None and max(r.error_abs) <= 5e-3
         rows.append({"value": float(v), "held": bool(held), "error_max": float(max(r.error_abs)),
                      "failure": r.failure, "tilt_max_deg": r.trunk_tilt_max_deg,
@@ -253,6 +251,13 @@ def PeriodSweep(m: ControllerModels, periods=PERIOD_SWEEP) -> dict:
     return {"rows": rows, "unstable_from_period": min(unstable) if unstable else None}
 
 
+def WithPeriod(config, period: float):
+    """The controller configuration with both MPCs at `period` (s), horizons 10 and 3."""
+    h = MpcHorizon(float(period), 10, 3)
+    return dataclasses.replace(config, leg=dataclasses.replace(config.leg, horizon=h),
+                               arm=dataclasses.replace(config.arm, horizon=h))
+
+
 # ---- the full closed loop, linearized by finite differences of the simulator over one tick ----
 LEG_KEYS = ("tau", "f", "d_hat", "x_prev", "a0")  # the leg MPC's states that carry over a tick
 ARM_KEYS = ("tau", "F", "a_hat", "x_prev")
@@ -270,18 +275,20 @@ class FullLoopMap:
     coordinates z = [trunk rotation vector (3, about the settled orientation), the rest of q (21),
     v (24), the soil's anchors (12), the leg MPC's held torques, forces, disturbance estimate,
     last measurement and drift (52), the arm MPC's (18)]. The soil's mobility terms are recomputed
-    from the perturbed plant state (as a refresh would); the MPCs' other internals (their models,
-    references, warm starts) are held, as small perturbations do not change them."""
+    from the perturbed plant state (as a refresh would); the MPCs' other Context state (their
+    models, references, warm starts: the abstract state and the reference slices) is that of the
+    settled Context in every step, as small perturbations do not change it."""
 
-    def __init__(self, scenario, config=None, settle: float = 3.0):
+    def __init__(self, scenario, settle: float = 3.0):
         from pydrake.systems.analysis import Simulator
 
-        from locosoil.diagrams.closed_loop import ControllerConfig, MakeClosedLoop
+        from locosoil.diagrams.closed_loop import FixScenarioInputs, MakeClosedLoop
 
-        self.config = config or ControllerConfig()
+        self.config = scenario.controller
         self.T = self.config.leg.horizon.period
-        self.diagram, _, _ = MakeClosedLoop(dataclasses.replace(scenario, duration=settle + 1.0), self.config)
+        self.diagram, _, _ = MakeClosedLoop(dataclasses.replace(scenario, duration=settle + 1.0))
         sim = Simulator(self.diagram)
+        FixScenarioInputs(self.diagram, sim.get_mutable_context(), scenario)
         settle = round(settle / self.T) * self.T  # on a tick: the map starts right at an update
         sim.AdvanceTo(settle)
         self.context = sim.get_context().Clone()
@@ -323,14 +330,12 @@ class FullLoopMap:
         sc.SetDiscreteState(1, self.soil._CalcMobility(np.concatenate([q, v])))
         o += 12
         for sys, keys in ((self.leg, LEG_KEYS), (self.arm, ARM_KEYS)):
-            c = sys.GetMyMutableContextFromRoot(context)
-            xd = c.get_discrete_state(sys._xd).get_value().copy()
+            slices, values = sys.state_slices, {}
             for k in keys:
-                sl = sys._slices[k]
-                n = sl.stop - sl.start
-                xd[sl] = z[o:o + n]
+                n = slices[k].stop - slices[k].start
+                values[k] = z[o:o + n]
                 o += n
-            c.SetDiscreteState(sys._xd, xd)
+            sys.SetPackedState(sys.GetMyMutableContextFromRoot(context), values)
 
     def Step(self, z) -> np.ndarray:
         """z_k+1 from z_k: one tick of the full simulation."""
@@ -362,16 +367,13 @@ def FullLoopFigures(terrain_name: str, periods=FULL_LOOP_PERIODS, settle: float 
     each controller period: spectral radius over the live modes (the 12 anchor coordinates are
     neutral, eigenvalue 1: the stance may sit anywhere), its most negative real eigenvalue (the
     flip mode that a long zero-order hold drives through -1), and per 20 ms for comparison."""
-    from locosoil.diagrams.closed_loop import ControllerConfig
     from locosoil.diagrams.table_iii import CaseOneTarget
-    from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
-    from locosoil.systems.leg_force_mpc import LegForceMpcParams
 
     rows = []
     for T in periods:
-        h = MpcHorizon(float(T), 10, 3)
-        cfg = ControllerConfig(leg=LegForceMpcParams(horizon=h), arm=ArmMotionMpcParams(horizon=h))
-        m = FullLoopMap(Scenario(terrain=terrain_name, target=CaseOneTarget(terrain_name)), cfg, settle)
+        s = Scenario(terrain=terrain_name, target=CaseOneTarget(terrain_name))
+        s.controller = WithPeriod(s.controller, float(T))
+        m = FullLoopMap(s, settle)
         ev = np.linalg.eigvals(m.Jacobian())
         neutral = np.abs(ev - 1.0) < 1e-6
         live = ev[~neutral]

@@ -20,17 +20,24 @@ from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import AddLoggers, MakeStation, StationInfo
 from locosoil.models.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
+from locosoil.systems.contact_state import contact_field
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
 
 
-def BuildStandingLoop(scenario: Scenario, params: JointPdParams = JointPdParams(), meshcat=None):
-    """Station + PD baseline + loggers.
+def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=None):
+    """Station + PD baseline + loggers. The PD holds the standing pose (the arm at the
+    scenario's target by IK, when one is set): a constant source inside the diagram.
+
+    Ports of the returned Diagram "standing_loop": input `applied_spatial_force` (optional
+    extra disturbances, as the station's); outputs `robot_state` ([q; v]), `contact_state`
+    (32, locosoil.systems.contact_state), `actuation` (18, N m), `body_poses`.
 
     Returns:
         (diagram, info, loggers): loggers is a dict "state", "contact_state", "actuation".
     """
+    params = params or JointPdParams()
     builder = DiagramBuilder()
     station, info = MakeStation(scenario, meshcat=meshcat)
     builder.AddSystem(station)
@@ -50,6 +57,11 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = JointPdParams(
     builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_joint_positions"))
     builder.Connect(station.GetOutputPort("state"), pd.GetInputPort("state"))
     builder.Connect(pd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
+    for name, port in (("robot_state", station.GetOutputPort("state")),
+                       ("contact_state", station.GetOutputPort("contact_state")),
+                       ("actuation", pd.GetOutputPort("actuation")), ("body_poses", station.GetOutputPort("body_poses"))):
+        builder.ExportOutput(port, name)
     period = 5 * info.time_step
     loggers = AddLoggers(builder, {
         "state": station.GetOutputPort("state"),
@@ -83,10 +95,13 @@ class StandResult:
         return dataclasses.asdict(self)
 
 
-def RunStand(scenario: Scenario) -> StandResult:
-    """Simulates the standing baseline for scenario.duration s."""
-    diagram, info, loggers = BuildStandingLoop(scenario)
+def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
+    """Simulates the standing baseline for scenario.duration s (paced at scenario.realtime_rate
+    when scenario.visualize and a `meshcat` are given)."""
+    diagram, info, loggers = BuildStandingLoop(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
+    if scenario.visualize and meshcat is not None:
+        simulator.set_target_realtime_rate(scenario.realtime_rate)
     simulator.Initialize()
     t0 = time.perf_counter()
     simulator.AdvanceTo(scenario.duration)
@@ -109,14 +124,14 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> Stan
     """A StandResult from the logs (pure)."""
     finite = bool(np.all(np.isfinite(x)))
     sink, analytic, load = {}, {}, {}
-    for i, leg in enumerate(LEG_NAMES):
-        d = metrics.window_mean(times, metrics.contact_field(contact, i, 0), SETTLE_WINDOW)
-        fz = metrics.window_mean(times, metrics.contact_field(contact, i, 4), SETTLE_WINDOW)
+    for leg in LEG_NAMES:
+        d = metrics.window_mean(times, contact_field(contact, leg, "d"), SETTLE_WINDOW)
+        fz = metrics.window_mean(times, contact_field(contact, leg, "f_z"), SETTLE_WINDOW)
         sink[leg], load[leg] = float(d), float(fz)
         analytic[leg] = float(info.soil.static_sinkage(max(fz, 0.0)))
     tilt = metrics.trunk_tilt(x[0:4])
     height = x[6]
-    slip = max(float(metrics.foot_slip(contact, i).max()) for i in range(len(LEG_NAMES)))
+    slip = max(float(metrics.foot_slip(contact, leg).max()) for leg in LEG_NAMES)
     return StandResult(
         terrain=info.soil.name,
         time_step=info.time_step,

@@ -4,8 +4,9 @@ It is the system that the controllers close the loop around and that the analysi
 Ports of the returned Diagram:
 - input `actuation` (18, N m, the plant's actuation order: legs then arm), fed to the plant and
   to the soil (the implicit soil predicts the plant's step with it);
-- input `applied_spatial_force` is not exported: the soil owns it (with the scenario's push, if
-  any, through an ExternallyAppliedSpatialForceMultiplexer);
+- input `applied_spatial_force` (a list of ExternallyAppliedSpatialForce): extra disturbances on
+  the robot, added to the soil's forces (and the scenario's push, if any) by a SpatialForceSum;
+  optional: left unconnected and unfixed, it adds nothing;
 - the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
 - outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`.
 """
@@ -15,23 +16,16 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    ExternallyAppliedSpatialForceMultiplexer,
-    MultibodyPlantConfig,
-)
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.models.robot import END_EFFECTOR, AddRobot, RobotGeometry
 from locosoil.models.terrains import ParameterError, SoilParameters
-from locosoil.systems.soil_contact_force import (
-    MOBILITY_REFRESH_STEPS,
-    SoilContactForce,
-    SoilLaw,
-    explicit_step_bound,
-)
+from locosoil.systems.soil_contact_force import MOBILITY_REFRESH_STEPS, SoilContactForce
+from locosoil.systems.soil_law import SoilLaw, explicit_step_bound
+from locosoil.systems.spatial_force_sum import SpatialForceSum
 from locosoil.systems.trunk_push import TrunkPush
 
 GRAVITY = 9.81  # m/s^2, Table II
@@ -132,17 +126,18 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
                                               soil_mobility_refresh_steps, soil_fixed_anchors))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
+    sources = [soil.GetOutputPort("spatial_forces")]
     if scenario.push.impulse > 0.0:
         p = scenario.push
         push = builder.AddSystem(TrunkPush(plant, p.impulse, p.direction, p.time, p.duration))
         push.set_name("trunk_push")
-        mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
-        mux.set_name("applied_force_multiplexer")
-        builder.Connect(soil.GetOutputPort("spatial_forces"), mux.get_input_port(0))
-        builder.Connect(push.GetOutputPort("spatial_forces"), mux.get_input_port(1))
-        builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
-    else:
-        builder.Connect(soil.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+        sources.append(push.GetOutputPort("spatial_forces"))
+    forces = builder.AddSystem(SpatialForceSum(len(sources) + 1))
+    forces.set_name("applied_force_sum")
+    for i, port in enumerate(sources):
+        builder.Connect(port, forces.get_input_port(i))
+    builder.ExportInput(forces.get_input_port(len(sources)), "applied_spatial_force")
+    builder.Connect(forces.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     builder.ExportInput(plant.get_actuation_input_port(), "actuation")
     builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
     builder.ExportOutput(plant.get_state_output_port(), "state")

@@ -11,7 +11,8 @@ Every T = 0.02 s:
   and the 20 ms hold leave no steady-state offset;
 - reference: a minimum-jerk path from where the end effector starts to the target in
   `approach_time`, previewed over the horizon (the arm's reaction on the trunk stays small, so
-  the feet do not slip);
+  the feet do not slip); when the `target` input changes, a new path starts from where the end
+  effector is then;
 - constraints: |F| <= f_max per axis;
 - re-linearization rule: Lambda (hence B) is rebuilt when any arm joint moved more than
   `relinearize_angle` since the last linearization;
@@ -21,23 +22,22 @@ Ports: input `state`, `target` (3, m, world); outputs `arm_torque` (6, N m, ARM_
 `ee_force` (3, N, F_e), `status` ([solver status, solve time (ms), linearization count]).
 """
 
-from __future__ import annotations
 
 import dataclasses
 
 import numpy as np
 
 from locosoil.models.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
-from locosoil.systems.mpc_controller import MpcController
+from locosoil.systems.mpc_controller import MpcController, MpcMemory, MpcModel
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class ArmMotionMpcParams:
     """Weights and limits; the same for every terrain."""
 
-    horizon: MpcHorizon = MpcHorizon()
+    horizon: MpcHorizon = dataclasses.field(default_factory=MpcHorizon)  # period, prediction, control
     q_position: float = 1e4  # 1/m^2
     q_velocity: float = 1e2  # s^2/m^2
     r_rate: float = 1e-4  # 1/N^2, input rate (eq. 11)
@@ -92,56 +92,62 @@ class ArmMotionMpc(MpcController):
             6, 3, 6, params.horizon, Q=np.r_[np.full(3, params.q_position), np.full(3, params.q_velocity)],
             R=params.r_rate, u_min=np.full(3, -f), u_max=np.full(3, f), solver=params.solver,
         )
-        self._lin_q = None
-        self._linearizations = 0
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._target_port = self.DeclareVectorInputPort("target", 3)
-        self._DeclarePackedState(dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, started=1),
-                                 self._T, self._Update)
+        # start: where (m, world) and when (s) the current approach began; goal: its target.
+        self._DeclarePackedState(dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, goal=3, started=1), self._T)
         for name, key in (("arm_torque", "tau"), ("ee_force", "F"), ("status", "status")):
             self._DeclareHeldOutput(name, key)
 
-    def _Linearize(self, Lambda):
-        self._A, self._B, self._Bw = ArmDoubleIntegrator(np.linalg.inv(Lambda), self._T)
-        self._mpc.SetModel(self._A, self._B, np.eye(6))
-        self._linearizations += 1
+    def _Linearize(self, Lambda, q_arm) -> MpcModel:
+        A, B, Bw = ArmDoubleIntegrator(np.linalg.inv(Lambda), self._T)
+        q_arm = np.array(q_arm)
+        q_arm.setflags(write=False)
+        return MpcModel(self._mpc.Condense(A, B, np.eye(6)), Bw, q_arm)
 
-    def _Update(self, context, discrete_state):
-        self._ApplyFaults(context)
+    def _Tick(self, context):
         P, S = self._params, self._slices
         x = self._state_port.Eval(context)
         target = self._target_port.Eval(context)
-        xd = context.get_discrete_state(self._xd).get_value()
-        self._plant.SetPositionsAndVelocities(self._ctx, x)
+        xd = context.get_discrete_state(self._xd).get_value().copy()
+        memory = self.memory(context)
+        self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here
         osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=(END_EFFECTOR,),
                                         selection=self._arm_v, free=self._arm_v)
         task = osf.task(END_EFFECTOR)
         q_arm = x[self._arm_q]
-        if self._lin_q is None or np.max(np.abs(q_arm - self._lin_q)) > P.relinearize_angle:
-            self._Linearize(task.Lambda)
-            self._lin_q = q_arm.copy()
+        model = memory.model
+        linearizations = xd[S["status"]][2]
+        if model is None or np.max(np.abs(q_arm - model.point)) > P.relinearize_angle:
+            model = self._Linearize(task.Lambda, q_arm)
+            linearizations += 1
+        A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
         xm = np.concatenate([task.p_W - target, task.v_W])
         a_hat = xd[S["a_hat"]].copy()
         started = xd[S["started"]][0] != 0.0
-        start = xd[S["start"]].copy() if started else np.r_[task.p_W, context.get_time()]
+        new_goal = not started or np.any(target != xd[S["goal"]])
+        start = np.r_[task.p_W, context.get_time()] if new_goal else xd[S["start"]].copy()
         r = self.Reference(start[:3] - target, context.get_time() - start[3])
         if started:
             u_prev = xd[S["F"]]
-            pred = self._A @ xd[S["x_prev"]] + self._B @ u_prev + self._Bw @ a_hat
+            pred = A @ xd[S["x_prev"]] + B @ u_prev + Bw @ a_hat
             a_hat += P.observer_gain * (xm[3:6] - pred[3:6]) / self._T
         else:
             u_prev = np.zeros(3)
-        sol = self._mpc.Solve(xm, r, u_prev, w=self._Bw @ a_hat)
+        sol = self._mpc.SolveWith(model.condensed, xm, r, u_prev, w=Bw @ a_hat, plan=memory.plan,
+                                  fail=self._Failing(context))
         F_e = sol.u + task.mu + task.p  # compensation (eq. 9)
         tau = task.Jbar.T @ F_e  # eq. 12
-        out = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        out = xd
         out[S["tau"]] = tau
         out[S["F"]] = sol.u
-        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, self._linearizations]
+        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, linearizations]
         out[S["a_hat"]] = a_hat
         out[S["x_prev"]] = xm
         out[S["start"]] = start
+        out[S["goal"]] = target
         out[S["started"]] = 1.0
+        return out, MpcMemory(model, sol.plan)
 
     def Reference(self, e0, t):
         """The output reference over the horizon (N x 6): a minimum-jerk path from the error e0

@@ -26,9 +26,10 @@ The forces become leg torques by eq. 12 with the OSF gravity and Coriolis terms 
 
 Ports: input `state`; outputs `leg_torque` (12, N m, actuation order of the legs), `foot_forces`
 (12, N, the commanded f), `status` ([solver status, solve time (ms), linearization count]).
+State (Context, see MpcController): the held outputs, d_hat, the last measurement and drift, the
+trunk pose it holds (p_ref, q_ref: measured at its first tick), and the model in use.
 """
 
-from __future__ import annotations
 
 import dataclasses
 
@@ -38,20 +39,20 @@ from pydrake.math import RotationMatrix
 
 from locosoil.models.robot import LEG_JOINTS, LEG_NAMES, effort_limits, foot_frame_name, leg_joint_name
 from locosoil.models.terrains import SoilParameters
-from locosoil.systems.mpc_controller import MpcController
+from locosoil.systems.mpc_controller import MpcController, MpcMemory, MpcModel
 from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
-from locosoil.systems.soil_contact_force import SoilLaw, normal_force_derivatives
+from locosoil.systems.soil_law import SoilLaw, normal_force_derivatives
 
 N_FEET = len(LEG_NAMES)
 NX = 12 + N_FEET
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class LegForceMpcParams:
     """Weights and limits; the same for every terrain."""
 
-    horizon: MpcHorizon = MpcHorizon()
+    horizon: MpcHorizon = dataclasses.field(default_factory=MpcHorizon)  # period, prediction, control
     q_position: float = 1e7  # 1/m^2, trunk position tracking
     q_orientation: float = 1e7  # 1/rad^2
     q_velocity: float = 1e4  # s^2/m^2 (1e3 left a slow roll oscillation on sand case 2)
@@ -140,28 +141,29 @@ class LegForceMpc(MpcController):
             u_min=u_min, u_max=u_max, y_max=y_max,
             G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
         )
-        self._lin_point = None
-        self._linearizations = 0
-        self._p_ref = self._R_ref = None
-
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
-        # Discrete state: held outputs, the estimator, the last measurement and drift.
-        self._DeclarePackedState(dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, started=1),
-                                 self._T, self._Update)
+        # Discrete state: held outputs, the estimator, the last measurement and drift, the
+        # trunk pose held (position, quaternion).
+        self._DeclarePackedState(dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, p_ref=3, q_ref=4,
+                                      started=1), self._T)
         for name, key in (("leg_torque", "tau"), ("foot_forces", "f"), ("status", "status")):
             self._DeclareHeldOutput(name, key)
 
     # ---- model ------------------------------------------------------------------------------
-    def _Linearize(self, Psi, K, Bs):
-        self._A, self._B, self._Bw = LegModel(Psi, K, Bs, self._T)
-        self._Psi, self._soil_K, self._soil_B = Psi.copy(), list(K), list(Bs)
-        self._mpc.SetModel(self._A, self._B, np.eye(NX))
-        self._linearizations += 1
+    def _Linearize(self, Psi, K, Bs, point) -> MpcModel:
+        A, B, Bw = LegModel(Psi, K, Bs, self._T)
+        Psi = np.array(Psi)
+        Psi.setflags(write=False)
+        return MpcModel(self._mpc.Condense(A, B, np.eye(NX)), Bw, point, (Psi, tuple(K), tuple(Bs)))
 
-    @property
-    def model_terms(self):
-        """(Psi, soil K_i, soil B_i) of the model in use (analysis.stability rebuilds it)."""
-        return self._Psi, self._soil_K, self._soil_B
+    def model_terms(self, context):
+        """(Psi, soil K_i, soil B_i) of the model in use in `context` (the stability analysis
+        rebuilds the model from them)."""
+        model = self.memory(context).model
+        if model is None:
+            raise RuntimeError(f"{self.get_name()}: no model yet (simulate at least one tick)")
+        Psi, K, Bs = model.terms
+        return Psi, list(K), list(Bs)
 
     def TrunkResponse(self, osf, tasks):
         """(Psi, a0): the trunk's acceleration [w_dot; v_dot] = Psi f + a0 under the leg torques
@@ -185,16 +187,20 @@ class LegForceMpc(MpcController):
         a0 = (P @ (gen0 - h))[0:6] - (MinvJT @ Lc @ jdot_v)[0:6]
         return Psi, a0
 
-    def _Update(self, context, discrete_state):
-        self._ApplyFaults(context)
+    def _Tick(self, context):
         P = self._params
         x = self._state_port.Eval(context)
         xd = context.get_discrete_state(self._xd).get_value().copy()
+        memory = self.memory(context)
         S = self._slices
-        self._plant.SetPositionsAndVelocities(self._ctx, x)
+        self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here
         p_WB, R_WB = trunk_pose(x, self._nq)
-        if xd[S["started"]][0] == 0.0 or self._p_ref is None:
-            self._p_ref, self._R_ref = p_WB.copy(), R_WB
+        started = xd[S["started"]][0] != 0.0
+        if not started:
+            xd[S["p_ref"]] = p_WB
+            xd[S["q_ref"]] = R_WB.ToQuaternion().wxyz()
+        p_ref = xd[S["p_ref"]]
+        R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])))
         osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False)
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
@@ -211,20 +217,23 @@ class LegForceMpc(MpcController):
             Bs.append(max(b, 1e-9))
             J_leg.append(task.J[:, self._leg_v[3 * i:3 * i + 3]])
         lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix())])
-        if (self._lin_point is None
-                or np.max(np.abs(lin[:12] - self._lin_point[:12])) > P.relinearize_distance
-                or np.max(np.abs(lin[12:] - self._lin_point[12:])) > P.relinearize_angle):
-            self._Linearize(Psi, K, Bs)
-            self._lin_point = lin
+        model = memory.model
+        linearizations = xd[S["status"]][2]
+        if (model is None
+                or np.max(np.abs(lin[:12] - model.point[:12])) > P.relinearize_distance
+                or np.max(np.abs(lin[12:] - model.point[12:])) > P.relinearize_angle):
+            model = self._Linearize(Psi, K, Bs, lin)
+            linearizations += 1
+        A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
         # State.
-        xm = np.concatenate([p_WB - self._p_ref, rotation_error(R_WB, self._R_ref), x[self._nq:self._nq + 3],
+        xm = np.concatenate([p_WB - p_ref, rotation_error(R_WB, R_ref), x[self._nq:self._nq + 3],
                              x[self._nq + 3:self._nq + 6], d])
         # Offset-free: the base's disturbance acceleration from the velocity innovation (the
         # prediction uses the last tick's drift a0 and estimate, kept in x_prev's companion).
         d_hat = xd[S["d_hat"]]
-        if xd[S["started"]][0] != 0.0:
+        if started:
             u_prev = xd[S["f"]]
-            pred = self._A @ xd[S["x_prev"]] + self._B @ u_prev + self._Bw @ (xd[S["a0"]] + d_hat)
+            pred = A @ xd[S["x_prev"]] + B @ u_prev + Bw @ (xd[S["a0"]] + d_hat)
             d_hat = d_hat + P.observer_gain * (xm[6:12] - pred[6:12]) / self._T
         else:
             u_prev = None
@@ -253,19 +262,20 @@ class LegForceMpc(MpcController):
             G[row:row + 3, c] = JT
             g[row:row + 3] = tau_max[3 * i:3 * i + 3] - tg
             row += 3
-        self._mpc.SetGeneralConstraints(G, g)
-        sol = self._mpc.Solve(xm, np.zeros(NX), u_prev, w=self._Bw @ (a0 + d_hat), u_ref=u_ref)
+        sol = self._mpc.SolveWith(model.condensed, xm, np.zeros(NX), u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
+                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context))
         f = sol.u
         # Eq. 12 with the OSF terms compensated: tau_leg = -J^T f - tau_g,leg + C_leg.
         tau = np.zeros(12)
         for i in range(N_FEET):
             vi = self._leg_v[3 * i:3 * i + 3]
             tau[3 * i:3 * i + 3] = -J_leg[i].T @ f[3 * i:3 * i + 3] - tau_g[vi] + osf.C[vi]
-        out = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        out = xd
         out[S["tau"]] = tau
         out[S["f"]] = f
-        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, self._linearizations]
+        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, linearizations]
         out[S["d_hat"]] = d_hat
         out[S["x_prev"]] = xm
         out[S["a0"]] = a0
         out[S["started"]] = 1.0
+        return out, MpcMemory(model, sol.plan)

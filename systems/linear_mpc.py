@@ -9,16 +9,23 @@ last one. Cost (eq. 11), tracking plus input rate:
 with u[-1] the input applied last. Constraints: input bounds, output bounds on y[1..N], and
 general linear constraints G_u u[k] <= g_u on every move.
 
-The program is built once; `SetModel` recomputes the condensed matrices (and H's Cholesky
-factor) and updates the program's cost and output rows in place. Each solve first takes the unconstrained minimizer U = -H^-1 g (one
-back-substitution): the QP is convex, so when U satisfies every constraint it is the optimum,
-exactly, and the solver is skipped. Otherwise the program's linear cost term and bounds are
-updated in place and the reused solver starts from the shifted last plan. A failed solve returns the shifted previous plan (`status` says which) and
-never raises.
+Two layers:
+- pure, for LeafSystems that keep what changes in their Context: `Condense(A, B, C, D)` gives an
+  immutable `CondensedModel` (the prediction matrices, H and its Cholesky factor), and
+  `SolveWith(model, x0, r, u_prev, plan=...)` one step from it, with the last plan (warm start,
+  fallback) passed in and the new one returned: nothing of the run is kept in the object;
+- convenient, for scripts and analysis: `SetModel` keeps one model and `Solve` the last plan.
+Each solve first takes the unconstrained minimizer U = -H^-1 g (one back-substitution): the QP
+is convex, so when U satisfies every constraint it is the optimum, exactly, and the solver is
+skipped. Otherwise one MathematicalProgram, built once, gets the model's cost Hessian and output
+rows (when its model changed), the linear cost term and the bounds in place, and the reused
+solver starts from the shifted last plan. The program is scratch: every coefficient it is solved
+with is set from the call's arguments. A failed solve returns the shifted previous plan
+(`status` says which) and never raises.
 """
 
-from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 
@@ -31,7 +38,7 @@ STATUS_FALLBACK = 1  # the solver failed; the shifted previous plan was used
 STATUS_NO_PLAN = 2  # the solver failed on the first solve; the reference input was used
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class MpcHorizon:
     period: float = 0.02  # s, controller sampling time (Table II)
     prediction: int = 10  # steps (Table II)
@@ -41,10 +48,43 @@ class MpcHorizon:
 @dataclasses.dataclass
 class MpcSolution:
     u: np.ndarray  # the first move, to apply now
-    plan: np.ndarray  # Nc x nu, the moves
+    plan: np.ndarray  # Nc x nu, the moves (pass it as the next solve's `plan`)
     status: int
     solve_time: float  # s
     cost: float
+    method: str = None  # "unconstrained", "osqp" or "clarabel": what gave the plan; None: fallback
+
+
+def _frozen(a):
+    a = np.array(a, float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CondensedModel:
+    """The condensed prediction of one model (A, B, C, D): outputs over the horizon
+    y = Phi x0 + Gam U + W w, cost 1/2 U' H U + g' U with g = GamTQ e - DdTR E - Rubar U_ref.
+    Immutable (read-only arrays), so Contexts holding it may share it: a deep copy is itself."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Phi: np.ndarray
+    Gam: np.ndarray
+    W: np.ndarray
+    H: np.ndarray
+    H_factor: tuple  # scipy's cho_factor of H
+    GamTQ: np.ndarray
+    DdTR: np.ndarray
+    Rubar: np.ndarray
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __copy__(self):
+        return self
 
 
 def zoh_discretize(A_c: np.ndarray, B_c: np.ndarray, T: float):
@@ -59,7 +99,8 @@ def zoh_discretize(A_c: np.ndarray, B_c: np.ndarray, T: float):
 
 
 class LinearMpc:
-    """Condensed linear MPC; see the module docstring.
+    """Condensed linear MPC; see the module docstring. Weights, bounds and the solver are fixed
+    at construction; models, plans and general constraints are arguments of `SolveWith`.
 
     Args:
         nx, nu, ny: sizes.
@@ -67,7 +108,8 @@ class LinearMpc:
         Q: ny x ny (or ny vector) tracking weight; R: nu (rate weight); Ru: nu (weight on
             u - u_ref, may be 0).
         u_min, u_max: input bounds (nu, may be +-inf); y_min, y_max: output bounds (ny).
-        G_u, g_u: general linear constraints G_u u <= g_u on each move (or None).
+        G_u, g_u: general linear constraints G_u u <= g_u on each move (or None); their row
+            count is fixed, their values may change per solve.
         solver: "osqp" or "clarabel".
     """
 
@@ -95,17 +137,35 @@ class LinearMpc:
             self._options.SetOption(sid, "eps_rel", float(tolerance))
             self._options.SetOption(sid, "max_iter", 20000)
             self._options.SetOption(sid, "verbose", 0)
+        # The constant pieces of the condensed cost.
+        N, Nc = self.N, self.Nc
+        self._Qbar = np.kron(np.eye(N), self.Q)
+        self._Dd = np.eye(Nc * nu) - np.eye(Nc * nu, k=-nu)  # first differences over Nc moves
+        self._Rbar = np.kron(np.eye(Nc), np.diag(self.R))
+        reps = np.ones(Nc)
+        reps[-1] = N - Nc + 1  # moves after Nc repeat the last: its reference term counts N - Nc + 1 times
+        self._Rubar = np.kron(np.diag(reps), np.diag(self.Ru))
+        self._U_lb, self._U_ub = np.tile(self.u_min, Nc), np.tile(self.u_max, Nc)
+        n = N * ny
+        self._y_lo = np.tile(self.y_min, N) if self.y_min is not None else np.full(n, -np.inf)
+        self._y_hi = np.tile(self.y_max, N) if self.y_max is not None else np.full(n, np.inf)
+        self._has_output = self.y_min is not None or self.y_max is not None
+        self._output_rows = np.nonzero(np.isfinite(self._y_lo) | np.isfinite(self._y_hi))[0]
+        # Scratch: the program (built at the first solver call) and the model loaded into it.
+        self._prog = None
+        self._loaded = None
+        self._loaded_general = None
+        # The convenience layer's model and last plan (SetModel / Solve), unused by SolveWith.
+        self.model = None
         self._prev_plan = None
-        self._built = False
-        self.A = self.B = self.C = self.D = None
-        self.force_failure = False  # test hook: the next solves fail as a solver failure would
-        self.last_method = None  # "unconstrained", "osqp" or "clarabel": what gave the last plan
+        self.force_failure = False  # convenience layer: the next Solve calls fail
+        self.last_method = None  # convenience layer: what gave the last Solve's plan
 
     # ---- model ------------------------------------------------------------------------------
-    def SetModel(self, A, B, C, D=None):
-        """Sets (A, B, C, D) and rebuilds the condensed matrices and the program."""
-        self.A, self.B, self.C = (np.asarray(M, float) for M in (A, B, C))
-        self.D = np.zeros((self.ny, self.nu)) if D is None else np.asarray(D, float)
+    def Condense(self, A, B, C, D=None) -> CondensedModel:
+        """The CondensedModel of (A, B, C, D) (pure)."""
+        A, B, C = (np.asarray(M, float) for M in (A, B, C))
+        D = np.zeros((self.ny, self.nu)) if D is None else np.asarray(D, float)
         N, Nc, nx, nu, ny = self.N, self.Nc, self.nx, self.nu, self.ny
         # x[k] = Ak x0 + sum_j Bk_j U_j + Wk w, k = 1..N; move index of step k: min(k, Nc-1).
         Phi = np.zeros((N * ny, nx))
@@ -116,176 +176,178 @@ class LinearMpc:
         Sw = np.zeros((nx, nx))  # d x[k] / d w
         for k in range(N):
             move = min(k, Nc - 1)
-            Sx = self.A @ Sx
-            Sx[:, move * nu:(move + 1) * nu] += self.B
-            Sw = self.A @ Sw + np.eye(nx)
-            Ax = self.A @ Ax
+            Sx = A @ Sx
+            Sx[:, move * nu:(move + 1) * nu] += B
+            Sw = A @ Sw + np.eye(nx)
+            Ax = A @ Ax
             rows = slice(k * ny, (k + 1) * ny)
-            Phi[rows] = self.C @ Ax
-            Gam[rows] = self.C @ Sx
-            Wmat[rows] = self.C @ Sw
+            Phi[rows] = C @ Ax
+            Gam[rows] = C @ Sx
+            Wmat[rows] = C @ Sw
             nxt = min(k + 1, Nc - 1)  # y[k+1] = C x[k+1] + D u[k+1]
-            Gam[rows, nxt * nu:(nxt + 1) * nu] += self.D
-        self._Phi, self._Gam, self._W = Phi, Gam, Wmat
-        Qbar = np.kron(np.eye(N), self.Q)
-        # Rate: D_u U - E u_prev, D_u the first-difference operator over Nc moves.
-        Dd = np.eye(Nc * nu) - np.eye(Nc * nu, k=-nu)
-        Rbar = np.kron(np.eye(Nc), np.diag(self.R))
-        # Moves after Nc repeat the last: weight the last move's reference term N - Nc + 1 times.
-        reps = np.ones(Nc)
-        reps[-1] = N - Nc + 1
-        Rubar = np.kron(np.diag(reps), np.diag(self.Ru))
-        H = Gam.T @ Qbar @ Gam + Dd.T @ Rbar @ Dd + Rubar
-        self._H = 0.5 * (H + H.T)
-        self._Qbar, self._Dd, self._Rbar, self._Rubar = Qbar, Dd, Rbar, Rubar
-        # The linear term's pieces, built once per model: g = GamTQ e - DdTR E - Rubar U_ref.
-        self._GamTQ = Gam.T @ Qbar
-        self._DdTR = Dd.T @ Rbar
-        self._H_factor = cho_factor(self._H)
-        if self._built:
-            self._UpdateProgram()
-        else:
-            self._Build()
+            Gam[rows, nxt * nu:(nxt + 1) * nu] += D
+        H = Gam.T @ self._Qbar @ Gam + self._Dd.T @ self._Rbar @ self._Dd + self._Rubar
+        H = 0.5 * (H + H.T)
+        c, low = cho_factor(H)
+        return CondensedModel(
+            A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_frozen(Phi), Gam=_frozen(Gam),
+            W=_frozen(Wmat), H=_frozen(H), H_factor=(_frozen(c), low), GamTQ=_frozen(Gam.T @ self._Qbar),
+            DdTR=_frozen(self._Dd.T @ self._Rbar), Rubar=_frozen(self._Rubar))
 
-    def _UpdateProgram(self):
-        """A new model into the program built once: the cost's Hessian and the output rows'
-        coefficients are updated in place (their bounds are set at every solve)."""
-        self._cost.evaluator().UpdateCoefficients(self._H, np.zeros(self.Nc * self.nu))
-        if self._output is not None:
-            n = self.N * self.ny
-            self._output.evaluator().UpdateCoefficients(self._Gam, np.full(n, -np.inf), np.full(n, np.inf))
-            self._Gam_out = self._Gam[self._output_rows]
+    def SetModel(self, A, B, C, D=None):
+        """Convenience layer: condenses (A, B, C, D) and keeps it for `Solve`."""
+        self.model = self.Condense(A, B, C, D)
 
-    def _Build(self):
-        prog = MathematicalProgram()
-        U = prog.NewContinuousVariables(self.Nc * self.nu, "U")
-        self._cost = prog.AddQuadraticCost(self._H, np.zeros(len(U)), U, is_convex=True)
-        lb = np.tile(self.u_min, self.Nc)
-        ub = np.tile(self.u_max, self.Nc)
-        self._box = prog.AddBoundingBoxConstraint(lb, ub, U)
-        self._general = None
-        if self.G_u is not None:
-            G = np.kron(np.eye(self.Nc), self.G_u)
-            g = np.tile(self.g_u, self.Nc)
-            self._general = prog.AddLinearConstraint(G, np.full(len(g), -np.inf), g, U)
-        self._output = None
-        if self.y_min is not None or self.y_max is not None:
-            n = self.N * self.ny
-            self._output = prog.AddLinearConstraint(self._Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
-        self._prog, self._U = prog, U
-        self._U_lb, self._U_ub = lb, ub
-        self._general_stale = True
-        if self._output is not None:
-            lo_y = np.tile(self.y_min, self.N) if self.y_min is not None else np.full(self.N * self.ny, -np.inf)
-            hi_y = np.tile(self.y_max, self.N) if self.y_max is not None else np.full(self.N * self.ny, np.inf)
-            self._output_rows = np.nonzero(np.isfinite(lo_y) | np.isfinite(hi_y))[0]
-            self._Gam_out = self._Gam[self._output_rows]  # the rows with a finite bound
-        self._built = True
+    @property
+    def C(self):
+        """The output matrix of SetModel's model (None before one is set)."""
+        return None if self.model is None else self.model.C
 
-    def SetGeneralConstraints(self, G_u, g_u):
-        """Replaces G_u u <= g_u (same number of rows); the program's constraint is updated
-        when the solver is next called."""
-        self.G_u, self.g_u = np.asarray(G_u, float), np.asarray(g_u, float)
-        self._general_stale = True
+    def WithModel(self, model: CondensedModel) -> "LinearMpc":
+        """A copy with the same weights and bounds whose convenience model is `model` (its own
+        scratch program, no plan): e.g. a controller's MPC at the model of one Context."""
+        other = copy.copy(self)
+        other.model, other._prev_plan = model, None
+        other._prog = other._loaded = other._loaded_general = None
+        other.force_failure, other.last_method = False, None
+        return other
 
-    def _UpdateProgramGeneral(self):
-        if self._general is not None and self._general_stale:
-            G = np.kron(np.eye(self.Nc), self.G_u)
-            g = np.tile(self.g_u, self.Nc)
+    def CondensedMatrices(self, model: CondensedModel = None) -> dict:
+        """The condensed QP's matrices (module docstring) of `model` (default: SetModel's)."""
+        m = model or self.model
+        return {"Phi": m.Phi, "Gam": m.Gam, "W": m.W, "H": m.H, "GamTQ": m.GamTQ, "DdTR": m.DdTR,
+                "Rubar": m.Rubar}
+
+    def Predict(self, x0, U, w=None, model: CondensedModel = None):
+        """Outputs y[1..N] (N x ny) for moves U (Nc x nu)."""
+        m = model or self.model
+        w = np.zeros(self.nx) if w is None else w
+        y = m.Phi @ x0 + m.Gam @ np.ravel(U) + m.W @ w
+        return y.reshape(self.N, self.ny)
+
+    # ---- the program (scratch) ------------------------------------------------------------------
+    def _Program(self, model: CondensedModel, G_u, g_u):
+        """The program, with `model`'s Hessian and output rows and the general constraints
+        (G_u, g_u) loaded (each only when it differs from what is loaded)."""
+        if self._prog is None:
+            prog = MathematicalProgram()
+            U = prog.NewContinuousVariables(self.Nc * self.nu, "U")
+            self._cost = prog.AddQuadraticCost(model.H, np.zeros(len(U)), U, is_convex=True)
+            prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
+            self._general = None
+            if G_u is not None:
+                rows = self.Nc * len(g_u)
+                self._general = prog.AddLinearConstraint(np.zeros((rows, len(U))), np.full(rows, -np.inf),
+                                                         np.zeros(rows), U)
+            self._output = None
+            if self._has_output:
+                n = self.N * self.ny
+                self._output = prog.AddLinearConstraint(model.Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
+            self._prog, self._U, self._loaded = prog, U, model
+        if self._loaded is not model:
+            self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu))
+            if self._output is not None:
+                n = self.N * self.ny
+                self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
+            self._loaded = model
+        loaded = self._loaded_general
+        if self._general is not None and (loaded is None or loaded[0] is not G_u or loaded[1] is not g_u):
+            G = np.kron(np.eye(self.Nc), G_u)
+            g = np.tile(g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
-        self._general_stale = False
+            self._loaded_general = (G_u, g_u)
+        return self._prog
 
-    def _Feasible(self, U, lo, hi) -> bool:
+    def _Feasible(self, model, U, lo, hi, G_u, g_u) -> bool:
         """Whether moves U (flat) satisfy every constraint (to a 1e-9 relative margin)."""
         tol = 1e-9
         lb, ub = self._U_lb, self._U_ub
         if np.any(U < lb - tol * (1.0 + np.abs(lb))) or np.any(U > ub + tol * (1.0 + np.abs(ub))):
             return False
-        if self.G_u is not None:
-            lhs = U.reshape(self.Nc, self.nu) @ self.G_u.T
-            if np.any(lhs > self.g_u + tol * (1.0 + np.abs(self.g_u))):
+        if G_u is not None:
+            lhs = U.reshape(self.Nc, self.nu) @ G_u.T
+            if np.any(lhs > g_u + tol * (1.0 + np.abs(g_u))):
                 return False
-        if self._output is not None:
+        if self._has_output:
             rows = self._output_rows
-            y = self._Gam_out @ U
+            y = model.Gam[rows] @ U
             if np.any(y < lo[rows] - tol * (1.0 + np.abs(lo[rows]))) or np.any(y > hi[rows] + tol * (1.0 + np.abs(hi[rows]))):
                 return False
         return True
 
-    def CondensedMatrices(self) -> dict:
-        """The condensed QP's matrices (after SetModel): outputs y = Phi x0 + Gam U + W w; cost
-        1/2 U' H U + g' U with g = GamTQ e - DdTR E - Rubar U_ref (module docstring)."""
-        return {"Phi": self._Phi, "Gam": self._Gam, "W": self._W, "H": self._H, "GamTQ": self._GamTQ,
-                "DdTR": self._DdTR, "Rubar": self._Rubar}
-
-    def Predict(self, x0, U, w=None):
-        """Outputs y[1..N] (N x ny) for moves U (Nc x nu)."""
-        w = np.zeros(self.nx) if w is None else w
-        y = self._Phi @ x0 + self._Gam @ np.ravel(U) + self._W @ w
-        return y.reshape(self.N, self.ny)
-
     # ---- solve ------------------------------------------------------------------------------
-    def Solve(self, x0, r, u_prev, w=None, u_ref=None) -> MpcSolution:
-        """One MPC step. Does not mutate its arguments.
+    def SolveWith(self, model: CondensedModel, x0, r, u_prev, w=None, u_ref=None, plan=None,
+                  G_u=None, g_u=None, fail: bool = False) -> MpcSolution:
+        """One MPC step from `model`; pure in everything but the scratch program.
 
         Args:
+            model: a CondensedModel (from Condense).
             x0: current state; r: output reference (ny, or N x ny); u_prev: the input applied last;
             w: affine term of the model (nx); u_ref: reference input for the Ru term.
+            plan: the last solve's plan (Nc x nu) or None: the solver's warm start and the
+                fallback's source.
+            G_u, g_u: this step's general constraints (default: the constructor's).
+            fail: make this solve fail as a solver failure would (fault injection).
         """
-        assert self._built, "SetModel first"
         x0 = np.asarray(x0, float)
         w = np.zeros(self.nx) if w is None else np.asarray(w, float)
         u_prev = np.asarray(u_prev, float)
         u_ref = np.zeros(self.nu) if u_ref is None else np.asarray(u_ref, float)
+        G_u = self.G_u if G_u is None else np.asarray(G_u, float)
+        g_u = self.g_u if g_u is None else np.asarray(g_u, float)
         R_traj = np.broadcast_to(np.asarray(r, float), (self.N, self.ny)).ravel()
-        free = self._Phi @ x0 + self._W @ w  # outputs with U = 0
+        free = model.Phi @ x0 + model.W @ w  # outputs with U = 0
         e = free - R_traj
         E = np.zeros(self.Nc * self.nu)
         E[: self.nu] = u_prev
         t0 = time.perf_counter()
-        g = self._GamTQ @ e - self._DdTR @ E - self._Rubar @ np.tile(u_ref, self.Nc)
+        g = model.GamTQ @ e - model.DdTR @ E - model.Rubar @ np.tile(u_ref, self.Nc)
         lo = hi = None
-        if self._output is not None:
-            n = self.N * self.ny
-            lo = np.full(n, -np.inf) if self.y_min is None else np.tile(self.y_min, self.N) - free
-            hi = np.full(n, np.inf) if self.y_max is None else np.tile(self.y_max, self.N) - free
-        ok = False
-        self.last_method = None
-        if not self.force_failure:
+        if self._has_output:
+            lo, hi = self._y_lo - free, self._y_hi - free
+        ok, method = False, None
+        if not fail:
             # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
             # constraint, it is the constrained optimum too, exactly; the solver is not needed.
-            U_free = cho_solve(self._H_factor, -g)
-            if self._Feasible(U_free, lo, hi):
-                ok, self.last_method = True, "unconstrained"
-                U_opt = U_free
-                cost = float(0.5 * U_free @ self._H @ U_free + g @ U_free)
+            U_free = cho_solve(model.H_factor, -g)
+            if self._Feasible(model, U_free, lo, hi, G_u, g_u):
+                ok, method, U_opt = True, "unconstrained", U_free
+                cost = float(0.5 * U_free @ model.H @ U_free + g @ U_free)
             else:
-                self._cost.evaluator().UpdateCoefficients(self._H, g)
+                prog = self._Program(model, G_u, g_u)
+                self._cost.evaluator().UpdateCoefficients(model.H, g)
                 if self._output is not None:
                     self._output.evaluator().UpdateLowerBound(lo)
                     self._output.evaluator().UpdateUpperBound(hi)
-                self._UpdateProgramGeneral()
-                guess = None
-                if self._prev_plan is not None:
-                    guess = np.vstack([self._prev_plan[1:], self._prev_plan[-1:]]).ravel()
-                result = self._solver.Solve(self._prog, guess, self._options)
+                guess = None if plan is None else np.vstack([plan[1:], plan[-1:]]).ravel()
+                result = self._solver.Solve(prog, guess, self._options)
                 ok = result.is_success()
                 if ok:
-                    self.last_method = self._solver_name
+                    method = self._solver_name
                     U_opt = result.GetSolution(self._U)
                     cost = float(result.get_optimal_cost())
         dt = time.perf_counter() - t0
         if ok:
-            plan = U_opt.reshape(self.Nc, self.nu)
-            status = STATUS_OPTIMAL
-        elif self._prev_plan is not None:
-            plan = np.vstack([self._prev_plan[1:], self._prev_plan[-1:]])
+            new_plan, status = U_opt.reshape(self.Nc, self.nu), STATUS_OPTIMAL
+        elif plan is not None:
+            new_plan = np.vstack([plan[1:], plan[-1:]])
             status, cost = STATUS_FALLBACK, float("nan")
         else:
-            plan = np.tile(u_ref, (self.Nc, 1))
+            new_plan = np.tile(u_ref, (self.Nc, 1))
             status, cost = STATUS_NO_PLAN, float("nan")
-        self._prev_plan = plan
-        return MpcSolution(plan[0].copy(), plan.copy(), status, dt, cost)
+        return MpcSolution(new_plan[0].copy(), new_plan.copy(), status, dt, cost, method)
+
+    def Solve(self, x0, r, u_prev, w=None, u_ref=None) -> MpcSolution:
+        """Convenience layer: `SolveWith` on SetModel's model and the last Solve's plan. Does
+        not mutate its arguments."""
+        assert self.model is not None, "SetModel first"
+        sol = self.SolveWith(self.model, x0, r, u_prev, w, u_ref, self._prev_plan, fail=self.force_failure)
+        self._prev_plan, self.last_method = sol.plan, sol.method
+        return sol
+
+    def SetGeneralConstraints(self, G_u, g_u):
+        """Convenience layer: the general constraints G_u u <= g_u of the next Solve calls."""
+        self.G_u, self.g_u = np.asarray(G_u, float), np.asarray(g_u, float)
 
     def Reset(self):
         self._prev_plan = None

@@ -1,14 +1,9 @@
 """SoilContactForce: the paper's deformable-terrain foot-ground reaction (Section II-B) as a
 LeafSystem that feeds MultibodyPlant's `applied_spatial_force` input.
 
-The law, per foot, with d = -p_WF_z the penetration (m, ground plane z = 0) and d_dot its rate:
-- out of contact (d <= 0): no force in any direction;
-- normal (up): f_z = K_N d + B_N d_dot (eq. 3, linear) or f_z = K_N d^n + lambda d^n d_dot
-  (eq. 4, nonlinear); the damper acts only while penetrating (d_dot > 0); withdrawing, the
-  spring alone acts until the foot is out; the ground never pulls (f_z >= 0);
-- horizontal: f_H = -K_H (p_WF_xy - a_xy) - B_H v_WF_xy from the anchor a where the foot
-  touched down, capped by Coulomb friction |f_H| <= mu f_z; when the cap binds the foot slips
-  and the anchor moves so that the spring alone gives the capped force.
+The law is `locosoil.systems.soil_law` (eq. 3 / eq. 4, the anchor spring-damper capped by
+Coulomb friction); when the cap binds the foot slips and the anchor moves so that the spring
+alone gives the capped force. The feet's kinematics are `locosoil.systems.leg_kinematics`.
 
 Time stepping. The plant holds an applied force constant over its step h. Computed from the
 state at the start of the step (scheme "explicit"), a spring-damper on the foot's effective mass
@@ -34,14 +29,11 @@ Ports:
 - output `spatial_forces`: list of ExternallyAppliedSpatialForce, one per foot, force at the
   foot point, world frame;
 - output `contact_state`: per foot (LEG_NAMES order) [d (m), d_dot (m/s), f_x, f_y, f_z (N),
-  p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values;
+  p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.contact_state`;
 - discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
   every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v)].
 """
 
-from __future__ import annotations
-
-import dataclasses
 import math
 
 import numpy as np
@@ -55,86 +47,13 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.linalg.lapack import dgesv
 
 from locosoil.models.robot import LEG_NAMES, foot_frame_name
-from locosoil.models.terrains import ParameterError, SoilParameters
+from locosoil.models.terrains import ParameterError
+from locosoil.systems.autodiff_linalg import solve_generic, value_of
+from locosoil.systems.contact_state import FIELDS_PER_FOOT
+from locosoil.systems.leg_kinematics import LegChain, foot_kinematics
+from locosoil.systems.soil_law import SoilLaw, cap_friction, normal_force, normal_force_derivatives
 
 SCHEMES = ("implicit", "explicit")
-CONTACT_STATE_FIELDS = ("d", "d_dot", "f_x", "f_y", "f_z", "p_x", "p_y", "p_z")
-
-
-@dataclasses.dataclass(frozen=True)
-class SoilLaw:
-    """The law's constants, resolved to plain floats (see locosoil.models.terrains)."""
-
-    K_N: float  # N/m^n
-    damping: float  # N s/m (linear, B_N) or N s/m^(n+1) (nonlinear, lambda)
-    n: float  # exponent of d
-    nonlinear: bool  # eq. 4 if True, eq. 3 if False
-    K_H: float  # N/m
-    B_H: float  # N s/m
-    mu: float  # friction coefficient
-
-    @staticmethod
-    def FromParameters(soil: SoilParameters, reference_depth: float) -> "SoilLaw":
-        nonlinear = soil.law == "nonlinear"
-        damping = soil.resolved_lambda(reference_depth) if nonlinear else soil.B_N
-        return SoilLaw(soil.K_N, damping, soil.n, nonlinear, soil.K_H, soil.B_H, soil.friction)
-
-
-def normal_force(law: SoilLaw, d: float, d_dot: float) -> float:
-    """f_z (N, up) at penetration d (m) and rate d_dot (m/s): eq. 3 / eq. 4 with the paper's
-    three conditions."""
-    if d <= 0.0:
-        return 0.0
-    dn = d if law.n == 1.0 else d**law.n
-    spring = law.K_N * dn
-    if d_dot <= 0.0:  # withdrawing: spring only
-        return spring
-    b = law.damping * dn if law.nonlinear else law.damping
-    return spring + b * d_dot  # both terms >= 0 here
-
-
-def normal_force_derivatives(law: SoilLaw, d: float, d_dot: float) -> tuple:
-    """(df_z/dd, df_z/dd_dot) of `normal_force`, for d > 0. n < 1 is evaluated at d >= 1 um."""
-    dd = max(d, 1e-6)
-    if law.n == 1.0:
-        dn, ddn = d, 1.0
-    else:
-        dn, ddn = d**law.n, law.n * dd ** (law.n - 1.0)
-    k = law.K_N * ddn
-    if d_dot <= 0.0:
-        return k, 0.0
-    if law.nonlinear:
-        return k + law.damping * ddn * d_dot, law.damping * dn
-    return k, law.damping
-
-
-def horizontal_force(law: SoilLaw, f_z: float, dx: float, dy: float, vx: float, vy: float):
-    """(f_x, f_y, slipping) from the anchor offset (dx, dy) = p - a (m) and velocity (m/s),
-    capped at mu f_z."""
-    fx = -law.K_H * dx - law.B_H * vx
-    fy = -law.K_H * dy - law.B_H * vy
-    return cap_friction(law.mu * f_z, fx, fy)
-
-
-def cap_friction(cap: float, fx: float, fy: float):
-    """(f_x, f_y, slipping): the horizontal force scaled onto the friction circle of radius cap.
-    (Compares squares first, so it also runs on AutoDiffXd without a sqrt at zero.)"""
-    n2 = fx * fx + fy * fy
-    if n2 <= cap * cap:
-        return fx, fy, False
-    s = cap / n2**0.5 if n2 > 0.0 else 0.0 * fx
-    return fx * s, fy * s, True
-
-
-def explicit_step_bound(law: SoilLaw, effective_mass: float) -> float:
-    """Largest h (s) for which the explicit spring-damper on `effective_mass` (kg) is stable:
-    K h^2 / m + 2 B h / m < 4, for the normal and the horizontal pair, whichever is smaller."""
-    out = math.inf
-    for K, B in ((law.K_N, law.damping if not law.nonlinear else 0.0), (law.K_H, law.B_H)):
-        # K h^2 + 2 B h - 4 m = 0
-        h = (-2.0 * B + math.sqrt(4.0 * B * B + 16.0 * K * effective_mass)) / (2.0 * K)
-        out = min(out, h)
-    return out
 
 
 class _Solution:
@@ -157,118 +76,7 @@ class _Solution:
         return c
 
 
-class _LegChain:
-    """One leg's kinematics in plain floats: hip_roll (x) at p_BH, hip_pitch (y), thigh of
-    length l1 along -z, knee (y), shank of length l2 along -z to the foot (models.robot)."""
-
-    def __init__(self, plant, leg: str):
-        from locosoil.models.robot import leg_joint_name
-
-        roll, pitch, knee = (plant.GetJointByName(leg_joint_name(leg, j)) for j in ("hip_roll", "hip_pitch", "knee"))
-        foot = plant.GetFrameByName(foot_frame_name(leg))
-        self.p_BH = roll.frame_on_parent().GetFixedPoseInBodyFrame().translation().tolist()
-        p_knee = knee.frame_on_parent().GetFixedPoseInBodyFrame().translation()
-        p_foot = foot.GetFixedPoseInBodyFrame().translation()
-        axes = [j.revolute_axis().tolist() for j in (roll, pitch, knee)]
-        ok = (axes == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]
-              and np.allclose(pitch.frame_on_parent().GetFixedPoseInBodyFrame().translation(), 0.0)
-              and np.allclose(p_knee[:2], 0.0) and np.allclose(p_foot[:2], 0.0)
-              and all(f.GetFixedPoseInBodyFrame().rotation().IsExactlyIdentity()
-                      for f in (roll.frame_on_parent(), pitch.frame_on_parent(), knee.frame_on_parent(), foot)))
-        if not ok:
-            raise ValueError(f"{leg}: SoilContactForce's foot kinematics expect the locosoil leg chain")
-        self.l1, self.l2 = -float(p_knee[2]), -float(p_foot[2])
-        self.qi = [j.position_start() for j in (roll, pitch, knee)]
-        self.vi = [j.velocity_start() for j in (roll, pitch, knee)]
-
-
-def foot_kinematics(chains, x: list, nq: int, sin=math.sin, cos=math.cos):
-    """(p_WF, v_WF) of each foot (lists of [x, y, z], m and m/s) from the plant state x (a list),
-    the trunk being the floating base: q = [qw qx qy qz p_WB, ...], v = [w_WB v_WB, ...] (world).
-    Plain floats: about 1 us per foot (Drake's per-foot Eval calls cost ~4 us). With
-    pydrake.math's sin and cos it runs on AutoDiffXd as well."""
-    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
-    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
-    r01 = 2.0 * s * (qx * qy - qw * qz)
-    r02 = 2.0 * s * (qx * qz + qw * qy)
-    r10 = 2.0 * s * (qx * qy + qw * qz)
-    r11 = 1.0 - 2.0 * s * (qx * qx + qz * qz)
-    r12 = 2.0 * s * (qy * qz - qw * qx)
-    r20 = 2.0 * s * (qx * qz - qw * qy)
-    r21 = 2.0 * s * (qy * qz + qw * qx)
-    r22 = 1.0 - 2.0 * s * (qx * qx + qy * qy)
-    px, py, pz = x[4], x[5], x[6]
-    wx, wy, wz = x[nq], x[nq + 1], x[nq + 2]
-    vx, vy, vz = x[nq + 3], x[nq + 4], x[nq + 5]
-    P, U = [], []
-    for c in chains:
-        qr, qa, qk = x[c.qi[0]], x[c.qi[1]], x[c.qi[2]]
-        dr, da, dk = x[nq + c.vi[0]], x[nq + c.vi[1]], x[nq + c.vi[2]]
-        b = qa + qk
-        sa, ca, sb, cb = sin(qa), cos(qa), sin(b), cos(b)
-        sr, cr = sin(qr), cos(qr)
-        sx = -c.l1 * sa - c.l2 * sb  # foot from the hip in the rolled frame (y = 0)
-        sz = -c.l1 * ca - c.l2 * cb
-        dsx = sz * da - c.l2 * cb * dk
-        dsz = -sx * da + c.l2 * sb * dk
-        # p_BF - p_BH = R_x(qr) (sx, 0, sz), and its rate.
-        bx, by, bz = sx, -sr * sz, cr * sz
-        dbx, dby, dbz = dsx, -cr * dr * sz - sr * dsz, -sr * dr * sz + cr * dsz
-        bx += c.p_BH[0]
-        by += c.p_BH[1]
-        bz += c.p_BH[2]
-        ox = r00 * bx + r01 * by + r02 * bz  # p_BF in world axes
-        oy = r10 * bx + r11 * by + r12 * bz
-        oz = r20 * bx + r21 * by + r22 * bz
-        P.append([px + ox, py + oy, pz + oz])
-        U.append([
-            vx + wy * oz - wz * oy + r00 * dbx + r01 * dby + r02 * dbz,
-            vy + wz * ox - wx * oz + r10 * dbx + r11 * dby + r12 * dbz,
-            vz + wx * oy - wy * ox + r20 * dbx + r21 * dby + r22 * dbz,
-        ])
-    return P, U
-
-
 MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
-
-
-def _value(x) -> float:
-    return x.value() if isinstance(x, AutoDiffXd) else x
-
-
-def solve_generic(A, B):
-    """X with A X = B by Gaussian elimination with partial pivoting, for object arrays (e.g. of
-    AutoDiffXd), where numpy's LAPACK solvers do not apply. A: n x n, B: n or n x m."""
-    A = [list(r) for r in np.asarray(A, dtype=object)]
-    B = np.asarray(B, dtype=object)
-    vec = B.ndim == 1
-    B = [list(r) for r in (B.reshape(-1, 1) if vec else B)]
-    n, m = len(A), len(B[0])
-    for k in range(n):
-        piv = max(range(k, n), key=lambda i: abs(_value(A[i][k])))
-        A[k], A[piv] = A[piv], A[k]
-        B[k], B[piv] = B[piv], B[k]
-        akk = A[k][k]
-        for i in range(k + 1, n):
-            if _value(A[i][k]) == 0.0 and not isinstance(A[i][k], AutoDiffXd):
-                continue
-            f = A[i][k] / akk
-            Ai, Ak = A[i], A[k]
-            for j in range(k, n):
-                Ai[j] = Ai[j] - f * Ak[j]
-            Bi, Bk = B[i], B[k]
-            for j in range(m):
-                Bi[j] = Bi[j] - f * Bk[j]
-    X = [[None] * m for _ in range(n)]
-    for i in reversed(range(n)):
-        for j in range(m):
-            acc = B[i][j]
-            for k in range(i + 1, n):
-                acc = acc - A[i][k] * X[k][j]
-            X[i][j] = acc / A[i][i]
-    X = np.array(X, dtype=object)
-    return X[:, 0] if vec else X
 
 
 @TemplateSystem.define("SoilContactForce_", T_list=[float, AutoDiffXd])
@@ -330,7 +138,7 @@ def SoilContactForce_(T):
                 self._feet_T = [self._plant_T.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
             self._world = plant.world_frame()
             self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-            self._chains = [_LegChain(plant, leg) for leg in LEG_NAMES]
+            self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
             self._bodies = [f.body().index() for f in self._feet]
             self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
             self._B = plant.MakeActuationMatrix()
@@ -372,7 +180,7 @@ def SoilContactForce_(T):
                 prerequisites_of_calc={self._solution.ticket()},
             )
             self.DeclareVectorOutputPort(
-                "contact_state", 8 * n, self._CalcContactState, prerequisites_of_calc={self._solution.ticket()}
+                "contact_state", FIELDS_PER_FOOT * n, self._CalcContactState, prerequisites_of_calc={self._solution.ticket()}
             )
 
         @property
@@ -436,7 +244,7 @@ def SoilContactForce_(T):
         def _Mobility(self, context, x):
             if self._stateful_mobility:
                 mob = context.get_discrete_state(self._mobility_index).get_value()
-                if _value(mob[0]) != 1.0:  # not initialized (a context used without Simulator.Initialize)
+                if value_of(mob[0]) != 1.0:  # not initialized (a context used without Simulator.Initialize)
                     mob = self._CalcMobility(x)
             else:
                 mob = self._CalcMobility(x)
@@ -567,7 +375,7 @@ def SoilContactForce_(T):
                         a.SetAtIndex(3 * i + 2, old[3 * i + 2] + (dx * dx + dy * dy) ** 0.5)
                         a.SetAtIndex(3 * i, nx)
                         a.SetAtIndex(3 * i + 1, ny)
-            if self._stateful_mobility and round(_value(context.get_time()) / self._h) % self._refresh == 0:
+            if self._stateful_mobility and round(value_of(context.get_time()) / self._h) % self._refresh == 0:
                 discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
                     self._CalcMobility(self._state_port.Eval(context)))
 

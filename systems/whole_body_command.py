@@ -11,7 +11,6 @@ Ports: input `state`, `leg_torque` (12), `arm_torque` (6); output `actuation` (1
 `saturation_count` (1: controller ticks with an actuator at its limit).
 """
 
-from __future__ import annotations
 
 import dataclasses
 
@@ -29,7 +28,7 @@ from locosoil.models.robot import (
 WRIST = tuple(arm_joint_name(j) for j in ("wrist_roll", "wrist_pitch", "wrist_yaw"))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class WholeBodyCommandParams:
     leg_damping: float = 1.0  # N m s/rad
     arm_damping: float = 2.0  # N m s/rad, base_yaw, shoulder_pitch, elbow
@@ -39,8 +38,9 @@ class WholeBodyCommandParams:
 
 
 class WholeBodyCommand(LeafSystem):
-    def __init__(self, plant, params: WholeBodyCommandParams = WholeBodyCommandParams()):
+    def __init__(self, plant, params: WholeBodyCommandParams = None):
         super().__init__()
+        params = params or WholeBodyCommandParams()
         self._qi, self._vi = actuated_joint_indices(plant)
         self._nq = plant.num_positions()
         n = len(ACTUATED_JOINTS)

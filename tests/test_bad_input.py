@@ -72,6 +72,16 @@ BAD = [
     (["bench", "--terrains", "mud"], "--terrains"),
     (["stability", "--terrain", "mud"], "--terrain"),
     (["nonsense"], "invalid choice"),
+    (_soil("{controller: {leg: {horizon: {prediction: 0}}}}"), "controller.leg.horizon.prediction"),
+    (_soil("{controller: {leg: {horizon: {control: 20}}}}"), "controller.leg.horizon.control"),
+    (_soil("{controller: {leg: {friction: -0.5}}}"), "controller.leg.friction"),
+    (_soil("{controller: {leg: {observer_gain: 2}}}"), "controller.leg.observer_gain"),
+    (_soil("{controller: {arm: {solver: gurobi}}}"), "controller.arm.solver"),
+    (_soil("{controller: {arm: {f_max: 0}}}"), "controller.arm.f_max"),
+    (_soil("{controller: {command: {wrist_kp: -1}}}"), "controller.command.wrist_kp"),
+    (_soil("{controller: {leg: {bogus: 1}}}"), "controller.leg.bogus"),
+    (_soil("{realtime_rate: -1}"), "realtime_rate"),
+    (["stand", "--realtime-rate", "-2", "--duration", "0.1"], "realtime_rate"),
 ]
 
 
@@ -94,8 +104,42 @@ def test_the_table_has_at_least_30_cases():
     assert len(BAD) >= 30
 
 
-def test_a_terrain_file_missing_a_field(tmp_path, capsys):
-    f = tmp_path / "half.yaml"
-    f.write_text("K_N: 1.0e6\n")
-    assert main(["stand", "--terrain", str(f), "--duration", "0.1"]) == 2
-    assert "soil.B_N is missing" in capsys.readouterr().err
+GOOD_SOIL = "K_N: 1.0e6\nB_N: 1.0e3\nK_H: 1.0e6\nB_H: 1.0e3\n"
+BAD_FILES = [
+    # (terrain file text, what the one line must name beside the file)
+    ("K_N: 1.0e6\n", "B_N is missing"),
+    ("K_N: [1.0e6\nB_N: 2\n", "does not parse as YAML: line 2"),
+    ("K_N: 1.0e6\n  B_N: : 3\n", "does not parse as YAML: line 2"),
+    (GOOD_SOIL + "stiffness: 3\n", "stiffness is an unknown soil field: allowed K_N"),
+    (GOOD_SOIL.replace("1.0e6", "soft", 1), "K_N = 'soft' is out of range: allowed a number"),
+    (GOOD_SOIL.replace("1.0e6", "-1.0e6", 1), "K_N = -1000000.0 is out of range"),
+    (GOOD_SOIL + "friction: {mu: 1}\n", "friction"),
+    ("[1, 2]\n", "allowed a YAML mapping of soil fields"),
+]
+
+
+BAD_SCENARIO_FILES = [
+    ("a:\n  duration: [1\n", "does not parse as YAML: line"),
+    ("a:\n  duraton: 1.0\n", "duraton is an unknown scenario field"),
+    ("a:\n  push: {impulse: lots}\n", "push.impulse = 'lots'"),
+    ("a:\n  controller: {arm: {q_velocity: [1]}}\n", "controller.arm.q_velocity"),
+]
+FILE_CASES = ([("terrain file", "my_soil.yaml", t, m) for t, m in BAD_FILES]
+              + [("scenario file", "cases.yaml", t, m) for t, m in BAD_SCENARIO_FILES])
+
+
+@pytest.mark.parametrize("kind, name, text, message", FILE_CASES, ids=[f"file{i:02d}" for i in range(len(FILE_CASES))])
+def test_a_bad_file_is_one_line_naming_the_file(kind, name, text, message, tmp_path, capsys):
+    f = tmp_path / name
+    f.write_text(text)
+    args = (["stand", "--terrain", str(f), "--duration", "0.1"] if kind == "terrain file"
+            else ["stand", "--scenario-file", str(f), "--scenario-name", "a"])
+    assert main(args) == 2
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in lines[0]
+    assert f"{kind} {f}" in lines[0] and message in lines[0], lines[0]
+
+
+def test_a_missing_terrain_file_is_named(tmp_path, capsys):
+    assert main(["stand", "--terrain", str(tmp_path / "nowhere.yaml")]) == 2
+    assert "terrain file" in capsys.readouterr().err

@@ -44,6 +44,49 @@ def test_bad_input_is_one_line_exit_2(args, field):
     assert field in lines[0] and "Traceback" not in r.stderr
 
 
+def test_the_scenario_sets_the_duration_and_flags_override_only_when_passed(tmp_path):
+    """`--scenario-text "{duration: 0.3}"` runs 0.3 s (reach's default is 5 s), from a scenario
+    file too; an explicit --duration wins over both."""
+    out = tmp_path / "a.json"
+    assert main(["reach", "--scenario-text", "{duration: 0.3}", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["duration"] == pytest.approx(0.3)
+    cases = tmp_path / "cases.yaml"
+    cases.write_text("short:\n  terrain: gravel\n  duration: 0.2\n")
+    assert main(["stand", "--scenario-file", str(cases), "--scenario-name", "short", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["duration"] == pytest.approx(0.2) and data["terrain"] == "gravel"
+    assert main(["stand", "--scenario-file", str(cases), "--scenario-name", "short", "--duration", "0.1",
+                 "--terrain", "sand", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["duration"] == pytest.approx(0.1) and data["terrain"] == "sand"
+
+
+def test_controller_settings_come_from_the_scenario():
+    from locosoil.diagrams.closed_loop import MakeClosedLoop
+    from locosoil.diagrams.scenario import LoadScenario
+
+    s = LoadScenario(scenario_text="{controller: {leg: {horizon: {prediction: 15}}, arm: {f_max: 40.0}}}")
+    assert s.controller.leg.horizon.prediction == 15 and s.controller.arm.f_max == 40.0
+    assert s.controller.arm.horizon.prediction == 10  # untouched fields keep their defaults
+    diagram, _, _ = MakeClosedLoop(s)
+    leg = diagram.GetSubsystemByName("leg_force_mpc")
+    arm = diagram.GetSubsystemByName("arm_motion_mpc")
+    assert leg.mpc.N == 15 and arm.mpc.N == 10 and arm.mpc.u_max.tolist() == [40.0] * 3
+
+
+def test_every_flag_has_help_text():
+    import argparse
+
+    from locosoil.diagrams.cli import BuildParser
+
+    missing = []
+    sub = next(a for a in BuildParser()._actions if isinstance(a, argparse._SubParsersAction))
+    for command, parser in sub.choices.items():
+        missing += [f"{command} {'/'.join(a.option_strings) or a.dest}" for a in parser._actions
+                    if not isinstance(a, argparse._HelpAction) and not a.help]
+    assert not missing, missing
+
+
 def test_reach_takes_a_terrain_file_and_inline_soil(tmp_path):
     soil = tmp_path / "my_soil.yaml"
     soil.write_text("K_N: 5.0e6\nB_N: 6.0e3\nK_H: 4.0e6\nB_H: 5.0e3\n")

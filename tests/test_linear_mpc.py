@@ -97,17 +97,42 @@ def test_unconstrained_path_is_the_qp_optimum_and_binding_constraints_go_to_the_
 
 
 def test_a_new_model_updates_the_program_in_place():
-    """SetModel on a built MPC keeps its MathematicalProgram and solves as a fresh one would."""
+    """A new model on a built MPC keeps its MathematicalProgram and solves as a fresh one would."""
     A2, B2 = zoh_discretize(np.array([[0.0, 1.0], [-1.0, -0.2]]), np.array([[0.0], [2.0]]), T)
     mpc = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-2, u_min=[-0.5], u_max=[0.5], y_max=[0.05, np.inf])
     mpc.SetModel(*zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T), np.eye(2))
+    mpc.Solve(np.zeros(2), np.array([0.04, 0.0]), u_prev=np.zeros(1))  # the input bound binds: builds it
+    assert mpc.last_method == "osqp"
     prog = mpc._prog
     mpc.SetModel(A2, B2, np.eye(2))
-    assert mpc._prog is prog
+    mpc.Reset()
     fresh = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-2, u_min=[-0.5], u_max=[0.5], y_max=[0.05, np.inf])
     fresh.SetModel(A2, B2, np.eye(2))
-    for x0 in (np.array([0.002, 0.0]), np.array([1.0, 0.0])):  # unconstrained, then bound-active
+    for x0 in (np.array([0.002, 0.0]), np.array([0.0, 0.0]), np.array([1.0, 0.0])):  # bound-active, infeasible
         a = mpc.Solve(x0, np.array([0.04, 0.0]), u_prev=np.zeros(1))
         b = fresh.Solve(x0, np.array([0.04, 0.0]), u_prev=np.zeros(1))
         assert mpc.last_method == fresh.last_method
         np.testing.assert_allclose(a.plan, b.plan, rtol=1e-6, atol=1e-7)
+    assert mpc._prog is prog
+
+
+def test_solve_with_is_pure_in_the_model_and_plan():
+    """SolveWith keeps nothing of a run: the same arguments give the same plan, whatever was
+    solved in between with another model (the scratch program is reloaded), and the models
+    are immutable."""
+    mpc, A, B = _double_integrator(u_max=0.5)
+    m1 = mpc.Condense(A, B, np.eye(2))
+    A2, B2 = zoh_discretize(np.array([[0.0, 1.0], [-1.0, -0.2]]), np.array([[0.0], [2.0]]), T)
+    m2 = mpc.Condense(A2, B2, np.eye(2))
+    x0, plan = np.array([1.0, 0.0]), np.full((3, 1), 0.1)
+    first = mpc.SolveWith(m1, x0, np.zeros(2), np.zeros(1), plan=plan)
+    other = mpc.SolveWith(m2, x0, np.zeros(2), np.zeros(1), plan=plan)
+    again = mpc.SolveWith(m1, x0, np.zeros(2), np.zeros(1), plan=plan)
+    assert first.method == "osqp" and other.method == "osqp"
+    np.testing.assert_array_equal(first.plan, again.plan)
+    assert first.cost == again.cost and abs(first.cost - other.cost) > 1.0  # the other model did solve
+    with pytest.raises(ValueError):
+        m1.H[0, 0] = 0.0  # read-only
+    import copy
+
+    assert copy.deepcopy(m1) is m1

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from locosoil.models.terrains import ParameterError, SoilParameters, terrain, TERRAIN_NAMES
-from locosoil.systems.soil_contact_force import (
+from locosoil.systems.soil_law import (
     SoilLaw,
     explicit_step_bound,
     horizontal_force,

@@ -8,7 +8,8 @@ from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import MakeStation, ResolveStation
 from locosoil.models.robot import LEG_NAMES
 from locosoil.models.terrains import ParameterError
-from locosoil.systems.soil_contact_force import normal_force
+from locosoil.systems.contact_state import contact_field, foot_force, foot_position
+from locosoil.systems.soil_law import normal_force
 
 
 def _station(terrain="sand", **kw):
@@ -51,13 +52,13 @@ def test_anchor_moves_when_the_foot_slips():
     sc = soil.GetMyMutableContextFromRoot(context)
     cs = soil.GetOutputPort("contact_state").Eval(sc)
     a = np.zeros(12)
-    for i in range(4):  # every anchor under its foot ...
-        a[3 * i: 3 * i + 2] = cs[8 * i + 5: 8 * i + 7]
-    p_fl = cs[5:7]
+    for i, leg in enumerate(LEG_NAMES):  # every anchor under its foot ...
+        a[3 * i: 3 * i + 2] = foot_position(cs, leg)[:2]
+    p_fl = foot_position(cs, "front_left")[:2]
     a[0:2] = p_fl - np.array([0.01, 0.0])  # ... but front_left's 1 cm behind: K_H * 1 cm >> mu f_z
     sc.SetDiscreteState(0, a)
     cs = soil.GetOutputPort("contact_state").Eval(sc)
-    fx, fy, fz = cs[2:5]
+    fx, fy, fz = foot_force(cs, "front_left")
     assert fz > 0
     assert np.hypot(fx, fy) == pytest.approx(info.law.mu * fz, rel=1e-9)
     assert fx < 0  # pulls the foot back towards the anchor
@@ -89,10 +90,10 @@ def test_force_is_the_law_at_the_end_of_the_step(terrain, rate):
     before = soil.GetOutputPort("contact_state").Eval(sc).copy()
     simulator.AdvanceTo(info.time_step)
     after = soil.GetOutputPort("contact_state").Eval(sc).copy()
-    for i, leg in enumerate(LEG_NAMES):
-        f_applied = before[8 * i + 4]
-        f_start = normal_force(info.law, before[8 * i], before[8 * i + 1])
-        f_end = normal_force(info.law, after[8 * i], after[8 * i + 1])
+    for leg in LEG_NAMES:
+        f_applied = contact_field(before, leg, "f_z")
+        f_start = normal_force(info.law, contact_field(before, leg, "d"), contact_field(before, leg, "d_dot"))
+        f_end = normal_force(info.law, contact_field(after, leg, "d"), contact_field(after, leg, "d_dot"))
         # 5 %: the law is linearized about the start of the step and the feet's Jacobian moves
         # over it (measured: <= 0.1 % on loose clay and sand, 4 % on concrete).
         assert f_applied == pytest.approx(f_end, rel=5e-2), leg
@@ -116,7 +117,7 @@ def test_plain_float_foot_kinematics_match_drake(rng):
     """foot_kinematics (the hot path's own leg chain) against Drake's, at random states."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from locosoil.systems.soil_contact_force import foot_kinematics
+    from locosoil.systems.leg_kinematics import foot_kinematics
 
     station, info, context, plant, soil = _station()
     pc = plant.CreateDefaultContext()
@@ -137,3 +138,20 @@ def test_plain_float_foot_kinematics_match_drake(rng):
                                                         plant.world_frame(), plant.world_frame())
             np.testing.assert_allclose(P[i], p, atol=1e-12)
             np.testing.assert_allclose(U[i], J @ v, atol=1e-12)
+
+
+def test_contact_state_accessors_name_the_layout():
+    """The accessors read the documented layout, on a sample (32) and on a log (32 x N) alike,
+    and refuse unknown legs or fields."""
+    from locosoil.systems.contact_state import CONTACT_STATE_SIZE, contact_state_names, penetration
+
+    log = np.arange(CONTACT_STATE_SIZE * 3, dtype=float).reshape(CONTACT_STATE_SIZE, 3)
+    names = contact_state_names()
+    assert len(names) == CONTACT_STATE_SIZE == 32 and names[12] == "front_right.f_z"
+    np.testing.assert_array_equal(foot_force(log, "front_right"), log[10:13])
+    np.testing.assert_array_equal(foot_position(log[:, 1], "rear_right"), log[29:32, 1])
+    assert penetration(log[:, 2], "rear_left") == log[16, 2]
+    with pytest.raises(ValueError, match="allowed front_left"):
+        penetration(log, "middle")
+    with pytest.raises(ValueError, match="allowed d, d_dot"):
+        contact_field(log, "front_left", "force")

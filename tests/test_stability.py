@@ -11,15 +11,11 @@ from pydrake.systems.primitives import Linearize
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from locosoil.analysis import stability
-from locosoil.analysis.linearization import (
-    LinearizeStation,
-    MakeAnalysisStation,
-    OneStep,
-    StandingEquilibrium,
-)
+from locosoil.analysis.linearization import OneStep
+from locosoil.diagrams.linearization import LinearizeStation, MakeAnalysisStation, StandingEquilibrium
 from locosoil.diagrams.scenario import Push, Scenario
 from locosoil.models.terrains import terrain
-from locosoil.systems.soil_contact_force import SoilLaw, normal_force
+from locosoil.systems.soil_law import SoilLaw, normal_force
 
 pytestmark = pytest.mark.slow
 
@@ -27,7 +23,7 @@ pytestmark = pytest.mark.slow
 @TemplateSystem.define("_PointSoil_", T_list=[float, AutoDiffXd])
 def _PointSoil_(T):
     class Impl(LeafSystem_[T]):
-        """The soil's normal law (systems.soil_contact_force.normal_force) under one point mass
+        """The soil's normal law (systems.soil_law.normal_force) under one point mass
         on a vertical prismatic joint: generalized force f(d, d_dot), d = -z."""
 
         def _construct(self, law, converter=None):
@@ -132,7 +128,10 @@ def test_closed_loop_spectral_radius_predicts_a_perturbations_decay():
     tail = (logs.times >= 3.0)
     per_tick = np.exp(np.polyfit(logs.times[tail], np.log(err[tail]), 1)[0] * 0.02)
     # Measured: 0.970 per 20 ms in simulation, 0.970 predicted (the leg observer's 1 - 0.03).
-    assert per_tick == pytest.approx(rho, rel=0.10)
+    # 0.005 is about the fit's spread over the tail; it keeps the check inside the unit circle
+    # (an unstable loop, >= 1, fails it, and so does a decay twice as fast, 0.94).
+    assert rho < 1.0 and per_tick < 1.0
+    assert per_tick == pytest.approx(rho, abs=0.005)
     assert r.success
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from locosoil.diagrams.reproduce import CRASH_ONCE_ENV, RunCases
-from locosoil.diagrams.sweep import RunSweep, SummarizeSweep, SweepCases
+from locosoil.diagrams.sweep import RunSweep, SweepCases
 
 pytestmark = pytest.mark.slow
 
@@ -91,7 +91,18 @@ def test_dask_executor_runs_a_4_case_sweep_on_a_2_worker_local_cluster(tmp_path)
     cases = SweepCases(["sand", "loose_clay"], 2, seed=2, duration=0.3)
     rows, summary = RunSweep(cases, tmp_path, executor="dask", workers=2, stream=io.StringIO())
     assert len(rows) == 4 and all(not r.get("error") for r in rows)
-    assert summary == SummarizeSweep(rows) and summary["all"]["cases"] == 4
+    # The summary against the rows, computed here by hand (not by SummarizeSweep again): counts,
+    # successes, and each terrain's median and max error of its two cases.
+    assert summary["all"]["cases"] == 4 and summary["all"]["errors"] == 0
+    assert summary["all"]["succeeded"] == sum(1 for r in rows if r["success"])
+    for t in ("sand", "loose_clay"):
+        errs = sorted(r["error_norm"] for r in rows if r["terrain"] == t)
+        stats = summary["terrains"][t]
+        assert stats["cases"] == 2 and len(errs) == 2
+        assert stats["error_norm"]["max"] == errs[1]
+        assert stats["error_norm"]["p50"] == pytest.approx(0.5 * (errs[0] + errs[1]), rel=1e-12)
+    assert summary["all"]["error_norm"]["max"] == max(r["error_norm"] for r in rows)
+    assert json.loads((tmp_path / "sweep_summary.json").read_text()) == summary  # what was written
     assert (tmp_path / "figures" / "sweep_errors.png").is_file()
     # The same cases in this process give the same outcomes: the executor changes nothing.
     local = RunCases(cases[:1], tmp_path / "local", replay=False, figures=False, stream=io.StringIO())

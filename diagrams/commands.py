@@ -1,0 +1,272 @@
+"""The `locosoil` subcommands: each builds a Scenario, calls the diagrams and prints or writes
+the outcome. `locosoil.diagrams.cli` parses the command line and calls them.
+"""
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, terrain_row
+
+STAND_DURATION = 2.0  # s, `stand`'s default when neither the scenario nor --duration sets one
+REACH_DURATION = 5.0  # s, `reach`'s default (the paper's Table III runs)
+
+
+def _scenario(args, defaults=None):
+    """The run's Scenario: `defaults` (the command's), then --scenario-file/--scenario-name, then
+    --scenario-text, then only the flags the user passed."""
+    from locosoil.diagrams.scenario import LoadScenario, Scenario, ValidateScenario
+
+    if (args.scenario_file is None) != (args.scenario_name is None):
+        raise ParameterError("--scenario-file and --scenario-name go together")
+    s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario())
+    for flag, field in (("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
+                        ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate")):
+        value = getattr(args, flag, None)
+        if value is not None:
+            setattr(s, field, value)
+    if getattr(args, "meshcat", False):
+        s.visualize = True
+    if getattr(args, "target", None) is not None:
+        s.target = list(args.target)
+    ValidateScenario(s)
+    return s
+
+
+def _live_meshcat(scenario):
+    """A Meshcat server for the live view (scenario.visualize), its URL printed; else None."""
+    if not scenario.visualize:
+        return None
+    from pydrake.geometry import StartMeshcat
+
+    meshcat = StartMeshcat()
+    print(f"meshcat: {meshcat.web_url()} (live view at {scenario.realtime_rate:g}x real time)", flush=True)
+    return meshcat
+
+
+def _write_json(path, payload):
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(str(path) + ".tmp")
+        tmp.write_text(json.dumps(payload, indent=2))
+        tmp.replace(path)
+
+
+def cmd_terrains(args):
+    print(f"{'terrain':<14}{'E (kN/m^2)':>18}{'K_N (N/m)':>12}{'B_N (N s/m)':>13}{'K_H (N/m)':>12}{'B_H (N s/m)':>13}")
+    for name in TERRAIN_NAMES:
+        r = terrain_row(name)
+        e = r["youngs_modulus_min_kN_m2"]
+        if r["youngs_modulus_max_kN_m2"] != e:
+            e = f"{e}-{r['youngs_modulus_max_kN_m2']}"
+        print(f"{name:<14}{e:>18}{float(r['K_N']):>12.3g}{float(r['B_N']):>13.3g}"
+              f"{float(r['K_H']):>12.3g}{float(r['B_H']):>13.3g}")
+    return 0
+
+
+def cmd_stand(args):
+    from locosoil.diagrams.scenario import Scenario
+    from locosoil.diagrams.stand import RunStand
+
+    s = _scenario(args, Scenario(duration=STAND_DURATION))
+    r = RunStand(s, meshcat=_live_meshcat(s))
+    print(f"standing baseline on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
+          f"({r.scheme} soil), real-time factor {r.realtime_factor:.2f}")
+    print(f"{'foot':<13}{'load (N)':>10}{'sinkage (mm)':>14}{'load/K_N (mm)':>15}{'diff (%)':>10}")
+    for leg in r.sinkage:
+        meas, ana = r.sinkage[leg], r.sinkage_analytic[leg]
+        diff = 100.0 * (meas - ana) / ana if ana > 0 else float("nan")
+        print(f"{leg:<13}{r.foot_load[leg]:>10.1f}{meas * 1e3:>14.5f}{ana * 1e3:>15.5f}{diff:>10.3f}")
+    print(f"trunk height {r.trunk_height:.5f} m (change {r.trunk_height_change * 1e3:+.4f} mm), "
+          f"max tilt {r.trunk_tilt_max_deg:.4f} deg, max foot slip {r.foot_slip_max * 1e3:.4f} mm")
+    _write_json(args.json, r.to_json())
+    return 0 if r.finite else 1
+
+
+def cmd_reach(args):
+    from locosoil.diagrams.closed_loop import DEFAULT_TARGET, RunReach, ScenarioTarget
+    from locosoil.diagrams.scenario import Scenario
+
+    s = _scenario(args, Scenario(duration=REACH_DURATION, target=list(DEFAULT_TARGET)))
+    ScenarioTarget(s)  # refuses an unreachable target before the run
+    meshcat = _live_meshcat(s)
+    if args.html:
+        if meshcat is None:
+            from pydrake.geometry import StartMeshcat
+
+            meshcat = StartMeshcat()
+        meshcat.StartRecording(set_visualizations_while_recording=s.visualize)
+    r, _ = RunReach(s, meshcat=meshcat)
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.html).write_text(meshcat.StaticHtml())
+    err = np.array(r.error_abs) * 1e3
+    print(f"reach on {r.terrain}: target {np.round(r.target, 4).tolist()} m, {r.duration:g} s at "
+          f"h = {r.sim_step * 1e3:g} ms, real-time factor {r.realtime_factor:.2f}")
+    print(f"  end effector {np.round(r.ee_final, 6).tolist()} m; steady-state error "
+          f"|x| {err[0]:.4f}  |y| {err[1]:.4f}  |z| {err[2]:.4f} mm (norm {r.error_norm * 1e3:.4f} mm)")
+    settle = "never" if r.settle_time is None or not np.isfinite(r.settle_time) else f"{r.settle_time:.3f} s"
+    print(f"  settle (5 mm) {settle}; trunk tilt max {r.trunk_tilt_max_deg:.3f} deg, height change "
+          f"{r.trunk_height_change * 1e3:+.3f} mm; foot slip max {r.foot_slip_max * 1e3:.4f} mm; "
+          f"sinkage max {r.sinkage_max * 1e3:.4f} mm")
+    print(f"  leg MPC solve {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms (p50 / p99), arm MPC "
+          f"{r.arm_mpc_solve_ms_p50:.3f} / {r.arm_mpc_solve_ms_p99:.3f} ms; fallbacks {r.mpc_fallbacks}; "
+          f"ticks at a torque limit {r.saturation_ticks}")
+    if r.mpc_fallbacks:
+        print(f"  warning: {r.mpc_fallbacks} MPC solve(s) failed and took the shifted previous plan, "
+              f"the first at t = {r.first_fallback_time:.3f} s")
+    print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
+    _write_json(args.json, r.to_json())
+    return 0 if r.failure is None else 1
+
+
+def cmd_reproduce(args):
+    import dataclasses
+
+    from locosoil.analysis.report import TerminalTable, WorstCase
+    from locosoil.diagrams import reproduce
+    from locosoil.diagrams.scenario import Scenario, ValidateScenario
+    from locosoil.diagrams.table_iii import CASE_DURATION, RandomCases, TableIIICases
+
+    if args.random_targets < 0:
+        raise ParameterError(f"--random-targets = {args.random_targets} is out of range: allowed an integer >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
+    ValidateScenario(defaults)
+    cases = TableIIICases(defaults)
+    if args.duration is not None:
+        cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=args.duration))
+                 for c in cases]
+    cases += RandomCases(args.random_targets, args.seed, defaults=defaults)
+    if args.cases:
+        known = [c.name for c in cases]
+        bad = [n for n in args.cases if n not in known]
+        if bad:
+            raise ParameterError(f"--cases {bad[0]!r} is unknown: allowed {', '.join(known)}")
+        cases = [c for c in cases if c.name in args.cases]
+    out = Path(args.out)
+    workers = args.workers or reproduce.DefaultWorkers(len(cases))
+    print(f"reproducing Table III: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
+    t0 = time.perf_counter()
+    try:
+        rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume)
+    except KeyboardInterrupt:
+        done = sum(1 for c in cases if reproduce.LoadFinished(out, c) is not None)
+        sys.stderr.write(f"locosoil: interrupted: {done} of {len(cases)} cases are finished in {out}/cases; "
+                         f"run the same command again to resume\n")
+        return 130
+    paths = reproduce.WriteReport(rows, out)
+    svg = reproduce.WriteDiagramSvg(out)
+    print(TerminalTable([r for r in rows if not r.get("error")]))
+    worst = WorstCase([r for r in rows if not r.get("error")])
+    if worst is not None:
+        axis = "xyz"[max(range(3), key=lambda i: worst["error_abs"][i])]
+        print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
+    failed = [r["case"] for r in rows if not r["success"]]
+    print(f"{len(rows) - len(failed)} of {len(rows)} cases succeeded"
+          + (f"; failed: {', '.join(failed)}" if failed else "")
+          + f" ({time.perf_counter() - t0:.0f} s)")
+    print(f"wrote {paths['csv']}, {paths['md']}, {out}/figures/, "
+          + ("" if args.no_replay else f"{out}/replays/, ")
+          + (f"{svg}" if svg else f"{out}/closed_loop.dot (no Graphviz `dot` here: no SVG)"))
+    return 0 if not failed else 1
+
+
+def cmd_sweep(args):
+    from locosoil.diagrams.sweep import RunSweep, SummaryText, SweepCases
+
+    if args.random_targets < 1:
+        raise ParameterError(f"--random-targets = {args.random_targets} is out of range: allowed an integer >= 1")
+    if args.seed < 0:
+        raise ParameterError(f"--seed = {args.seed} is out of range: allowed an integer >= 0")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    if not (np.isfinite(args.duration) and 0 < args.duration <= 60):
+        raise ParameterError(f"--duration = {args.duration} is out of range: allowed (0, 60] s")
+    cases = SweepCases(args.terrains, args.random_targets, args.seed, args.push or (), args.payload or (),
+                       args.noise or (), args.duration)
+    where = args.scheduler or (f"a local {args.executor} pool" if args.executor == "process" else "a LocalCluster")
+    print(f"sweep: {len(cases)} cases on {where} of {args.workers} worker(s), into {args.out}/", flush=True)
+    try:
+        rows, summary = RunSweep(cases, args.out, args.executor, args.workers, args.scheduler,
+                                 resume=not args.no_resume, figures=args.figures)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"locosoil: interrupted: finished cases are kept in {args.out}/cases; "
+                         f"run the same command again to resume\n")
+        return 130
+    print(SummaryText(summary))
+    print(f"wrote {args.out}/sweep.csv, sweep_summary.json, sweep_summary.md, figures/sweep_errors.png")
+    return 0
+
+
+def cmd_margins(args):
+    from locosoil.diagrams.margins import SEARCHES, MarginsTable, RunMargins
+
+    for t in args.terrains:
+        if t not in TERRAIN_NAMES:
+            raise ParameterError(f"--terrains {t!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    for k in args.kinds:
+        if k not in SEARCHES:
+            raise ParameterError(f"--kinds {k!r} is unknown: allowed {', '.join(SEARCHES)}")
+    if not 0 <= args.iterations <= 20:
+        raise ParameterError(f"--iterations = {args.iterations} is out of range: allowed 0 to 20")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    results = RunMargins(args.terrains, args.kinds, args.iterations, args.duration, args.workers, args.out)
+    print(MarginsTable(results))
+    print(f"wrote {args.out}/margins.json and margins.md")
+    return 0
+
+
+def cmd_stability(args):
+    from locosoil.analysis.stability_report import StabilityText
+    from locosoil.diagrams.stability import TerrainStability
+
+    if args.terrain not in TERRAIN_NAMES:
+        raise ParameterError(f"--terrain {args.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    r = TerrainStability(args.terrain, sweeps=True, simulate=not args.no_simulation)
+    print(StabilityText(r, args.modes))
+    _write_json(args.json, r)
+    if args.plot:
+        from locosoil.analysis import plots
+
+        out = Path(args.plot)
+        plots.SaveFigure(plots.PlotEigenvalues(r), out / f"eigenvalues_{args.terrain}.png")
+        plots.SaveFigure(plots.PlotStabilitySweeps(r), out / f"sweeps_{args.terrain}.png")
+        print(f"wrote {out}/eigenvalues_{args.terrain}.png and sweeps_{args.terrain}.png")
+    return 0
+
+
+def cmd_bench(args):
+    from locosoil.diagrams.bench import BenchConfig, FormatBench, RunBench
+    from locosoil.models.terrains import SOFT_TERRAINS
+
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        raise ParameterError(f"--duration = {args.duration} is out of range: allowed a finite value > 0 (s)")
+    if args.sweep_cases < 0:
+        raise ParameterError(f"--sweep-cases = {args.sweep_cases} is out of range: allowed an integer >= 0")
+    terrains = tuple(args.terrains or SOFT_TERRAINS)
+    for t in terrains:
+        if t not in TERRAIN_NAMES:
+            raise ParameterError(f"--terrains {t!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+    if args.repeats < 1:
+        raise ParameterError(f"--repeats = {args.repeats} is out of range: allowed an integer >= 1")
+    config = BenchConfig(duration=args.duration, terrains=terrains, sweep_cases=args.sweep_cases,
+                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps, repeats=args.repeats)
+    result = RunBench(config)
+    print(FormatBench(result))
+    _write_json(args.json, result)
+    return 0
+
+
+def cmd_demo(args):
+    """The main job on its built-in default: the Table III reproduction into results/."""
+    args.out, args.random_targets, args.seed, args.workers = "results", 0, 0, None
+    args.duration, args.cases, args.no_replay, args.no_resume = None, None, False, False
+    return cmd_reproduce(args)
