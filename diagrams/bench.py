@@ -104,11 +104,12 @@ def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1) -> dict:
     return out
 
 
-def SoilStepMicroseconds(terrain: str, steps: int = 3000) -> dict:
-    """The soil system alone: its `spatial_forces` output and its periodic update per step (us),
-    the actuation fixed, on states near standing (each step a new state, so nothing is cached),
-    plus the implicit scheme's mobility refresh amortized over its period."""
-    station, info = MakeStation(Scenario(terrain=terrain))
+def SoilStepMicroseconds(terrain: str, steps: int = 3000, use_kernel: bool = True) -> dict:
+    """The soil system alone: what its per-step update computes (us; `StepValues`: the solution
+    and the anchors after the step), the actuation fixed, on states near standing (each step a
+    new state, so nothing is cached), plus the implicit scheme's mobility refresh amortized over
+    its period. `use_kernel=False` times the plain-Python reference path instead."""
+    station, info = MakeStation(Scenario(terrain=terrain), soil_use_kernel=use_kernel)
     plant = station.GetSubsystemByName("plant")
     soil = station.GetSubsystemByName("soil")
     context = station.CreateDefaultContext()
@@ -122,15 +123,18 @@ def SoilStepMicroseconds(terrain: str, steps: int = 3000) -> dict:
     plant.SetPositionsAndVelocities(pc, x0)
     Simulator(station, context).Initialize()  # anchors and the implicit scheme's mobility
     context.SetTime(info.time_step)  # not a refresh tick: the update is the per-step path
-    port = soil.GetOutputPort("spatial_forces")
+    forces = soil.GetOutputPort("generalized_forces")
 
     def loop(work: bool) -> float:
         t0 = time.perf_counter()
         for k in range(steps):
             plant.SetPositionsAndVelocities(pc, states[k % 64])
             if work:
-                port.Eval(sc)
-                soil.EvalUniquePeriodicDiscreteUpdate(sc)
+                if use_kernel:
+                    soil.StepValues(sc)
+                else:
+                    forces.Eval(sc)
+                    soil.NextAnchors(sc)
         return time.perf_counter() - t0
 
     base = min(loop(False) for _ in range(3))
@@ -139,9 +143,9 @@ def SoilStepMicroseconds(terrain: str, steps: int = 3000) -> dict:
     t0 = time.perf_counter()
     n_refresh = 200
     for k in range(n_refresh):
-        soil._CalcMobility(states[k % 64])
+        soil.CalcMobility(states[k % 64])
     refresh = (time.perf_counter() - t0) / n_refresh * 1e6
-    amortized = refresh / soil._refresh if info.scheme == "implicit" else 0.0
+    amortized = refresh / soil.mobility_refresh_steps if info.scheme == "implicit" else 0.0
     return {"per_step_us": per_step, "mobility_refresh_us": refresh, "with_refresh_us": per_step + amortized}
 
 

@@ -327,7 +327,7 @@ class FullLoopMap:
         o = nq - 1 + self.plant.num_velocities()
         sc = self.soil.GetMyMutableContextFromRoot(context)
         sc.SetDiscreteState(0, z[o:o + 12])
-        sc.SetDiscreteState(1, self.soil._CalcMobility(np.concatenate([q, v])))
+        sc.SetDiscreteState(1, self.soil.CalcMobility(np.concatenate([q, v])))
         o += 12
         for sys, keys in ((self.leg, LEG_KEYS), (self.arm, ARM_KEYS)):
             slices, values = sys.state_slices, {}

@@ -5,8 +5,9 @@ Ports of the returned Diagram:
 - input `actuation` (18, N m, the plant's actuation order: legs then arm), fed to the plant and
   to the soil (the implicit soil predicts the plant's step with it);
 - input `applied_spatial_force` (a list of ExternallyAppliedSpatialForce): extra disturbances on
-  the robot, added to the soil's forces (and the scenario's push, if any) by a SpatialForceSum;
-  optional: left unconnected and unfixed, it adds nothing;
+  the robot (with the scenario's push, if any, added by a SpatialForceSum); optional: left
+  unconnected and unfixed, it adds nothing. The soil's forces reach the plant as generalized
+  forces (`applied_generalized_force`);
 - the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
 - outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`.
 """
@@ -92,7 +93,8 @@ def _round_down(h: float) -> float:
 
 
 def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None,
-                soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None):
+                soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None,
+                soil_use_kernel: bool = True):
     """Builds the station Diagram for `scenario`.
 
     Args:
@@ -103,6 +105,7 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
             mobility state, which `Linearize` needs (analysis.linearization builds it so).
         soil_fixed_anchors: SoilContactForce's fixed_anchors (12), or None: with them the soil
             has no state and the station's only state is the plant's (also for `Linearize`).
+        soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
@@ -123,21 +126,23 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
     plant.Finalize()
     soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
-                                              soil_mobility_refresh_steps, soil_fixed_anchors))
+                                              soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
-    sources = [soil.GetOutputPort("spatial_forces")]
+    # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
+    # runs when the plant reads it); the plant's applied_spatial_force is the user's, plus the push.
+    builder.Connect(soil.GetOutputPort("generalized_forces"), plant.get_applied_generalized_force_input_port())
     if scenario.push.impulse > 0.0:
         p = scenario.push
         push = builder.AddSystem(TrunkPush(plant, p.impulse, p.direction, p.time, p.duration))
         push.set_name("trunk_push")
-        sources.append(push.GetOutputPort("spatial_forces"))
-    forces = builder.AddSystem(SpatialForceSum(len(sources) + 1))
-    forces.set_name("applied_force_sum")
-    for i, port in enumerate(sources):
-        builder.Connect(port, forces.get_input_port(i))
-    builder.ExportInput(forces.get_input_port(len(sources)), "applied_spatial_force")
-    builder.Connect(forces.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+        forces = builder.AddSystem(SpatialForceSum(2))
+        forces.set_name("applied_force_sum")
+        builder.Connect(push.GetOutputPort("spatial_forces"), forces.get_input_port(0))
+        builder.ExportInput(forces.get_input_port(1), "applied_spatial_force")
+        builder.Connect(forces.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    else:
+        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
     builder.ExportInput(plant.get_actuation_input_port(), "actuation")
     builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
     builder.ExportOutput(plant.get_state_output_port(), "state")

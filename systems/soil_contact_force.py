@@ -24,14 +24,29 @@ refreshes they lag the configuration by at most 5 ms, which only changes how clo
 tracks the end-of-step law in motion (at rest they are exact, and so is the equilibrium). The
 station refuses an explicit step beyond the bound (`explicit_step_bound`).
 
+Two evaluation paths, the same law:
+- the kernel (`systems.soil_kernel`, numba-compiled when the `fast` extra is installed): the
+  float system with anchor state. One periodic unrestricted update per plant step evaluates it at
+  the step's start state, writes the generalized force tau = sum_i J_i^T f_i, the new anchors
+  and (every refresh) the mobility into the discrete state; `generalized_forces` is a state
+  output port (no Python runs when the plant reads it). Drake runs unrestricted updates before
+  the plant's discrete step of the same instant, so the plant's step at t applies the force
+  computed from the state at t, as it must.
+- the reference (plain Python lists, also on AutoDiffXd): every other instantiation (fixed
+  anchors, the AutoDiffXd system that `Linearize` converts to), outputs computed from the
+  current state.
+
 Ports:
 - input `state` (plant state [q; v]) and `actuation` (the plant's actuation u, N m);
+- output `generalized_forces` (nv): the feet's forces as generalized forces, for the plant's
+  `applied_generalized_force` input (what the station connects);
 - output `spatial_forces`: list of ExternallyAppliedSpatialForce, one per foot, force at the
-  foot point, world frame;
+  foot point, world frame (the same forces, for users; computed when evaluated);
 - output `contact_state`: per foot (LEG_NAMES order) [d (m), d_dot (m/s), f_x, f_y, f_z (N),
   p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.contact_state`;
 - discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
-  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v)].
+  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v)]; group 2
+  (kernel path), the generalized force of the step (N, N m).
 """
 
 import math
@@ -40,40 +55,20 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce_
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import BasicVector, LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
-from scipy.linalg.lapack import dgesv
 
 from locosoil.models.robot import LEG_NAMES, foot_frame_name
 from locosoil.models.terrains import ParameterError
-from locosoil.systems.autodiff_linalg import solve_generic, value_of
+from locosoil.systems.autodiff_linalg import value_of
 from locosoil.systems.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.leg_kinematics import LegChain, foot_kinematics
-from locosoil.systems.soil_law import SoilLaw, cap_friction, normal_force, normal_force_derivatives
+from locosoil.systems.soil_kernel import soil_step, update_anchors
+from locosoil.systems.soil_reference import SoilSolution, feet_jacobian, feet_mobility, reference_forces
+from locosoil.systems.soil_law import SoilLaw
 
 SCHEMES = ("implicit", "explicit")
-
-
-class _Solution:
-    """Per-step result shared by the outputs and the update (a cache entry's value); Python
-    lists of scalars (float or AutoDiffXd), per foot: force (N, world), p_WF (m), v_WF (m/s),
-    slipping."""
-
-    def __init__(self, n_feet: int):
-        self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
-        self.p = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
-        self.u = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
-        self.slipping = [False] * n_feet
-
-    def Clone(self):  # value type for AbstractValue
-        c = _Solution(len(self.slipping))
-        c.force = [list(f) for f in self.force]
-        c.p = [list(f) for f in self.p]
-        c.u = [list(f) for f in self.u]
-        c.slipping = list(self.slipping)
-        return c
 
 
 MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
@@ -93,9 +88,10 @@ def SoilContactForce_(T):
                 and J M^-1 (tau_g - C v)) are discrete state, recomputed every this many steps (and
                 at initialization); 0: no such state, they are computed from the current state at
                 every evaluation (the exact scheme, which `Linearize` needs).
+            use_kernel: False runs the float system on the reference path too (tests compare).
 
-        Hot path: per step, the feet's kinematics and the law run in plain floats (`foot_kinematics`),
-        the mobility is read from the discrete state, and one 12 x 12 LAPACK solve remains.
+        Hot path (the kernel path): one compiled `soil_step` per plant step, the mobility read
+        from the discrete state.
 
         Scalar types: float and AutoDiffXd (TemplateSystem). The AutoDiffXd instance runs the same
         law and kinematics on AutoDiffXd (pydrake.math's sin and cos), takes the mobility from an
@@ -105,7 +101,7 @@ def SoilContactForce_(T):
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
                        mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, fixed_anchors=None,
-                       converter=None):
+                       use_kernel: bool = True, converter=None):
             LeafSystem_[T].__init__(self, converter)
             if scheme not in SCHEMES:
                 raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
@@ -126,6 +122,9 @@ def SoilContactForce_(T):
             if self._fixed_anchors is not None and self._stateful_mobility:
                 raise ValueError("fixed_anchors needs mobility_refresh_steps=0 (a stateless soil)")
             self._float = T == float
+            self._use_kernel = bool(use_kernel)
+            # The kernel path: float, anchors in the state (see the module docstring).
+            self._kernel = self._float and self._fixed_anchors is None and self._use_kernel
             self._ctx = plant.CreateDefaultContext()
             if self._float:
                 self._sin, self._cos = math.sin, math.cos
@@ -136,7 +135,6 @@ def SoilContactForce_(T):
                 self._plant_T = plant.ToAutoDiffXd()
                 self._ctx_T = self._plant_T.CreateDefaultContext()
                 self._feet_T = [self._plant_T.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-            self._world = plant.world_frame()
             self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
             self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
             self._bodies = [f.body().index() for f in self._feet]
@@ -146,7 +144,6 @@ def SoilContactForce_(T):
             self._na = plant.num_actuators()
             n = len(self._feet)
             self._zero3 = np.zeros(3) if self._float else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
-            self._eye = np.eye(3 * len(self._feet))
 
             self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
             self._actuation_port = self.DeclareVectorInputPort("actuation", self._na)
@@ -158,16 +155,28 @@ def SoilContactForce_(T):
                                 slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
             if self._stateful_mobility:
                 self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m)
-            if self._fixed_anchors is None:
+            if self._kernel:
+                self._tau_index = self.DeclareDiscreteState(self._nv)
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
+                self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
+                self._kernel_args = self._KernelConstants()
+            elif self._fixed_anchors is None:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
                 self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
+            nv = self._nv
             self._solution = self.DeclareCacheEntry(
                 description="soil solution",
                 value_producer=ValueProducer(
-                    allocate=lambda: AbstractValue.Make(_Solution(n)), calc=self._CalcSolution
+                    allocate=lambda: AbstractValue.Make(SoilSolution(n, nv, self._kernel)),
+                    calc=self._CalcKernelSolution if self._kernel else self._CalcSolution,
                 ),
                 prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()},
             )
+            if self._kernel:
+                self.DeclareStateOutputPort("generalized_forces", self._tau_index)
+            else:
+                self.DeclareVectorOutputPort("generalized_forces", nv, self._CalcGeneralizedForces,
+                                             prerequisites_of_calc={self._solution.ticket()})
             forces = [ExternallyAppliedSpatialForce_[T]() for _ in range(n)]
             for f, body, p in zip(forces, self._bodies, self._p_BF):
                 f.body_index = body
@@ -206,127 +215,128 @@ def SoilContactForce_(T):
             return (1.0 / np.diag(W)).reshape(-1, 3)
 
         def _FeetJacobian(self, ctx):
-            return np.vstack([
-                self._plant.CalcJacobianTranslationalVelocity(
-                    ctx, JacobianWrtVariable.kV, f, np.zeros(3), self._world, self._world)
-                for f in self._feet
-            ])
+            return feet_jacobian(self._plant, ctx, self._feet)
 
         # ---- mobility (implicit scheme) -----------------------------------------------------------
-        def _CalcMobility(self, x):
-            """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x."""
-            if not self._float:
-                return self._CalcMobilityAutoDiff(x)
-            ctx = self._ctx
-            self._plant.SetPositionsAndVelocities(ctx, x)
-            J = self._FeetJacobian(ctx)
-            M = self._plant.CalcMassMatrix(ctx)
-            r0 = self._plant.CalcGravityGeneralizedForces(ctx) - self._plant.CalcBiasTerm(ctx)
-            sol = np.linalg.solve(M, np.column_stack((J.T, self._B, r0)))
-            m = J.shape[0]
-            JS = J @ sol
-            return np.concatenate([[1.0], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
-
-        def _CalcMobilityAutoDiff(self, x):
-            plant, ctx = self._plant_T, self._ctx_T
-            plant.SetPositionsAndVelocities(ctx, x)
-            world = plant.world_frame()
-            zero = np.array([AutoDiffXd(0.0)] * 3, dtype=object)
-            J = np.vstack([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, zero, world, world)
-                           for f in self._feet_T])
-            M = plant.CalcMassMatrix(ctx)
-            r0 = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx)
-            sol = solve_generic(M, np.column_stack((J.T, self._B.astype(object), r0)))
-            m = J.shape[0]
-            JS = J.dot(sol)
-            return np.concatenate([[AutoDiffXd(1.0)], JS[:, :m].ravel(), JS[:, m:m + self._na].ravel(), JS[:, -1]])
+        def CalcMobility(self, x):
+            """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x (the implicit
+            scheme's mobility terms, as a refresh writes them)."""
+            if self._float:
+                return feet_mobility(self._plant, self._ctx, self._feet, self._B, x)
+            return feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x)
 
         def _Mobility(self, context, x):
             if self._stateful_mobility:
                 mob = context.get_discrete_state(self._mobility_index).get_value()
                 if value_of(mob[0]) != 1.0:  # not initialized (a context used without Simulator.Initialize)
-                    mob = self._CalcMobility(x)
+                    mob = self.CalcMobility(x)
             else:
-                mob = self._CalcMobility(x)
+                mob = self.CalcMobility(x)
             m = 3 * len(self._feet)
             a, b, c = self._mob_slices
             return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
-        # ---- the per-step solve -----------------------------------------------------------------
+        # ---- the kernel path -------------------------------------------------------------------
+        def _KernelConstants(self):
+            law = self._law
+            chain = np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains])
+            qi = np.array([c.qi for c in self._chains], np.int64)
+            vi = np.array([c.vi for c in self._chains], np.int64)
+            law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
+            return chain, qi, vi, law_v
+
+        def _SolveKernel(self, x, act, anchors, mobility, sol):
+            chain, qi, vi, law_v = self._kernel_args
+            W, JMinvB, r0 = mobility
+            soil_step(np.ascontiguousarray(x, float), self._nq, np.ascontiguousarray(act, float),
+                      np.ascontiguousarray(anchors, float), chain, qi, vi, law_v, self._h, self._implicit,
+                      np.ascontiguousarray(W), np.ascontiguousarray(JMinvB), np.ascontiguousarray(r0),
+                      sol.out, sol.slipping, sol.tau)
+
+        def _CalcKernelSolution(self, context, abstract):
+            x = self._state_port.Eval(context)
+            anchors = context.get_discrete_state(self._anchor_index).get_value()
+            self._SolveKernel(x, self._actuation_port.Eval(context), anchors, self._Mobility(context, x),
+                              abstract.get_mutable_value())
+
+        def StepValues(self, context):
+            """What the kernel path's per-step update writes, from `context`: (this step's
+            generalized force (nv), the anchors after the step (12), the refreshed mobility terms
+            or None when this step does not refresh them)."""
+            sol = self._solution.Eval(context)
+            mobility = None
+            if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
+                mobility = self.CalcMobility(self._state_port.Eval(context))
+            return sol.tau, self.NextAnchors(context), mobility
+
+        def NextAnchors(self, context) -> np.ndarray:
+            """The anchors after the step from `context` (12): an airborne foot's follows it, a
+            slipping foot's moves so that the spring alone gives the capped force."""
+            sol = self._solution.Eval(context)
+            if self._kernel:
+                out, slipping = sol.out, sol.slipping
+            else:
+                out = np.hstack([np.array(sol.force, float), np.array(sol.p, float), np.array(sol.u, float)])
+                slipping = np.array(sol.slipping, np.bool_)
+            return update_anchors(out, slipping, np.array(self.anchors(context), float), self._law.K_H)
+
+        @property
+        def mobility_refresh_steps(self) -> int:
+            return self._refresh_arg
+
+        def _Step(self, context, state):
+            """The per-step update of the kernel path (one Python callback a step)."""
+            tau, anchors, mobility = self.StepValues(context)
+            ds = state.get_mutable_discrete_state()
+            ds.get_mutable_vector(self._tau_index).SetFromVector(tau)
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
+            if mobility is not None:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(mobility)
+
+        def _InitializeKernel(self, context, state):
+            x = self._state_port.Eval(context)
+            P, _ = foot_kinematics(self._chains, x.tolist(), self._nq)
+            anchors = np.array([v for p in P for v in (p[0], p[1], 0.0)])
+            ds = state.get_mutable_discrete_state()
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
+            mobility = None
+            if self._stateful_mobility:
+                mob = self.CalcMobility(x)
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
+                m = 3 * len(self._feet)
+                a, b, c = self._mob_slices
+                mobility = (mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c])
+            sol = SoilSolution(len(self._feet), self._nv, True)
+            self._SolveKernel(x, self._actuation_port.Eval(context), anchors,
+                              mobility or self._Mobility(context, x), sol)
+            ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
+
+        def _CalcGeneralizedForces(self, context, output):
+            """The reference path's generalized force: J^T f through Drake's Jacobians."""
+            sol = self._solution.Eval(context)
+            x = self._state_port.Eval(context)
+            if self._float:
+                self._plant.SetPositionsAndVelocities(self._ctx, x)
+                J = self._FeetJacobian(self._ctx)
+                f = np.array(sol.force, float).ravel()
+            else:
+                self._plant_T.SetPositionsAndVelocities(self._ctx_T, x)
+                J = feet_jacobian(self._plant_T, self._ctx_T, self._feet_T)
+                f = np.array([v for fi in sol.force for v in fi], dtype=object)
+            output.SetFromVector(J.T.dot(f))
+
+        # ---- the per-step solve (the reference path) --------------------------------------------
         def _CalcSolution(self, context, abstract):
             sol = abstract.get_mutable_value()
-            law, h = self._law, self._h
             x_np = self._state_port.Eval(context)
-            x = x_np.tolist()
             if self._fixed_anchors is not None:
                 anchors = self._fixed_anchors
             else:
                 anchors = context.get_discrete_state(self._anchor_index).get_value().tolist()
-            P, U = foot_kinematics(self._chains, x, self._nq, self._sin, self._cos)
-            sol.p, sol.u = P, U
-            n = len(P)
-            contact = [i for i in range(n) if P[i][2] < 0.0]
-            sol.force = [[0.0, 0.0, 0.0] for _ in range(n)]
-            sol.slipping = [False] * n
-            if not contact:
-                return
-            # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
-            # the right side's F0 - G_u u, all flat over (foot, axis).
-            KH, BH, mu = law.K_H, law.B_H, law.mu
-            gh = -h * KH - BH
-            F0, G, rhs = [], [], []
-            for i in contact:
-                p, u = P[i], U[i]
-                d, d_dot = -p[2], -u[2]
-                k, b = normal_force_derivatives(law, d, d_dot)
-                fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
-                fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
-                fz = normal_force(law, d, d_dot)
-                F0 += (fx, fy, fz)
-                G += (gh, gh, -h * k - b)
-                rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
-            if self._implicit:
-                W_all, JMinvB, r0 = self._Mobility(context, x_np)
-                # The feet's velocity at the end of the step without soil forces, flat over feet.
-                act = self._actuation_port.Eval(context)
-                u_free = (np.array(U, dtype=float if self._float else object).ravel()
-                          + h * (JMinvB.dot(act) + r0)).tolist()
-                active = list(contact)
-                while active:
-                    idx = [contact.index(i) for i in active]
-                    g = [G[3 * j + k] for j in idx for k in range(3)]
-                    b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
-                                      for j, i in zip(idx, active) for k in range(3)],
-                                     dtype=float if self._float else object)
-                    if len(active) == n:
-                        W = W_all
-                    else:
-                        rows = [3 * i + k for i in active for k in range(3)]
-                        W = W_all[np.ix_(rows, rows)]
-                    A = self._eye[:len(g), :len(g)] - h * np.array(g, dtype=b_vec.dtype)[:, None] * W
-                    if self._float:
-                        lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
-                        if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
-                            f = np.array([F0[3 * j + k] for j in idx for k in range(3)])
-                    else:
-                        f = solve_generic(A, b_vec)
-                    f = f.tolist()
-                    released = [i for j, i in enumerate(active) if f[3 * j + 2] < 0.0]
-                    if not released:
-                        for j, i in enumerate(active):
-                            sol.force[i] = f[3 * j:3 * j + 3]
-                        break
-                    active = [i for i in active if i not in released]
-            else:
-                active = contact
-                for j, i in enumerate(contact):
-                    sol.force[i] = F0[3 * j:3 * j + 3]
-            for i in active:
-                fx, fy, fz = sol.force[i]
-                fz = max(fz, 0.0)
-                fx, fy, slipping = cap_friction(mu * fz, fx, fy)
-                sol.force[i] = [fx, fy, fz]
-                sol.slipping[i] = slipping
+            sol.p, sol.u = foot_kinematics(self._chains, x_np.tolist(), self._nq, self._sin, self._cos)
+            sol.force, sol.slipping = reference_forces(
+                self._law, self._h, self._implicit, sol.p, sol.u, anchors,
+                lambda: self._Mobility(context, x_np), lambda: self._actuation_port.Eval(context), self._float)
 
         def _CalcSpatialForces(self, context, output):
             sol = self._solution.Eval(context)
@@ -353,7 +363,7 @@ def SoilContactForce_(T):
                 a.SetAtIndex(3 * i + 2, 0.0 * sol.p[i][0])
             if self._stateful_mobility:
                 discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                    self._CalcMobility(self._state_port.Eval(context)))
+                    self.CalcMobility(self._state_port.Eval(context)))
 
         def _UpdateAnchors(self, context, discrete_state):
             # Drake hands the update a copy of the current discrete state: only changes are written.
@@ -377,11 +387,11 @@ def SoilContactForce_(T):
                         a.SetAtIndex(3 * i + 1, ny)
             if self._stateful_mobility and round(value_of(context.get_time()) / self._h) % self._refresh == 0:
                 discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                    self._CalcMobility(self._state_port.Eval(context)))
+                    self.CalcMobility(self._state_port.Eval(context)))
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._plant, other._law, other._h, other._scheme, other._refresh_arg,
-                            other._fixed_anchors, converter=converter)
+                            other._fixed_anchors, other._use_kernel, converter=converter)
 
     return Impl
 

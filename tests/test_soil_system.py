@@ -62,7 +62,7 @@ def test_anchor_moves_when_the_foot_slips():
     assert fz > 0
     assert np.hypot(fx, fy) == pytest.approx(info.law.mu * fz, rel=1e-9)
     assert fx < 0  # pulls the foot back towards the anchor
-    update = soil.EvalUniquePeriodicDiscreteUpdate(sc).get_vector(0).get_value()
+    update = soil.NextAnchors(sc)
     new_anchor = update[0:2]
     # The anchor moved so that the spring alone gives the capped force: |p - a| = mu f_z / K_H.
     assert np.linalg.norm(p_fl - new_anchor) == pytest.approx(info.law.mu * fz / info.law.K_H, rel=1e-9)

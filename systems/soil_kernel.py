@@ -1,0 +1,246 @@
+"""The soil's per-step kernel: the feet's kinematics, the law (eq. 3 / eq. 4 with the anchor
+spring-damper and Coulomb's cap) and the implicit step, on plain arrays, compiled by numba when
+it is installed (the `fast` extra; `cache=True`, so a process compiles it once per machine) and
+run as plain Python otherwise. SoilContactForce calls it once per plant step; its plain-Python
+reference (SoilContactForce's `_CalcSolution`, which also runs on AutoDiffXd) must agree with it
+to 1e-12 (tests/test_soil_system.py).
+
+Layout of the arguments (LEG_NAMES order, 4 feet):
+- x: plant state [q (25); v (24)]; act: actuation (na); anchors: [a_x, a_y, slip] per foot (12);
+- chain: per foot [p_BH_x, p_BH_y, p_BH_z, l1, l2] (4 x 5); qi, vi: per foot the hip_roll,
+  hip_pitch and knee indices into q and v (4 x 3, int);
+- law: [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields);
+- W (12 x 12), JMinvB (12 x na), r0 (12): the implicit scheme's mobility terms.
+Outputs are written into `out` (4 x 9: force (N, world), p_WF (m), v_WF (m/s) per foot),
+`slipping` (4) and `tau` (nv: the generalized force J^T f of the feet's forces).
+"""
+
+import math
+
+import numpy as np
+
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True)
+def _normal(law, d, d_dot):
+    """(f_z, df/dd, df/dd_dot) of eq. 3 / eq. 4 for d > 0 (soil_law.normal_force and
+    normal_force_derivatives, in one)."""
+    K, damping, n, nonlinear = law[0], law[1], law[2], law[3] != 0.0
+    dd = max(d, 1e-6)
+    if n == 1.0:
+        dn, ddn = d, 1.0
+    else:
+        dn, ddn = d**n, n * dd ** (n - 1.0)
+    spring = K * dn
+    k = K * ddn
+    if d_dot <= 0.0:
+        return spring, k, 0.0
+    if nonlinear:
+        return spring + damping * dn * d_dot, k + damping * ddn * d_dot, damping * dn
+    return spring + damping * d_dot, k, damping
+
+
+@njit(cache=True)
+def foot_kinematics_kernel(x, nq, chain, qi, vi, out):
+    """p_WF and v_WF of the four feet into out[:, 3:6] and out[:, 6:9] (leg_kinematics)."""
+    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
+    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - 2.0 * s * (qy * qy + qz * qz)
+    R[0, 1] = 2.0 * s * (qx * qy - qw * qz)
+    R[0, 2] = 2.0 * s * (qx * qz + qw * qy)
+    R[1, 0] = 2.0 * s * (qx * qy + qw * qz)
+    R[1, 1] = 1.0 - 2.0 * s * (qx * qx + qz * qz)
+    R[1, 2] = 2.0 * s * (qy * qz - qw * qx)
+    R[2, 0] = 2.0 * s * (qx * qz - qw * qy)
+    R[2, 1] = 2.0 * s * (qy * qz + qw * qx)
+    R[2, 2] = 1.0 - 2.0 * s * (qx * qx + qy * qy)
+    w = x[nq:nq + 3]
+    v = x[nq + 3:nq + 6]
+    for i in range(4):
+        l1, l2 = chain[i, 3], chain[i, 4]
+        qr, qa, qk = x[qi[i, 0]], x[qi[i, 1]], x[qi[i, 2]]
+        dr, da, dk = x[nq + vi[i, 0]], x[nq + vi[i, 1]], x[nq + vi[i, 2]]
+        b = qa + qk
+        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
+        sr, cr = math.sin(qr), math.cos(qr)
+        sx = -l1 * sa - l2 * sb
+        sz = -l1 * ca - l2 * cb
+        dsx = sz * da - l2 * cb * dk
+        dsz = -sx * da + l2 * sb * dk
+        bx, by, bz = sx + chain[i, 0], -sr * sz + chain[i, 1], cr * sz + chain[i, 2]
+        dbx, dby, dbz = dsx, -cr * dr * sz - sr * dsz, -sr * dr * sz + cr * dsz
+        o0 = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
+        o1 = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
+        o2 = R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
+        out[i, 3], out[i, 4], out[i, 5] = x[4] + o0, x[5] + o1, x[6] + o2
+        out[i, 6] = v[0] + w[1] * o2 - w[2] * o1 + R[0, 0] * dbx + R[0, 1] * dby + R[0, 2] * dbz
+        out[i, 7] = v[1] + w[2] * o0 - w[0] * o2 + R[1, 0] * dbx + R[1, 1] * dby + R[1, 2] * dbz
+        out[i, 8] = v[2] + w[0] * o1 - w[1] * o0 + R[2, 0] * dbx + R[2, 1] * dby + R[2, 2] * dbz
+    return R
+
+
+@njit(cache=True)
+def _solve(A, b):
+    """x with A x = b by Gaussian elimination with partial pivoting (A, b copied); ok = False
+    when A is singular."""
+    n = b.shape[0]
+    M = A.copy()
+    y = b.copy()
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[p, k]):
+                p = i
+        if M[p, k] == 0.0:
+            return y, False
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            y[k], y[p] = y[p], y[k]
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    M[i, j] -= f * M[k, j]
+                y[i] -= f * y[k]
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for j in range(i + 1, n):
+            acc -= M[i, j] * y[j]
+        y[i] = acc / M[i, i]
+    return y, True
+
+
+@njit(cache=True)
+def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, W, JMinvB, r0, out, slipping, tau):
+    """One evaluation of the soil force at state x (see the module docstring). Returns nothing;
+    fills out, slipping and tau."""
+    R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
+    KH, BH, mu = law[4], law[5], law[6]
+    gh = -h * KH - BH
+    F0 = np.zeros(12)
+    G = np.zeros(12)
+    rhs = np.zeros(12)
+    contact = np.zeros(4, np.bool_)
+    for i in range(4):
+        out[i, 0] = out[i, 1] = out[i, 2] = 0.0
+        slipping[i] = False
+        if out[i, 5] < 0.0:
+            contact[i] = True
+            px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
+            fz, k, b = _normal(law, -pz, -uz)
+            fx = -KH * (px - anchors[3 * i]) - BH * ux
+            fy = -KH * (py - anchors[3 * i + 1]) - BH * uy
+            F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
+            G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
+            rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
+    active = contact.copy()
+    if implicit and contact.any():
+        u_free = np.empty(12)
+        drift = JMinvB @ act + r0
+        for i in range(4):
+            for k in range(3):
+                u_free[3 * i + k] = out[i, 6 + k] + h * drift[3 * i + k]
+        while active.any():
+            rows = np.empty(3 * int(active.sum()), np.int64)
+            m = 0
+            for i in range(4):
+                if active[i]:
+                    for k in range(3):
+                        rows[m] = 3 * i + k
+                        m += 1
+            A = np.empty((m, m))
+            bv = np.empty(m)
+            for a in range(m):
+                ra = rows[a]
+                bv[a] = rhs[ra] + G[ra] * u_free[ra]
+                for c in range(m):
+                    A[a, c] = (1.0 if a == c else 0.0) - h * G[ra] * W[ra, rows[c]]
+            f, ok = _solve(A, bv)
+            if not ok:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
+                for a in range(m):
+                    f[a] = F0[rows[a]]
+            released = False
+            for a in range(0, m, 3):
+                if f[a + 2] < 0.0:
+                    active[rows[a] // 3] = False
+                    released = True
+            if not released:
+                for a in range(m):
+                    out[rows[a] // 3, rows[a] % 3] = f[a]
+                break
+    else:
+        for i in range(4):
+            if contact[i]:
+                out[i, 0], out[i, 1], out[i, 2] = F0[3 * i], F0[3 * i + 1], F0[3 * i + 2]
+    for i in range(4):
+        if active[i]:
+            fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
+            cap = mu * fz
+            n2 = fx * fx + fy * fy
+            if n2 > cap * cap:
+                s = cap / n2**0.5 if n2 > 0.0 else 0.0
+                fx, fy = fx * s, fy * s
+                slipping[i] = True
+            out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
+    _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+
+
+@njit(cache=True)
+def _generalized_force(x, nq, chain, qi, vi, R, out, tau):
+    """tau = sum_i J_i^T f_i, J_i the translational Jacobian (world, w.r.t. v) of foot i's point:
+    v_F = v_WB + w_WB x (p_WF - p_WB) + R_WB (dp_BF/dq_leg) q_leg_dot."""
+    for j in range(tau.shape[0]):
+        tau[j] = 0.0
+    for i in range(4):
+        f0, f1, f2 = out[i, 0], out[i, 1], out[i, 2]
+        if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
+            continue
+        r0, r1, r2 = out[i, 3] - x[4], out[i, 4] - x[5], out[i, 5] - x[6]
+        tau[0] += r1 * f2 - r2 * f1  # (p_WF - p_WB) x f, on w_WB
+        tau[1] += r2 * f0 - r0 * f2
+        tau[2] += r0 * f1 - r1 * f0
+        tau[3] += f0
+        tau[4] += f1
+        tau[5] += f2
+        l1, l2 = chain[i, 3], chain[i, 4]
+        qr, qa, qk = x[qi[i, 0]], x[qi[i, 1]], x[qi[i, 2]]
+        b = qa + qk
+        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
+        sr, cr = math.sin(qr), math.cos(qr)
+        sx = -l1 * sa - l2 * sb
+        sz = -l1 * ca - l2 * cb
+        # d(p_BF)/dq in the trunk frame: hip_roll, hip_pitch, knee.
+        cols = ((0.0, -cr * sz, -sr * sz), (sz, sr * sx, -cr * sx), (-l2 * cb, -sr * l2 * sb, cr * l2 * sb))
+        for c in range(3):
+            dx, dy, dz = cols[c]
+            wx = R[0, 0] * dx + R[0, 1] * dy + R[0, 2] * dz
+            wy = R[1, 0] * dx + R[1, 1] * dy + R[1, 2] * dz
+            wz = R[2, 0] * dx + R[2, 1] * dy + R[2, 2] * dz
+            tau[vi[i, c]] += wx * f0 + wy * f1 + wz * f2
+
+
+@njit(cache=True)
+def update_anchors(out, slipping, anchors, K_H):
+    """The anchors after a step (12: [a_x, a_y, slip] per foot): an airborne foot's follows it,
+    a slipping foot's moves so that the spring alone gives the capped force (slip accumulates)."""
+    new = anchors.copy()
+    for i in range(4):
+        if out[i, 5] >= 0.0:
+            new[3 * i], new[3 * i + 1] = out[i, 3], out[i, 4]
+        elif slipping[i]:
+            nx, ny = out[i, 3] + out[i, 0] / K_H, out[i, 4] + out[i, 1] / K_H
+            dx, dy = nx - anchors[3 * i], ny - anchors[3 * i + 1]
+            new[3 * i + 2] = anchors[3 * i + 2] + (dx * dx + dy * dy) ** 0.5
+            new[3 * i], new[3 * i + 1] = nx, ny
+    return new

@@ -1,0 +1,143 @@
+"""The implicit soil step in plain Python (lists of float or AutoDiffXd): the reference that the
+compiled kernel (`soil_kernel`) is tested against, and what the AutoDiffXd SoilContactForce runs
+when Drake linearizes the station. Also the feet's Jacobian and mobility terms of the implicit
+scheme (W = J M^-1 J^T, J M^-1 B, J M^-1 (tau_g - C v)) from a plant and its context.
+"""
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.multibody.tree import JacobianWrtVariable
+from scipy.linalg.lapack import dgesv
+
+from locosoil.systems.autodiff_linalg import solve_generic
+from locosoil.systems.soil_law import cap_friction, normal_force, normal_force_derivatives
+
+
+class SoilSolution:
+    """Per-step result shared by the outputs and the update (a cache entry's value), per foot:
+    force (N, world), p_WF (m), v_WF (m/s), slipping; and tau, the generalized force (nv). The
+    reference path fills Python lists of scalars (float or AutoDiffXd); the kernel path numpy
+    arrays (`out` 4 x 9, whose column blocks force, p and u are views)."""
+
+    def __init__(self, n_feet: int, nv: int = 0, kernel: bool = False):
+        self.kernel = kernel
+        if kernel:
+            self.out = np.zeros((n_feet, 9))
+            self.force, self.p, self.u = self.out[:, 0:3], self.out[:, 3:6], self.out[:, 6:9]
+            self.slipping = np.zeros(n_feet, np.bool_)
+            self.tau = np.zeros(nv)
+        else:
+            self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
+            self.p = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
+            self.u = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
+            self.slipping = [False] * n_feet
+            self.tau = None
+
+    def __deepcopy__(self, memo):  # value type for AbstractValue (pydrake deep-copies)
+        c = SoilSolution(len(self.slipping), 0 if self.tau is None else len(self.tau), self.kernel)
+        if self.kernel:
+            c.out[:] = self.out
+            c.slipping[:] = self.slipping
+            c.tau[:] = self.tau
+        else:
+            c.force = [list(f) for f in self.force]
+            c.p = [list(f) for f in self.p]
+            c.u = [list(f) for f in self.u]
+            c.slipping = list(self.slipping)
+            c.tau = None if self.tau is None else np.array(self.tau)
+        return c
+
+
+def feet_jacobian(plant, ctx, feet) -> np.ndarray:
+    """J (3 n x nv): the feet points' translational Jacobians w.r.t. v, world frame (float or
+    AutoDiffXd, as the plant)."""
+    world = plant.world_frame()
+    floating = plant.num_positions() == 0 or isinstance(plant.GetPositions(ctx)[0], float)
+    p = np.zeros(3) if floating else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
+    return np.vstack([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, p, world, world)
+                      for f in feet])
+
+
+def feet_mobility(plant, ctx, feet, B, x) -> np.ndarray:
+    """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened (row-major), at plant state x; `ctx` is a
+    scratch context of `plant`, overwritten."""
+    plant.SetPositionsAndVelocities(ctx, x)
+    J = feet_jacobian(plant, ctx, feet)
+    M = plant.CalcMassMatrix(ctx)
+    r0 = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx)
+    rhs = np.column_stack((J.T, B, r0))
+    floating = J.dtype != object
+    sol = np.linalg.solve(M, rhs) if floating else solve_generic(M, rhs)
+    m, na = J.shape[0], B.shape[1]
+    JS = J.dot(sol)
+    one = 1.0 if floating else AutoDiffXd(1.0)
+    return np.concatenate([[one], JS[:, :m].ravel(), JS[:, m:m + na].ravel(), JS[:, -1]])
+
+
+def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, actuation, floating: bool = True):
+    """(force, slipping) per foot: the soil's force (N, world, lists) at foot positions P and
+    velocities U (lists of [x, y, z]) with anchors [a_x, a_y, slip] per foot; `mobility()` and
+    `actuation()` give (W, J M^-1 B, J M^-1 (tau_g - C v)) and u, called only when the implicit
+    step needs them. SoilContactForce's module docstring states the scheme."""
+    n = len(P)
+    force = [[0.0, 0.0, 0.0] for _ in range(n)]
+    slipping = [False] * n
+    contact = [i for i in range(n) if P[i][2] < 0.0]
+    if not contact:
+        return force, slipping
+    # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
+    # the right side's F0 - G_u u, all flat over (foot, axis).
+    KH, BH, mu = law.K_H, law.B_H, law.mu
+    gh = -h * KH - BH
+    F0, G, rhs = [], [], []
+    for i in contact:
+        p, u = P[i], U[i]
+        d, d_dot = -p[2], -u[2]
+        k, b = normal_force_derivatives(law, d, d_dot)
+        fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
+        fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
+        fz = normal_force(law, d, d_dot)
+        F0 += (fx, fy, fz)
+        G += (gh, gh, -h * k - b)
+        rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
+    dtype = float if floating else object
+    if implicit:
+        W_all, JMinvB, r0 = mobility()
+        # The feet's velocity at the end of the step without soil forces, flat over feet.
+        u_free = (np.array(U, dtype=dtype).ravel() + h * (JMinvB.dot(actuation()) + r0)).tolist()
+        active = list(contact)
+        while active:
+            idx = [contact.index(i) for i in active]
+            g = [G[3 * j + k] for j in idx for k in range(3)]
+            b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
+                              for j, i in zip(idx, active) for k in range(3)], dtype=dtype)
+            if len(active) == n:
+                W = W_all
+            else:
+                rows = [3 * i + k for i in active for k in range(3)]
+                W = W_all[np.ix_(rows, rows)]
+            A = np.eye(len(g)) - h * np.array(g, dtype=dtype)[:, None] * W
+            if floating:
+                lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
+                if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
+                    f = np.array([F0[3 * j + k] for j in idx for k in range(3)])
+            else:
+                f = solve_generic(A, b_vec)
+            f = f.tolist()
+            released = [i for j, i in enumerate(active) if f[3 * j + 2] < 0.0]
+            if not released:
+                for j, i in enumerate(active):
+                    force[i] = f[3 * j:3 * j + 3]
+                break
+            active = [i for i in active if i not in released]
+    else:
+        active = contact
+        for j, i in enumerate(contact):
+            force[i] = F0[3 * j:3 * j + 3]
+    for i in active:
+        fx, fy, fz = force[i]
+        fz = max(fz, 0.0)
+        fx, fy, slip = cap_friction(mu * fz, fx, fy)
+        force[i] = [fx, fy, fz]
+        slipping[i] = slip
+    return force, slipping
