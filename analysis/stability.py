@@ -103,7 +103,7 @@ class MpcGains:
 
 
 def MpcFeedback(mpc) -> MpcGains:
-    """The unconstrained first-move law of a LinearMpc (after SetModel)."""
+    """The unconstrained first-move law of a LinearMpc with a model (SetModel, or a controller's MpcAt(context))."""
     nu, Nc, N = mpc.nu, mpc.Nc, mpc.N
     c = mpc.CondensedMatrices()
     S0 = np.linalg.inv(c["H"])[:nu]  # first move's rows of H^-1

@@ -102,7 +102,7 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
             plots.SaveFigure(plots.PlotTrunk(arrays, title), fig_dir / f"{case.name}_trunk.png")
             plots.SaveFigure(plots.PlotFeet(arrays, title), fig_dir / f"{case.name}_feet.png")
         if replay:
-            from locosoil.analysis.replay import WriteReplay
+            from locosoil.diagrams.replay import WriteReplay
 
             WriteReplay(out_dir / "replays" / f"{case.name}.html", logs.times, logs.state, result.target,
                         result.terrain, logs.ee)

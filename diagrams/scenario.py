@@ -318,14 +318,20 @@ def LoadScenario(
             names = ", ".join(raw_file) if isinstance(raw_file, dict) else "none"
             raise ParameterError(f"scenario_name = {scenario_name!r} is not in {filename}: allowed {names}")
         _check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "", label=f"scenario file {filename}: ")
+    if filename is not None:
+        where = f"scenario file {filename} ({scenario_name}): "
+        try:
+            result = yaml_load_typed(schema=Scenario, filename=filename, child_name=scenario_name, defaults=result)
+        except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
+            raise ParameterError(f"{where}{str(e).splitlines()[0]}") from None
+        try:  # what the file says, checked before the inline overrides, so the error names it
+            ValidateScenario(result)
+        except ParameterError as e:
+            raise ParameterError(f"{where}{e}") from None
     try:
-        if filename is not None:
-            result = yaml_load_typed(
-                schema=Scenario, filename=filename, child_name=scenario_name, defaults=result
-            )
         result = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=result)
     except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
-        raise ParameterError(f"scenario YAML: {str(e).splitlines()[0]}") from None
+        raise ParameterError(f"--scenario-text: {str(e).splitlines()[0]}") from None
     ValidateScenario(result)
     return result
 
@@ -371,3 +377,8 @@ def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
     for name in ("leg_damping", "arm_damping", "wrist_kp", "wrist_kd"):
         _check_range(f"{path}.command.{name}", getattr(cmd, name), 0.0, 1e4, "(>= 0, SI)")
     _check_range(f"{path}.command.period", cmd.period, 0.0, 0.5, "s", lo_open=True)
+    periods = {leg.horizon.period, arm.horizon.period, cmd.period}
+    if len(periods) > 1:  # one controller clock: the MPCs tick together and the command counts their ticks
+        raise ParameterError(f"{path}.arm.horizon.period = {arm.horizon.period!r} and {path}.command.period = "
+                             f"{cmd.period!r} are out of range: allowed equal to {path}.leg.horizon.period = "
+                             f"{leg.horizon.period!r} (one controller period)")

@@ -255,7 +255,8 @@ def WithPeriod(config, period: float):
     """The controller configuration with both MPCs at `period` (s), horizons 10 and 3."""
     h = MpcHorizon(float(period), 10, 3)
     return dataclasses.replace(config, leg=dataclasses.replace(config.leg, horizon=h),
-                               arm=dataclasses.replace(config.arm, horizon=h))
+                               arm=dataclasses.replace(config.arm, horizon=MpcHorizon(float(period), 10, 3)),
+                               command=dataclasses.replace(config.command, period=float(period)))
 
 
 # ---- the full closed loop, linearized by finite differences of the simulator over one tick ----

@@ -48,13 +48,15 @@ class StationInfo:
 
 
 def _foot_effective_mass(geometry: RobotGeometry) -> float:
+    from locosoil.models.robot import LEG_NAMES, foot_frame_name
+    from locosoil.systems.soil_reference import foot_effective_masses
+
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
     AddRobot(plant, geometry)
     plant.Finalize()
-    law = SoilLaw(1.0, 0.0, 1.0, False, 1.0, 0.0, 1.0)
-    soil = SoilContactForce(plant, law, 1e-3)
-    return float(soil.foot_effective_masses(plant.CreateDefaultContext()).min())
+    feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+    return float(foot_effective_masses(plant, plant.CreateDefaultContext(), feet).min())
 
 
 def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) -> StationInfo:
@@ -102,7 +104,7 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         geometry: robot geometry (default: the URDF's, RobotGeometry()).
         meshcat: a Meshcat instance to draw into, or None.
         soil_mobility_refresh_steps: SoilContactForce's; 0 gives the exact scheme without
-            mobility state, which `Linearize` needs (analysis.linearization builds it so).
+            mobility state, which `Linearize` needs (diagrams.linearization.MakeAnalysisStation builds it so).
         soil_fixed_anchors: SoilContactForce's fixed_anchors (12), or None: with them the soil
             has no state and the station's only state is the plant's (also for `Linearize`).
         soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).

@@ -4,7 +4,7 @@
 compact clay, loose clay x the paper's three targets), each with the paper's result beside it.
 `RandomTargets(count, seed)` draws targets "randomly located in the arm's workspace" (the paper's
 words) from the region its own twelve targets span; `RandomCases` makes cases of them per terrain.
-Every case runs the one ControllerConfig(): nothing here is tuned per soil.
+Every case runs the scenario's default controller settings (ControllerConfig()): nothing here is tuned per soil.
 """
 
 import dataclasses

@@ -103,7 +103,7 @@ class ArmMotionMpc(MpcController):
         A, B, Bw = ArmDoubleIntegrator(np.linalg.inv(Lambda), self._T)
         q_arm = np.array(q_arm)
         q_arm.setflags(write=False)
-        return MpcModel(self._mpc.Condense(A, B, np.eye(6)), Bw, q_arm)
+        return MpcModel(self._mpc.Condense(A, B, np.eye(6)), np.array(Bw), q_arm)
 
     def _Tick(self, context):
         P, S = self._params, self._slices

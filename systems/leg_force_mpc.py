@@ -154,7 +154,7 @@ class LegForceMpc(MpcController):
         A, B, Bw = LegModel(Psi, K, Bs, self._T)
         Psi = np.array(Psi)
         Psi.setflags(write=False)
-        return MpcModel(self._mpc.Condense(A, B, np.eye(NX)), Bw, point, (Psi, tuple(K), tuple(Bs)))
+        return MpcModel(self._mpc.Condense(A, B, np.eye(NX)), np.array(Bw), np.array(point), (Psi, tuple(K), tuple(Bs)))
 
     def model_terms(self, context):
         """(Psi, soil K_i, soil B_i) of the model in use in `context` (the stability analysis

@@ -154,7 +154,6 @@ class LinearMpc:
         # Scratch: the program (built at the first solver call) and the model loaded into it.
         self._prog = None
         self._loaded = None
-        self._loaded_general = None
         # The convenience layer's model and last plan (SetModel / Solve), unused by SolveWith.
         self.model = None
         self._prev_plan = None
@@ -208,7 +207,7 @@ class LinearMpc:
         scratch program, no plan): e.g. a controller's MPC at the model of one Context."""
         other = copy.copy(self)
         other.model, other._prev_plan = model, None
-        other._prog = other._loaded = other._loaded_general = None
+        other._prog = other._loaded = None
         other.force_failure, other.last_method = False, None
         return other
 
@@ -235,8 +234,8 @@ class LinearMpc:
             self._cost = prog.AddQuadraticCost(model.H, np.zeros(len(U)), U, is_convex=True)
             prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
             self._general = None
-            if G_u is not None:
-                rows = self.Nc * len(g_u)
+            if self.G_u is not None:  # the constructor's G_u fixes the row count
+                rows = self.Nc * len(self.g_u)
                 self._general = prog.AddLinearConstraint(np.zeros((rows, len(U))), np.full(rows, -np.inf),
                                                          np.zeros(rows), U)
             self._output = None
@@ -250,12 +249,10 @@ class LinearMpc:
                 n = self.N * self.ny
                 self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
             self._loaded = model
-        loaded = self._loaded_general
-        if self._general is not None and (loaded is None or loaded[0] is not G_u or loaded[1] is not g_u):
+        if self._general is not None:  # per-solve data: always loaded (the solver path is rare)
             G = np.kron(np.eye(self.Nc), G_u)
             g = np.tile(g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
-            self._loaded_general = (G_u, g_u)
         return self._prog
 
     def _Feasible(self, model, U, lo, hi, G_u, g_u) -> bool:
@@ -293,8 +290,10 @@ class LinearMpc:
         w = np.zeros(self.nx) if w is None else np.asarray(w, float)
         u_prev = np.asarray(u_prev, float)
         u_ref = np.zeros(self.nu) if u_ref is None else np.asarray(u_ref, float)
-        G_u = self.G_u if G_u is None else np.asarray(G_u, float)
-        g_u = self.g_u if g_u is None else np.asarray(g_u, float)
+        if G_u is not None and self.G_u is None:
+            raise ValueError("SolveWith: G_u given to an MPC constructed without general constraints")
+        G_u = self.G_u if G_u is None else np.array(G_u, float)
+        g_u = self.g_u if g_u is None else np.array(g_u, float)
         R_traj = np.broadcast_to(np.asarray(r, float), (self.N, self.ny)).ravel()
         free = model.Phi @ x0 + model.W @ w  # outputs with U = 0
         e = free - R_traj
@@ -335,7 +334,9 @@ class LinearMpc:
         else:
             new_plan = np.tile(u_ref, (self.Nc, 1))
             status, cost = STATUS_NO_PLAN, float("nan")
-        return MpcSolution(new_plan[0].copy(), new_plan.copy(), status, dt, cost, method)
+        new_plan = np.array(new_plan)
+        new_plan.setflags(write=False)  # kept in Contexts as the next warm start: shared, not mutated
+        return MpcSolution(new_plan[0].copy(), new_plan, status, dt, cost, method)
 
     def Solve(self, x0, r, u_prev, w=None, u_ref=None) -> MpcSolution:
         """Convenience layer: `SolveWith` on SetModel's model and the last Solve's plan. Does

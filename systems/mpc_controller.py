@@ -34,6 +34,10 @@ class MpcModel:
     point: np.ndarray  # where it was linearized (the re-linearization rule's reference)
     terms: tuple = ()  # controller-specific terms (the leg MPC's Psi, soil K_i, soil B_i)
 
+    def __post_init__(self):
+        for a in (self.Bw, self.point):
+            a.setflags(write=False)
+
     def __deepcopy__(self, memo):
         return self
 

@@ -1,9 +1,7 @@
 """SoilContactForce: the paper's deformable-terrain foot-ground reaction (Section II-B) as a
-LeafSystem that feeds MultibodyPlant's `applied_spatial_force` input.
-
-The law is `locosoil.systems.soil_law` (eq. 3 / eq. 4, the anchor spring-damper capped by
-Coulomb friction); when the cap binds the foot slips and the anchor moves so that the spring
-alone gives the capped force. The feet's kinematics are `locosoil.systems.leg_kinematics`.
+LeafSystem that feeds MultibodyPlant's `applied_generalized_force` input. The law is
+`systems.soil_law` (eq. 3 / 4, the anchor spring-damper capped by Coulomb friction; a capped
+foot slips, its anchor following so that the spring alone gives the cap).
 
 Time stepping. The plant holds an applied force constant over its step h. Computed from the
 state at the start of the step (scheme "explicit"), a spring-damper on the foot's effective mass
@@ -93,10 +91,9 @@ def SoilContactForce_(T):
         Hot path (the kernel path): one compiled `soil_step` per plant step, the mobility read
         from the discrete state.
 
-        Scalar types: float and AutoDiffXd (TemplateSystem). The AutoDiffXd instance runs the same
-        law and kinematics on AutoDiffXd (pydrake.math's sin and cos), takes the mobility from an
-        AutoDiffXd copy of the plant and solves by `solve_generic`; build it with
-        mobility_refresh_steps=0 to linearize.
+        Scalar types: float and AutoDiffXd (TemplateSystem); the AutoDiffXd instance runs the
+        reference path on an AutoDiffXd copy of the plant (build with mobility_refresh_steps=0
+        and fixed anchors to linearize).
         """
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
@@ -160,6 +157,11 @@ def SoilContactForce_(T):
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
                 self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
                 self._kernel_args = self._KernelConstants()
+                # Scratch for the update's per-foot results (fully overwritten by each call) and
+                # the explicit scheme's (unused) mobility.
+                self._scratch = SoilSolution(n, self._nv, True)
+                self._scratch_anchors = np.zeros(3 * n)
+                self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
             elif self._fixed_anchors is None:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
                 self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
@@ -206,14 +208,6 @@ def SoilContactForce_(T):
                 return np.array(self._fixed_anchors)
             return np.array(context.get_discrete_state(self._anchor_index).get_value())
 
-        def foot_effective_masses(self, plant_context) -> np.ndarray:
-            """Effective masses (kg), 4 x 3: 1 / W_kk of each foot (LEG_NAMES order) along world x, y, z,
-            at the plant context's configuration. The explicit bound uses the smallest."""
-            J = self._FeetJacobian(plant_context)
-            M = self._plant.CalcMassMatrix(plant_context)
-            W = J @ np.linalg.solve(M, J.T)
-            return (1.0 / np.diag(W)).reshape(-1, 3)
-
         def _FeetJacobian(self, ctx):
             return feet_jacobian(self._plant, ctx, self._feet)
 
@@ -226,12 +220,8 @@ def SoilContactForce_(T):
             return feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x)
 
         def _Mobility(self, context, x):
-            if self._stateful_mobility:
-                mob = context.get_discrete_state(self._mobility_index).get_value()
-                if value_of(mob[0]) != 1.0:  # not initialized (a context used without Simulator.Initialize)
-                    mob = self.CalcMobility(x)
-            else:
-                mob = self.CalcMobility(x)
+            """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices (the reference path)."""
+            mob = self._MobilityVector(context, x)
             m = 3 * len(self._feet)
             a, b, c = self._mob_slices
             return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
@@ -245,29 +235,36 @@ def SoilContactForce_(T):
             law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
             return chain, qi, vi, law_v
 
-        def _SolveKernel(self, x, act, anchors, mobility, sol):
+        def _MobilityVector(self, context, x):
+            """The flat mobility terms: the state's when valid (not so in a Context that was never
+            initialized), else computed from x; the explicit kernel gets zeros it does not read."""
+            if self._stateful_mobility:
+                mob = context.get_discrete_state(self._mobility_index).get_value()
+                if value_of(mob[0]) == 1.0:
+                    return mob
+            return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
+
+        def _SolveKernel(self, context, sol, tau, anchors_out):
             chain, qi, vi, law_v = self._kernel_args
-            W, JMinvB, r0 = mobility
-            soil_step(np.ascontiguousarray(x, float), self._nq, np.ascontiguousarray(act, float),
-                      np.ascontiguousarray(anchors, float), chain, qi, vi, law_v, self._h, self._implicit,
-                      np.ascontiguousarray(W), np.ascontiguousarray(JMinvB), np.ascontiguousarray(r0),
-                      sol.out, sol.slipping, sol.tau)
+            x = self._state_port.Eval(context)
+            soil_step(x, self._nq, self._actuation_port.Eval(context),
+                      context.get_discrete_state(self._anchor_index).get_value(), chain, qi, vi, law_v, self._h,
+                      self._implicit, self._MobilityVector(context, x), sol.out, sol.slipping, tau, anchors_out)
 
         def _CalcKernelSolution(self, context, abstract):
-            x = self._state_port.Eval(context)
-            anchors = context.get_discrete_state(self._anchor_index).get_value()
-            self._SolveKernel(x, self._actuation_port.Eval(context), anchors, self._Mobility(context, x),
-                              abstract.get_mutable_value())
+            sol = abstract.get_mutable_value()
+            self._SolveKernel(context, sol, sol.tau, self._scratch_anchors)
 
         def StepValues(self, context):
             """What the kernel path's per-step update writes, from `context`: (this step's
             generalized force (nv), the anchors after the step (12), the refreshed mobility terms
             or None when this step does not refresh them)."""
-            sol = self._solution.Eval(context)
+            tau, anchors = np.zeros(self._nv), np.zeros(12)
+            self._SolveKernel(context, self._scratch, tau, anchors)
             mobility = None
             if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
                 mobility = self.CalcMobility(self._state_port.Eval(context))
-            return sol.tau, self.NextAnchors(context), mobility
+            return tau, anchors, mobility
 
         def NextAnchors(self, context) -> np.ndarray:
             """The anchors after the step from `context` (12): an airborne foot's follows it, a
@@ -278,20 +275,23 @@ def SoilContactForce_(T):
             else:
                 out = np.hstack([np.array(sol.force, float), np.array(sol.p, float), np.array(sol.u, float)])
                 slipping = np.array(sol.slipping, np.bool_)
-            return update_anchors(out, slipping, np.array(self.anchors(context), float), self._law.K_H)
+            new = np.zeros(12)
+            update_anchors(out, slipping, np.array(self.anchors(context), float), self._law.K_H, new)
+            return new
 
         @property
         def mobility_refresh_steps(self) -> int:
             return self._refresh_arg
 
         def _Step(self, context, state):
-            """The per-step update of the kernel path (one Python callback a step)."""
-            tau, anchors, mobility = self.StepValues(context)
+            """The per-step update of the kernel path (one Python callback a step): the kernel
+            writes the force and the anchors straight into the new state's vectors."""
             ds = state.get_mutable_discrete_state()
-            ds.get_mutable_vector(self._tau_index).SetFromVector(tau)
-            ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
-            if mobility is not None:
-                ds.get_mutable_vector(self._mobility_index).SetFromVector(mobility)
+            self._SolveKernel(context, self._scratch, ds.get_mutable_vector(self._tau_index).get_mutable_value(),
+                              ds.get_mutable_vector(self._anchor_index).get_mutable_value())
+            if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(
+                    self.CalcMobility(self._state_port.Eval(context)))
 
         def _InitializeKernel(self, context, state):
             x = self._state_port.Eval(context)
@@ -299,17 +299,13 @@ def SoilContactForce_(T):
             anchors = np.array([v for p in P for v in (p[0], p[1], 0.0)])
             ds = state.get_mutable_discrete_state()
             ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
-            mobility = None
+            mob = self.CalcMobility(x) if self._implicit else self._no_mobility
             if self._stateful_mobility:
-                mob = self.CalcMobility(x)
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
-                m = 3 * len(self._feet)
-                a, b, c = self._mob_slices
-                mobility = (mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c])
-            sol = SoilSolution(len(self._feet), self._nv, True)
-            self._SolveKernel(x, self._actuation_port.Eval(context), anchors,
-                              mobility or self._Mobility(context, x), sol)
-            ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
+            chain, qi, vi, law_v = self._kernel_args
+            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, chain, qi, vi, law_v, self._h,
+                      self._implicit, mob, self._scratch.out, self._scratch.slipping,
+                      ds.get_mutable_vector(self._tau_index).get_mutable_value(), self._scratch_anchors)
 
         def _CalcGeneralizedForces(self, context, output):
             """The reference path's generalized force: J^T f through Drake's Jacobians."""

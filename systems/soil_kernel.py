@@ -10,9 +10,11 @@ Layout of the arguments (LEG_NAMES order, 4 feet):
 - chain: per foot [p_BH_x, p_BH_y, p_BH_z, l1, l2] (4 x 5); qi, vi: per foot the hip_roll,
   hip_pitch and knee indices into q and v (4 x 3, int);
 - law: [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields);
-- W (12 x 12), JMinvB (12 x na), r0 (12): the implicit scheme's mobility terms.
+- mob: the implicit scheme's mobility terms as SoilContactForce stores them, flat:
+  [valid, W (12 x 12), J M^-1 B (12 x na), J M^-1 (tau_g - C v) (12)], row-major.
 Outputs are written into `out` (4 x 9: force (N, world), p_WF (m), v_WF (m/s) per foot),
-`slipping` (4) and `tau` (nv: the generalized force J^T f of the feet's forces).
+`slipping` (4), `tau` (nv: the generalized force J^T f of the feet's forces) and `anchors_out`
+(the anchors after the step); they may be views of Drake's state vectors (no copies).
 """
 
 import math
@@ -122,9 +124,11 @@ def _solve(A, b):
 
 
 @njit(cache=True)
-def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, W, JMinvB, r0, out, slipping, tau):
+def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, slipping, tau, anchors_out):
     """One evaluation of the soil force at state x (see the module docstring). Returns nothing;
-    fills out, slipping and tau."""
+    fills out, slipping, tau and anchors_out."""
+    na = act.shape[0]
+    oW, oB, o0 = 1, 1 + 144, 1 + 144 + 12 * na  # offsets of W, J M^-1 B and r0 in mob
     R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
     KH, BH, mu = law[4], law[5], law[6]
     gh = -h * KH - BH
@@ -147,10 +151,11 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, W, JMinvB, r
     active = contact.copy()
     if implicit and contact.any():
         u_free = np.empty(12)
-        drift = JMinvB @ act + r0
-        for i in range(4):
-            for k in range(3):
-                u_free[3 * i + k] = out[i, 6 + k] + h * drift[3 * i + k]
+        for r in range(12):
+            acc = mob[o0 + r]
+            for c in range(na):
+                acc += mob[oB + r * na + c] * act[c]
+            u_free[r] = out[r // 3, 6 + r % 3] + h * acc
         while active.any():
             rows = np.empty(3 * int(active.sum()), np.int64)
             m = 0
@@ -165,7 +170,7 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, W, JMinvB, r
                 ra = rows[a]
                 bv[a] = rhs[ra] + G[ra] * u_free[ra]
                 for c in range(m):
-                    A[a, c] = (1.0 if a == c else 0.0) - h * G[ra] * W[ra, rows[c]]
+                    A[a, c] = (1.0 if a == c else 0.0) - h * G[ra] * mob[oW + 12 * ra + rows[c]]
             f, ok = _solve(A, bv)
             if not ok:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
                 for a in range(m):
@@ -194,6 +199,7 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, W, JMinvB, r
                 slipping[i] = True
             out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
     _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+    update_anchors(out, slipping, anchors, law[4], anchors_out)
 
 
 @njit(cache=True)
@@ -231,10 +237,12 @@ def _generalized_force(x, nq, chain, qi, vi, R, out, tau):
 
 
 @njit(cache=True)
-def update_anchors(out, slipping, anchors, K_H):
-    """The anchors after a step (12: [a_x, a_y, slip] per foot): an airborne foot's follows it,
-    a slipping foot's moves so that the spring alone gives the capped force (slip accumulates)."""
-    new = anchors.copy()
+def update_anchors(out, slipping, anchors, K_H, new):
+    """The anchors after a step into `new` (12: [a_x, a_y, slip] per foot): an airborne foot's
+    follows it, a slipping foot's moves so that the spring alone gives the capped force (slip
+    accumulates)."""
+    for j in range(12):
+        new[j] = anchors[j]
     for i in range(4):
         if out[i, 5] >= 0.0:
             new[3 * i], new[3 * i + 1] = out[i, 3], out[i, 4]
@@ -243,4 +251,3 @@ def update_anchors(out, slipping, anchors, K_H):
             dx, dy = nx - anchors[3 * i], ny - anchors[3 * i + 1]
             new[3 * i + 2] = anchors[3 * i + 2] + (dx * dx + dy * dy) ** 0.5
             new[3 * i], new[3 * i + 1] = nx, ny
-    return new

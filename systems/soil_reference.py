@@ -58,6 +58,14 @@ def feet_jacobian(plant, ctx, feet) -> np.ndarray:
                       for f in feet])
 
 
+def foot_effective_masses(plant, ctx, feet) -> np.ndarray:
+    """Effective masses (kg), 4 x 3: 1 / W_kk of each foot (LEG_NAMES order) along world x, y, z,
+    at the context's configuration. The explicit step bound uses the smallest."""
+    J = feet_jacobian(plant, ctx, feet)
+    W = J @ np.linalg.solve(plant.CalcMassMatrix(ctx), J.T)
+    return (1.0 / np.diag(W)).reshape(-1, 3)
+
+
 def feet_mobility(plant, ctx, feet, B, x) -> np.ndarray:
     """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened (row-major), at plant state x; `ctx` is a
     scratch context of `plant`, overwritten."""

@@ -59,6 +59,8 @@ class WholeBodyCommand(LeafSystem):
         self.DeclareVectorOutputPort("actuation", n, self._CalcActuation)
         self._count = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._Count)
+        self.DeclareInitializationDiscreteUpdateEvent(
+            lambda context, discrete_state: discrete_state.get_mutable_vector(self._count).SetAtIndex(0, 0.0))
         self.DeclareVectorOutputPort(
             "saturation_count", 1, lambda c, o: o.SetFromVector(c.get_discrete_state(self._count).get_value()),
             {self.xd_ticket()},

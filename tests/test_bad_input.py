@@ -123,6 +123,10 @@ BAD_SCENARIO_FILES = [
     ("a:\n  duraton: 1.0\n", "duraton is an unknown scenario field"),
     ("a:\n  push: {impulse: lots}\n", "push.impulse = 'lots'"),
     ("a:\n  controller: {arm: {q_velocity: [1]}}\n", "controller.arm.q_velocity"),
+    ("a:\n  duration: -1\n", "duration = -1.0 is out of range"),
+    ("a:\n  soil: {K_N: -5}\n", "soil.K_N"),
+    ("a: 5\n", "scenario file"),
+    ("a:\n  controller: {arm: {horizon: {period: 0.03}}}\n", "one controller period"),
 ]
 FILE_CASES = ([("terrain file", "my_soil.yaml", t, m) for t, m in BAD_FILES]
               + [("scenario file", "cases.yaml", t, m) for t, m in BAD_SCENARIO_FILES])

@@ -101,16 +101,28 @@ def _all_state(diagram, context) -> np.ndarray:
     return np.concatenate(groups)
 
 
+def _run(diagram, s, schedule, t_end):
+    """An uncloned run with `target` fixed per (time, target) of `schedule`."""
+    sim = Simulator(diagram)
+    for t, target in schedule:
+        if t > 0.0:
+            sim.AdvanceTo(t)
+        diagram.GetInputPort("target").FixValue(sim.get_mutable_context(), np.array(target))
+    sim.AdvanceTo(t_end)
+    return _all_state(diagram, sim.get_context())
+
+
 def test_a_cloned_context_continues_independently_and_bit_identically():
-    """Cloned at 1.0 s, two simulators of the one diagram, stepped alternately, reach 1.5 s in
-    bit-identical states, equal to the uncloned run's: every controller's state is in the
-    Context (nothing in Python members), and nothing of one run leaks into the other."""
+    """Cloned at 1.0 s, two simulators of the one diagram, one of them given a new target,
+    stepped alternately, reach 1.5 s each in the state of its own uncloned run (bit-identical):
+    every controller's state is in the Context, and nothing of one run leaks into the other."""
     s = Scenario(terrain="sand", duration=1.5)
     diagram, _, _ = MakeClosedLoop(s)
     base = Simulator(diagram)
     FixScenarioInputs(diagram, base.get_mutable_context(), s)
     base.AdvanceTo(1.0)
     clones = [Simulator(diagram, base.get_context().Clone()) for _ in range(2)]
+    diagram.GetInputPort("target").FixValue(clones[1].get_mutable_context(), np.array(TARGET_B))
     for sim in clones:
         sim.Initialize(InitializeParams(suppress_initialization_events=True))  # continue, don't restart
     for k in range(1, 11):  # interleaved: a shared hidden state would show
@@ -119,8 +131,10 @@ def test_a_cloned_context_continues_independently_and_bit_identically():
     base.AdvanceTo(1.5)
     a, b, c = (_all_state(diagram, sim.get_context()) for sim in (*clones, base))
     assert a.size > 49 + 12 and np.all(np.isfinite(a))
-    np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(a, c)
+    np.testing.assert_array_equal(a, c)  # the clone and the run it was cloned from
+    np.testing.assert_array_equal(a, _run(diagram, s, [(0.0, DEFAULT_TARGET)], 1.5))
+    np.testing.assert_array_equal(b, _run(diagram, s, [(0.0, DEFAULT_TARGET), (1.0, TARGET_B)], 1.5))
+    assert not np.array_equal(a, b)
     # A fresh Context starts the controllers afresh: the leg MPC's "started" flag is 0.
     leg = diagram.GetSubsystemByName("leg_force_mpc")
     assert leg.packed_state(leg.GetMyContextFromRoot(diagram.CreateDefaultContext()))["started"][0] == 0.0
