@@ -23,7 +23,7 @@ from locosoil.systems.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.end_effector_position import EndEffectorPosition
 from locosoil.systems.leg_force_mpc import LegForceMpc
 from locosoil.systems.state_noise import StateNoise
-from locosoil.systems.whole_body_command import WholeBodyCommand
+from locosoil.systems.whole_body_command import SaturationCounter, WholeBodyCommandGains
 
 DEFAULT_TARGET = (1.0506, 0.2062, 1.2662)  # m, the paper's sand target 1 (Table III)
 STEADY_WINDOW = 0.5  # s, the steady-state error is the mean over the last 0.5 s
@@ -102,8 +102,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     arm.set_name("arm_motion_mpc")
     for mpc in (leg, arm):
         mpc.SetFailureWindow(scenario.faults.mpc_failure)
-    cmd = builder.AddSystem(WholeBodyCommand(plant, config.command))
-    cmd.set_name("whole_body_command")
+    cmd = AddWholeBodyCommand(builder, plant, config.command)
     ee = builder.AddSystem(EndEffectorPosition(station.GetSubsystemByName("plant")))
     ee.set_name("end_effector_position")
     builder.Connect(station.GetOutputPort("body_poses"), ee.GetInputPort("body_poses"))
@@ -116,8 +115,8 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
         sensor.set_name("state_noise")
         builder.Connect(state, sensor.GetInputPort("state"))
         measured = sensor.GetOutputPort("noisy_state")
-    for sys in (leg, arm, cmd):
-        builder.Connect(measured, sys.GetInputPort("state"))
+    for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), cmd.GetInputPort("state")):
+        builder.Connect(measured, port)
     builder.ExportInput(arm.GetInputPort("target"), "target")
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
@@ -143,6 +142,39 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     diagram = builder.Build()
     diagram.set_name("closed_loop")
     return diagram, info, loggers
+
+
+def AddWholeBodyCommand(builder, plant, params):
+    """The whole-body command (systems.whole_body_command's law) from Drake's systems, so that
+    nothing of it runs in Python per plant step: [tau_leg; tau_arm] (Multiplexer) + K x + k0
+    (MatrixGain, ConstantVectorSource, Adder), clipped (Saturation); the SaturationCounter reads
+    the unclipped sum every controller period. Returns the Diagram "whole_body_command": inputs
+    `state`, `leg_torque` (12), `arm_torque` (6); outputs `actuation` (18, N m),
+    `saturation_count` (1)."""
+    from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain, Multiplexer, Saturation
+
+    gains = WholeBodyCommandGains.Of(plant, params)
+    na = len(gains.k0)
+    sub = DiagramBuilder()
+    mux = sub.AddNamedSystem("mpc_torques", Multiplexer([12, na - 12]))
+    feedback = sub.AddNamedSystem("damping_and_wrist_pd", MatrixGain(gains.K))
+    offset = sub.AddNamedSystem("wrist_setpoint", ConstantVectorSource(gains.k0))
+    add = sub.AddNamedSystem("sum", Adder(3, na))
+    clip = sub.AddNamedSystem("torque_limits", Saturation(-gains.limit, gains.limit))
+    count = sub.AddNamedSystem("saturation_counter", SaturationCounter(gains.limit, params.period))
+    sub.Connect(mux.get_output_port(), add.get_input_port(0))
+    sub.Connect(feedback.get_output_port(), add.get_input_port(1))
+    sub.Connect(offset.get_output_port(), add.get_input_port(2))
+    sub.Connect(add.get_output_port(), clip.get_input_port())
+    sub.Connect(add.get_output_port(), count.GetInputPort("raw_actuation"))
+    sub.ExportInput(feedback.get_input_port(), "state")
+    sub.ExportInput(mux.get_input_port(0), "leg_torque")
+    sub.ExportInput(mux.get_input_port(1), "arm_torque")
+    sub.ExportOutput(clip.get_output_port(), "actuation")
+    sub.ExportOutput(count.GetOutputPort("saturation_count"), "saturation_count")
+    diagram = sub.Build()
+    diagram.set_name("whole_body_command")
+    return builder.AddSystem(diagram)
 
 
 def ScenarioTarget(scenario: Scenario) -> np.ndarray:

@@ -1,16 +1,15 @@
-"""WholeBodyCommand: one actuation vector from the two MPCs, with torque limits applied.
+"""The whole-body command's law: one actuation vector from the two MPCs, with torque limits.
 
-tau = [tau_leg; tau_arm] (held from the controllers' last tick) - D v_j (joint damping, zero
-at rest, so it leaves the steady state untouched) + wrist PD (the wrist's angles orient the
-gripper; they do not move the end effector, so the arm MPC does not command them), clipped to
-the actuators' effort limits. It runs every plant step, because the gripper's small inertia
-needs its PD faster than 50 Hz. Every controller period it counts whether any actuator was at
-its limit.
+    tau = clip([tau_leg; tau_arm] - D v_j + K_w (q_w* - q_w), -tau_max, tau_max)
 
-Ports: input `state`, `leg_torque` (12), `arm_torque` (6); output `actuation` (18, N m),
-`saturation_count` (1: controller ticks with an actuator at its limit).
+with joint damping D (zero at rest, so it leaves the steady state untouched) and the wrist's PD
+(the wrist's angles orient the gripper; they do not move the end effector, so the arm MPC does
+not command them; its D part is the wrist's damping). It runs every plant step, because the
+gripper's small inertia needs its PD faster than 50 Hz. The law is affine in the plant state,
+so `WholeBodyCommandGains` gives it as matrices and the closed loop wires it from Drake's own
+systems (Multiplexer, MatrixGain, Adder, Saturation: no Python per step);
+`SaturationCounter` counts, every controller period, whether any actuator was at its limit.
 """
-
 
 import dataclasses
 
@@ -37,47 +36,59 @@ class WholeBodyCommandParams:
     period: float = 0.02  # s, the controllers' period (for the saturation count)
 
 
-class WholeBodyCommand(LeafSystem):
-    def __init__(self, plant, params: WholeBodyCommandParams = None):
-        super().__init__()
+@dataclasses.dataclass(frozen=True)
+class WholeBodyCommandGains:
+    """tau_raw = tau_mpc + K x + k0 (x = [q; v], the plant state), then clipped to +-limit."""
+
+    K: np.ndarray  # na x (nq + nv): -D on the joint velocities, -K_w on the wrist angles
+    k0: np.ndarray  # na: K_w q_w* on the wrist rows (N m)
+    limit: np.ndarray  # na, N m, the actuators' effort limits
+
+    @staticmethod
+    def Of(plant, params: WholeBodyCommandParams = None) -> "WholeBodyCommandGains":
         params = params or WholeBodyCommandParams()
-        self._qi, self._vi = actuated_joint_indices(plant)
-        self._nq = plant.num_positions()
+        qi, vi = actuated_joint_indices(plant)
+        nq, nv = plant.num_positions(), plant.num_velocities()
         n = len(ACTUATED_JOINTS)
-        self._limit = effort_limits(plant)
         d = np.full(n, params.leg_damping)
         d[12:] = params.arm_damping
-        self._wrist = np.array([ACTUATED_JOINTS.index(j) for j in WRIST])
-        d[self._wrist] = params.wrist_kd
-        self._damping = d
-        self._wrist_kp = params.wrist_kp
+        wrist = np.array([ACTUATED_JOINTS.index(j) for j in WRIST])
+        d[wrist] = params.wrist_kd
+        K = np.zeros((n, nq + nv))
+        K[np.arange(n), nq + vi] = -d
+        K[wrist, qi[wrist]] -= params.wrist_kp
         stand = RobotGeometry().standing_positions()
-        self._wrist_q = np.array([stand[j] for j in WRIST])
-        self._state_port = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
-        self._leg_port = self.DeclareVectorInputPort("leg_torque", 12)
-        self._arm_port = self.DeclareVectorInputPort("arm_torque", 6)
-        self.DeclareVectorOutputPort("actuation", n, self._CalcActuation)
+        k0 = np.zeros(n)
+        k0[wrist] = params.wrist_kp * np.array([stand[j] for j in WRIST])
+        return WholeBodyCommandGains(K, k0, effort_limits(plant))
+
+    def Apply(self, tau_mpc, x) -> np.ndarray:
+        """The clipped actuation (N m) for MPC torques tau_mpc (na) at plant state x."""
+        return np.clip(self.Raw(tau_mpc, x), -self.limit, self.limit)
+
+    def Raw(self, tau_mpc, x) -> np.ndarray:
+        return np.asarray(tau_mpc) + self.K @ np.asarray(x) + self.k0
+
+
+class SaturationCounter(LeafSystem):
+    """Counts the controller ticks at which any actuator's unclipped command reached its limit.
+
+    Ports: input `raw_actuation` (na, N m, before the clip); output `saturation_count` (1).
+    State: the count (discrete, reset at initialization), updated every `period` s."""
+
+    def __init__(self, limit, period: float):
+        super().__init__()
+        self._limit = np.asarray(limit, float)
+        self._raw = self.DeclareVectorInputPort("raw_actuation", len(self._limit))
         self._count = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._Count)
-        self.DeclareInitializationDiscreteUpdateEvent(
-            lambda context, discrete_state: discrete_state.get_mutable_vector(self._count).SetAtIndex(0, 0.0))
-        self.DeclareVectorOutputPort(
-            "saturation_count", 1, lambda c, o: o.SetFromVector(c.get_discrete_state(self._count).get_value()),
-            {self.xd_ticket()},
-        )
-
-    def _Raw(self, context):
-        x = self._state_port.Eval(context)
-        v = x[self._nq + self._vi]
-        tau = np.concatenate([self._leg_port.Eval(context), self._arm_port.Eval(context)])
-        tau = tau - self._damping * v
-        tau[self._wrist] += self._wrist_kp * (self._wrist_q - x[self._qi[self._wrist]])
-        return tau
-
-    def _CalcActuation(self, context, output):
-        output.SetFromVector(np.clip(self._Raw(context), -self._limit, self._limit))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Count)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Reset)
+        self.DeclareStateOutputPort("saturation_count", self._count)
 
     def _Count(self, context, discrete_state):
-        at_limit = np.any(np.abs(self._Raw(context)) >= self._limit)
+        at_limit = np.any(np.abs(self._raw.Eval(context)) >= self._limit)
         c = context.get_discrete_state(self._count).get_value()[0]
         discrete_state.get_mutable_vector(self._count).SetAtIndex(0, c + float(at_limit))
+
+    def _Reset(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._count).SetAtIndex(0, 0.0)
