@@ -154,10 +154,12 @@ class ArmMotionMpc(MpcController):
         (m, at t = 0) to zero in `approach_time`, sampled at t + T, ..., t + N T."""
         P = self._params
         out = np.zeros((self._mpc.N, 6))
-        for k in range(self._mpc.N):
-            tau = min(max((t + (k + 1) * self._T) / P.approach_time, 0.0), 1.0) if P.approach_time > 0 else 1.0
-            s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-            s_dot = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / P.approach_time if P.approach_time > 0 else 0.0
-            out[k, 0:3] = e0 * (1.0 - s)
-            out[k, 3:6] = -e0 * s_dot
+        if P.approach_time > 0:
+            tau = np.clip((t + self._T * np.arange(1, self._mpc.N + 1)) / P.approach_time, 0.0, 1.0)
+            s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+            s_dot = 30.0 * tau**2 * (1.0 - 2.0 * tau + tau**2) / P.approach_time
+        else:
+            s, s_dot = np.ones(self._mpc.N), np.zeros(self._mpc.N)
+        out[:, 0:3] = np.outer(1.0 - s, e0)
+        out[:, 3:6] = -np.outer(s_dot, e0)
         return out

@@ -136,6 +136,11 @@ class LegForceMpc(MpcController):
         # Output order = state order: [p, theta, w, v, d]; theta/w and p/v as in the state.
         y_max = np.concatenate([np.full(12, np.inf), np.full(N_FEET, params.max_sinkage)])
         self._n_general = N_FEET * (4 + 6)
+        self._G_static = np.zeros((self._n_general, 3 * N_FEET))  # the friction pyramids' rows
+        for i in range(N_FEET):
+            for r, (a, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+                self._G_static[10 * i + r, 3 * i + a] = sign
+                self._G_static[10 * i + r, 3 * i + 2] = -params.friction
         self._mpc = LinearMpc(
             NX, 3 * N_FEET, NX, params.horizon, Q=Q, R=params.r_rate, Ru=params.r_reference,
             u_min=u_min, u_max=u_max, y_max=y_max,
@@ -238,30 +243,24 @@ class LegForceMpc(MpcController):
         else:
             u_prev = None
         # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0).
-        u_ref = np.linalg.lstsq(Psi, -(a0 + d_hat), rcond=None)[0]
+        # Psi (6 x 12) has full row rank: the least-norm solution is Psi^T (Psi Psi^T)^-1 b.
+        u_ref = Psi.T @ np.linalg.solve(Psi @ Psi.T, -(a0 + d_hat))
         if u_prev is None:
             u_prev = u_ref
         # Constraints per move: friction pyramid and torque limits through J^T.
-        G = np.zeros((self._n_general, 3 * N_FEET))
+        # Per foot 10 rows: the friction pyramid (constant, 4) and -tau_max <= -J^T f - tau_g <=
+        # tau_max (6); the pyramid rows are built once, the torque rows every tick.
+        G = self._G_static.copy()
         g = np.zeros(self._n_general)
-        row = 0
         tau_max = self._tau_max
         for i in range(N_FEET):
-            c = slice(3 * i, 3 * i + 3)
-            for a in (0, 1):
-                for s in (1.0, -1.0):
-                    G[row, 3 * i + a] = s
-                    G[row, 3 * i + 2] = -P.friction
-                    row += 1
+            c, row = slice(3 * i, 3 * i + 3), 10 * i + 4
             JT = J_leg[i].T  # 3 x 3
             tg = tau_g[self._leg_v[3 * i:3 * i + 3]]
-            # -tau_max <= -JT f - tg <= tau_max
             G[row:row + 3, c] = -JT
             g[row:row + 3] = tau_max[3 * i:3 * i + 3] + tg
-            row += 3
-            G[row:row + 3, c] = JT
-            g[row:row + 3] = tau_max[3 * i:3 * i + 3] - tg
-            row += 3
+            G[row + 3:row + 6, c] = JT
+            g[row + 3:row + 6] = tau_max[3 * i:3 * i + 3] - tg
         sol = self._mpc.SolveWith(model.condensed, xm, np.zeros(NX), u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
                                   plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context))
         f = sol.u

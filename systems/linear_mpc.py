@@ -31,7 +31,8 @@ import time
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import cho_factor
+from scipy.linalg.lapack import dpotrs
 
 STATUS_OPTIMAL = 0
 STATUS_FALLBACK = 1  # the solver failed; the shifted previous plan was used
@@ -308,7 +309,8 @@ class LinearMpc:
         if not fail:
             # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
             # constraint, it is the constrained optimum too, exactly; the solver is not needed.
-            U_free = cho_solve(model.H_factor, -g)
+            c, low = model.H_factor
+            U_free, info = dpotrs(c, -g, lower=low)  # LAPACK's back-substitution (cho_solve less its checks)
             if self._Feasible(model, U_free, lo, hi, G_u, g_u):
                 ok, method, U_opt = True, "unconstrained", U_free
                 cost = float(0.5 * U_free @ model.H @ U_free + g @ U_free)

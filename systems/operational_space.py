@@ -35,7 +35,27 @@ from locosoil.models.robot import ACTUATED_JOINTS, END_EFFECTOR, LEG_NAMES, foot
 TASK_FRAMES = tuple(foot_frame_name(leg) for leg in LEG_NAMES) + (END_EFFECTOR,)
 
 
+_PLANT_CACHE = {}  # id(plant) -> (plant, the actuated velocity indices, frames by name): constants
+
+
+def _Cached(plant):
+    entry = _PLANT_CACHE.get(id(plant))
+    if entry is None or entry[0] is not plant:
+        entry = (plant, np.array([plant.GetJointByName(j).velocity_start() for j in ACTUATED_JOINTS]), {})
+        _PLANT_CACHE[id(plant)] = entry
+    return entry
+
+
+def _Frame(plant, name):
+    frames = _Cached(plant)[2]
+    if name not in frames:
+        frames[name] = plant.GetFrameByName(name)
+    return frames[name]
+
+
 def actuated_velocity_indices(plant, joints=ACTUATED_JOINTS) -> np.ndarray:
+    if joints == ACTUATED_JOINTS:
+        return _Cached(plant)[1]
     return np.array([plant.GetJointByName(j).velocity_start() for j in joints])
 
 
@@ -86,8 +106,9 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         frames: names of the task frames.
         selection: velocity indices that are actuated (default: the 18 joints).
         free: velocity indices the model keeps (default: all 24); the others are held.
-        task_inertias: False skips each task's Jbar, Lambda, J_dagger, mu and p (left None):
-            a controller that needs only M^-1, C, G and the tasks' kinematics saves their cost.
+        task_inertias: False skips the actuated-space terms (Mbar, S_dagger, Cbar, Gbar) and each
+            task's Jbar, Lambda, J_dagger, mu and p (left None): a controller that needs only
+            M^-1, C, G and the tasks' kinematics saves their cost.
     """
     nv = plant.num_velocities()
     free = np.arange(nv) if free is None else np.asarray(free)
@@ -104,17 +125,28 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     S[np.arange(len(sel)), sel] = 1.0
     Minv = np.linalg.inv(M)
     Minv = 0.5 * (Minv + Minv.T)
+    world = plant.world_frame()
+    v_full = plant.GetVelocities(context)
+    if not task_inertias:
+        tasks = {}
+        for name in frames:
+            frame = _Frame(plant, name)
+            J_full = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                             world, world)
+            Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                             world, world)[:, 0]
+            p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
+            tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J_full[:, free], Jdot_v, None, None, None, None, None)
+        return OperationalSpaceModel(free, sel, M, Minv, C, G, S, None, None, None, None, tasks)
     Mbar = np.linalg.inv(S @ Minv @ S.T)  # eq. 6
     Mbar = 0.5 * (Mbar + Mbar.T)
     S_dagger = Minv @ S.T @ Mbar  # eq. 6
     Cbar, Gbar = S_dagger.T @ C, S_dagger.T @ G  # eq. 7
     P_base = np.eye(n) - S_dagger @ S  # the unactuated drift
     Mbar_inv = S @ Minv @ S.T  # = Mbar^-1 by eq. 6, no second inverse
-    world = plant.world_frame()
-    v_full = plant.GetVelocities(context)
     tasks = {}
     for name in frames:
-        frame = plant.GetFrameByName(name)
+        frame = _Frame(plant, name)
         J_full = plant.CalcJacobianTranslationalVelocity(
             context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
         )
@@ -123,9 +155,6 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
             context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
         )[:, 0]
         p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
-        if not task_inertias:
-            tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, None, None, None, None, None)
-            continue
         Jbar = J @ S_dagger  # eq. 7
         Lambda = np.linalg.inv(Jbar @ Mbar_inv @ Jbar.T)  # eq. 10
         Lambda = 0.5 * (Lambda + Lambda.T)
