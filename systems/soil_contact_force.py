@@ -217,7 +217,7 @@ def SoilContactForce_(T):
             scheme's mobility terms, as a refresh writes them)."""
             if self._float:
                 return feet_mobility(self._plant, self._ctx, self._feet, self._B, x)
-            return feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x)
+            return feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
 
         def _Mobility(self, context, x):
             """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices (the reference path)."""
@@ -317,7 +317,7 @@ def SoilContactForce_(T):
                 f = np.array(sol.force, float).ravel()
             else:
                 self._plant_T.SetPositionsAndVelocities(self._ctx_T, x)
-                J = feet_jacobian(self._plant_T, self._ctx_T, self._feet_T)
+                J = feet_jacobian(self._plant_T, self._ctx_T, self._feet_T, floating=False)
                 f = np.array([v for fi in sol.force for v in fi], dtype=object)
             output.SetFromVector(J.T.dot(f))
 

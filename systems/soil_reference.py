@@ -7,7 +7,7 @@ scheme (W = J M^-1 J^T, J M^-1 B, J M^-1 (tau_g - C v)) from a plant and its con
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.tree import JacobianWrtVariable
-from scipy.linalg.lapack import dgesv
+from scipy.linalg.lapack import dgesv, dposv
 
 from locosoil.systems.autodiff_linalg import solve_generic
 from locosoil.systems.soil_law import cap_friction, normal_force, normal_force_derivatives
@@ -48,11 +48,10 @@ class SoilSolution:
         return c
 
 
-def feet_jacobian(plant, ctx, feet) -> np.ndarray:
-    """J (3 n x nv): the feet points' translational Jacobians w.r.t. v, world frame (float or
-    AutoDiffXd, as the plant)."""
+def feet_jacobian(plant, ctx, feet, floating: bool = True) -> np.ndarray:
+    """J (3 n x nv): the feet points' translational Jacobians w.r.t. v, world frame (float, or
+    AutoDiffXd with floating=False and an AutoDiffXd plant)."""
     world = plant.world_frame()
-    floating = plant.num_positions() == 0 or isinstance(plant.GetPositions(ctx)[0], float)
     p = np.zeros(3) if floating else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
     return np.vstack([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, p, world, world)
                       for f in feet])
@@ -66,20 +65,31 @@ def foot_effective_masses(plant, ctx, feet) -> np.ndarray:
     return (1.0 / np.diag(W)).reshape(-1, 3)
 
 
-def feet_mobility(plant, ctx, feet, B, x) -> np.ndarray:
+def feet_mobility(plant, ctx, feet, B, x, floating: bool = True) -> np.ndarray:
     """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened (row-major), at plant state x; `ctx` is a
-    scratch context of `plant`, overwritten."""
+    scratch context of `plant`, overwritten. Float: one Cholesky solve (M is SPD)."""
     plant.SetPositionsAndVelocities(ctx, x)
-    J = feet_jacobian(plant, ctx, feet)
+    J = feet_jacobian(plant, ctx, feet, floating)
     M = plant.CalcMassMatrix(ctx)
     r0 = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx)
-    rhs = np.column_stack((J.T, B, r0))
-    floating = J.dtype != object
-    sol = np.linalg.solve(M, rhs) if floating else solve_generic(M, rhs)
     m, na = J.shape[0], B.shape[1]
-    JS = J.dot(sol)
-    one = 1.0 if floating else AutoDiffXd(1.0)
-    return np.concatenate([[one], JS[:, :m].ravel(), JS[:, m:m + na].ravel(), JS[:, -1]])
+    rhs = np.empty((len(r0), m + na + 1), dtype=float if floating else object)
+    rhs[:, :m], rhs[:, m:m + na], rhs[:, -1] = J.T, B, r0
+    if floating:
+        _, sol, info = dposv(M, rhs)
+        if info != 0:  # not positive definite (it always is): the general solver
+            sol = np.linalg.solve(M, rhs)
+        JS = J @ sol
+        out = np.empty(1 + m * m + m * na + m)
+        out[0] = 1.0
+    else:
+        JS = J.dot(solve_generic(M, rhs))
+        out = np.empty(1 + m * m + m * na + m, dtype=object)
+        out[0] = AutoDiffXd(1.0)
+    out[1:1 + m * m] = JS[:, :m].ravel()
+    out[1 + m * m:1 + m * m + m * na] = JS[:, m:m + na].ravel()
+    out[1 + m * m + m * na:] = JS[:, -1]
+    return out
 
 
 def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, actuation, floating: bool = True):
