@@ -249,6 +249,7 @@ class BenchConfig:
     sweep_duration: float = 2.0  # s per sweep case
     soil_steps: int = 3000
     repeats: int = 2  # RTF figures: the fastest of this many runs
+    profile: bool = False  # also the per-entry profile of one closed-loop second (bench_profile)
 
 
 def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
@@ -263,17 +264,29 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
     note("floor (a): plant + PD, no soil ...")
     out["floor_realtime_factor"] = FloorRealtimeFactor(config.duration, repeats=config.repeats)
     out["repeats"] = config.repeats
+    note("peer floor: MuJoCo, same robot, 4 point feet, position PD ...")
+    from locosoil.diagrams.bench_mujoco import MujocoFloor
+
+    out["mujoco"] = MujocoFloor(config.duration, config.repeats)  # None without the `bench` extra
     for t in config.terrains:
         note(f"{t}: station + PD (b), closed loop (c), soil step ...")
         row = {"stand_realtime_factor": StandRealtimeFactor(t, config.duration, config.repeats)}
         row.update({f"closed_loop_{k}" if k == "realtime_factor" else k: v
                     for k, v in ClosedLoopFigures(t, config.duration, config.repeats).items()})
         row["soil_step_us"] = SoilStepMicroseconds(t, config.soil_steps)
+        if t == config.terrains[0]:  # the plain-Python reference path, for the kernel's speed-up
+            row["soil_step_reference_us"] = SoilStepMicroseconds(t, max(300, config.soil_steps // 5), use_kernel=False)
         row["stand_over_floor"] = row["stand_realtime_factor"] / out["floor_realtime_factor"]
         row["closed_loop_over_floor"] = row["closed_loop_realtime_factor"] / out["floor_realtime_factor"]
         out["terrains"][t] = row
-    note("OSF model ...")
+    note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
+    from locosoil.diagrams.bench_profile import ProfileClosedLoop, TickMicroseconds
+
+    out["ticks"] = TickMicroseconds(config.terrains[0] if config.terrains else "sand")
+    if config.profile:
+        note("profile of one closed-loop second ...")
+        out["profile"] = ProfileClosedLoop(config.terrains[0] if config.terrains else "sand")
     if config.sweep_cases > 0:
         note(f"sweep throughput, {config.sweep_cases} cases x {config.sweep_duration:g} s, 1 and 2 workers ...")
         one = SweepThroughput(1, config.sweep_cases, config.sweep_duration)
@@ -288,9 +301,14 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
 
 def FormatBench(b: dict) -> str:
     """The benchmark's table."""
+    mj = b.get("mujoco")
+    peer = (f"MuJoCo {mj['version']} (same robot, 4 point feet, position PD, implicitfast): real-time factor "
+            f"{mj['realtime_factor']:.2f}, {mj['step_us']:.1f} us/step"
+            if mj else "MuJoCo peer floor: skipped (mujoco is not installed; pip install 'locosoil[bench]')")
     lines = [f"step {b['time_step'] * 1e3:g} ms, {b['duration']:g} s simulated per figure (fastest of "
              f"{b.get('repeats', 1)}); "
              f"(a) floor: plant + PD, no soil: real-time factor {b['floor_realtime_factor']:.2f}",
+             f"peer floor: {peer}",
              f"{'terrain':<14}{'RTF (b)':>9}{'(b)/(a)':>9}{'RTF (c)':>9}{'(c)/(a)':>9}"
              f"{'leg MPC p50/p99/max ms':>25}{'arm MPC p50/p99/max ms':>25}{'soil us/step':>14}"]
     for t, r in b["terrains"].items():
@@ -301,7 +319,18 @@ def FormatBench(b: dict) -> str:
             f"{leg['p50']:>9.3f} /{leg['p99']:>6.3f} /{leg['max']:>6.2f}"
             f"{arm['p50']:>9.3f} /{arm['p99']:>6.3f} /{arm['max']:>6.2f}"
             f"{r['soil_step_us']['with_refresh_us']:>14.1f}")
+    first = next(iter(b["terrains"].values()), {})
+    if "soil_step_reference_us" in first:
+        ref = first["soil_step_reference_us"]
+        lines.append(f"soil per step: kernel {first['soil_step_us']['per_step_us']:.1f} us, plain-Python reference "
+                     f"{ref['per_step_us']:.1f} us; mobility refresh {first['soil_step_us']['mobility_refresh_us']:.0f} us "
+                     f"every {10} steps")
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
+    if "ticks" in b:
+        k = b["ticks"]
+        lines.append(f"controller tick (OSF + model + QP): leg {k['leg_tick_us']:.0f} us, arm {k['arm_tick_us']:.0f} us; "
+                     f"budget a tenth of the period's plant work ({k['plant_step_us']:.1f} us/step): "
+                     f"{k['tick_budget_us']:.0f} us; leg {k['leg_over_budget']:.1f}x, arm {k['arm_over_budget']:.1f}x it")
     if "sweep_cases_per_minute" in b:
         s = b["sweep_cases_per_minute"]
         st = b.get("sweep_pool_startup_s", {})
@@ -309,4 +338,8 @@ def FormatBench(b: dict) -> str:
                      f"{s['speedup']:.2f}x; pool start-up {st.get('1', float('nan')):.1f} / "
                      f"{st.get('2', float('nan')):.1f} s")
     lines.append(f"peak memory of one case: {b['case_peak_memory_mb']:.0f} MB")
+    if "profile" in b:
+        from locosoil.diagrams.bench_profile import FormatProfile
+
+        lines.append(FormatProfile(b["profile"]))
     return "\n".join(lines)

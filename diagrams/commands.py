@@ -258,7 +258,8 @@ def cmd_bench(args):
     if args.repeats < 1:
         raise ParameterError(f"--repeats = {args.repeats} is out of range: allowed an integer >= 1")
     config = BenchConfig(duration=args.duration, terrains=terrains, sweep_cases=args.sweep_cases,
-                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps, repeats=args.repeats)
+                         sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps, repeats=args.repeats,
+                         profile=args.profile)
     result = RunBench(config)
     print(FormatBench(result))
     _write_json(args.json, result)

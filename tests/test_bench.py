@@ -3,6 +3,7 @@ figures are the benchmark's output, not a test's pass condition."""
 
 import json
 import math
+import os
 
 from locosoil.diagrams.cli import main
 
@@ -10,9 +11,10 @@ from locosoil.diagrams.cli import main
 def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     path = tmp_path / "bench.json"
     assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2", "--repeats", "1",
-                 "--soil-steps", "50", "--json", str(path)]) == 0
+                 "--soil-steps", "50", "--profile", "--json", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "(a) floor" in out and "sand" in out and "cases/min" in out
+    assert "(a) floor" in out and "sand" in out and "cases/min" in out and "peer floor" in out
+    assert "wall time by entry point" in out and "controller tick" in out
     b = json.loads(path.read_text())
     for key in ("time_step", "floor_realtime_factor", "terrains", "osf_model_us", "sweep_cases_per_minute",
                 "case_peak_memory_mb"):
@@ -25,3 +27,17 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
         assert math.isfinite(r["leg_mpc_ms"][key]) and r["leg_mpc_ms"][key] > 0
     assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}
     assert r["soil_step_us"]["per_step_us"] > 0 and b["case_peak_memory_mb"] > 50
+    assert r["soil_step_reference_us"]["per_step_us"] > 0
+    # The profile's entries and the C++ rest add up to the wall time it measured.
+    p = b["profile"]
+    assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9
+    assert {row["entry"] for row in p["rows"]} >= {"soil: per-step update (kernel, mobility refresh)",
+                                                  "leg MPC: tick (OSF, model, QP)"}
+    assert all(row["us_per_step"] >= 0 for row in p["rows"] if not row["entry"].startswith("Drake"))
+    k = b["ticks"]
+    assert k["leg_tick_us"] > 0 and k["plant_step_us"] > 0 and k["tick_budget_us"] > 0
+    # The MuJoCo peer row: present with the bench extra (CI installs it), None without it.
+    if b["mujoco"] is not None:
+        assert b["mujoco"]["step_us"] > 0 and b["mujoco"]["trunk_height_end"] > 0.5  # it stands
+    elif os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
+        raise AssertionError("mujoco is not installed (the bench extra)")
