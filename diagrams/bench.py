@@ -289,8 +289,11 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         out["profile"] = ProfileClosedLoop(config.terrains[0] if config.terrains else "sand")
     if config.sweep_cases > 0:
         note(f"sweep throughput, {config.sweep_cases} cases x {config.sweep_duration:g} s, 1 and 2 workers ...")
-        one = SweepThroughput(1, config.sweep_cases, config.sweep_duration)
-        two = SweepThroughput(2, config.sweep_cases, config.sweep_duration)
+        # The fastest of `repeats` for each pool size, as for the real-time factors.
+        one = max((SweepThroughput(1, config.sweep_cases, config.sweep_duration) for _ in range(config.repeats)),
+                  key=lambda r: r["cases_per_minute"])
+        two = max((SweepThroughput(2, config.sweep_cases, config.sweep_duration) for _ in range(config.repeats)),
+                  key=lambda r: r["cases_per_minute"])
         out["sweep_cases_per_minute"] = {"1": one["cases_per_minute"], "2": two["cases_per_minute"],
                                          "speedup": two["cases_per_minute"] / one["cases_per_minute"]}
         out["sweep_pool_startup_s"] = {"1": one["startup_s"], "2": two["startup_s"]}
