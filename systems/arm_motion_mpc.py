@@ -109,7 +109,7 @@ class ArmMotionMpc(MpcController):
         P, S = self._params, self._slices
         x = self._state_port.Eval(context)
         target = self._target_port.Eval(context)
-        xd = context.get_discrete_state(self._xd).get_value().copy()
+        xd = context.get_discrete_state(self._xd).CopyToVector()
         memory = self.memory(context)
         self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here
         osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=(END_EFFECTOR,),

@@ -195,7 +195,7 @@ class LegForceMpc(MpcController):
     def _Tick(self, context):
         P = self._params
         x = self._state_port.Eval(context)
-        xd = context.get_discrete_state(self._xd).get_value().copy()
+        xd = context.get_discrete_state(self._xd).CopyToVector()
         memory = self.memory(context)
         S = self._slices
         self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here

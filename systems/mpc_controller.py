@@ -111,7 +111,7 @@ class MpcController(LeafSystem):
         sl = self._slices[key]
 
         def calc(context, output):
-            output.SetFromVector(context.get_discrete_state(self._xd).get_value()[sl])
+            output.SetFromVector(context.get_discrete_state(self._xd).CopyToVector()[sl])
 
         return self.DeclareVectorOutputPort(name, sl.stop - sl.start, calc, {self.xd_ticket()})
 
@@ -146,12 +146,12 @@ class MpcController(LeafSystem):
 
     def packed_state(self, context) -> dict:
         """The controller's discrete state by name (copies)."""
-        x = context.get_discrete_state(self._xd).get_value()
+        x = context.get_discrete_state(self._xd).CopyToVector()
         return {k: np.array(x[sl]) for k, sl in self._slices.items()}
 
     def SetPackedState(self, context, values: dict):
         """Overwrites the named slices in `values` of the controller's discrete state."""
-        x = context.get_discrete_state(self._xd).get_value().copy()
+        x = context.get_discrete_state(self._xd).CopyToVector()
         for k, v in values.items():
             x[self._slices[k]] = v
         context.SetDiscreteState(self._xd, x)

@@ -206,7 +206,7 @@ def SoilContactForce_(T):
             """[a_x, a_y, slip] per foot (12), from the state or the fixed anchors."""
             if self._fixed_anchors is not None:
                 return np.array(self._fixed_anchors)
-            return np.array(context.get_discrete_state(self._anchor_index).get_value())
+            return np.array(context.get_discrete_state(self._anchor_index).CopyToVector())
 
         def _FeetJacobian(self, ctx):
             return feet_jacobian(self._plant, ctx, self._feet)
@@ -239,7 +239,7 @@ def SoilContactForce_(T):
             """The flat mobility terms: the state's when valid (not so in a Context that was never
             initialized), else computed from x; the explicit kernel gets zeros it does not read."""
             if self._stateful_mobility:
-                mob = context.get_discrete_state(self._mobility_index).get_value()
+                mob = context.get_discrete_state(self._mobility_index).CopyToVector()
                 if value_of(mob[0]) == 1.0:
                     return mob
             return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
@@ -248,7 +248,7 @@ def SoilContactForce_(T):
             chain, qi, vi, law_v = self._kernel_args
             x = self._state_port.Eval(context)
             soil_step(x, self._nq, self._actuation_port.Eval(context),
-                      context.get_discrete_state(self._anchor_index).get_value(), chain, qi, vi, law_v, self._h,
+                      context.get_discrete_state(self._anchor_index).CopyToVector(), chain, qi, vi, law_v, self._h,
                       self._implicit, self._MobilityVector(context, x), sol.out, sol.slipping, tau, anchors_out)
 
         def _CalcKernelSolution(self, context, abstract):
@@ -284,11 +284,14 @@ def SoilContactForce_(T):
             return self._refresh_arg
 
         def _Step(self, context, state):
-            """The per-step update of the kernel path (one Python callback a step): the kernel
-            writes the force and the anchors straight into the new state's vectors."""
+            """The per-step update of the kernel path (one Python callback a step). The kernel
+            writes into scratch arrays that are then copied in: a numpy view of the new state
+            (`get_mutable_value`) costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
+            sol = self._scratch
+            self._SolveKernel(context, sol, sol.tau, self._scratch_anchors)
             ds = state.get_mutable_discrete_state()
-            self._SolveKernel(context, self._scratch, ds.get_mutable_vector(self._tau_index).get_mutable_value(),
-                              ds.get_mutable_vector(self._anchor_index).get_mutable_value())
+            ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
             if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(
                     self.CalcMobility(self._state_port.Eval(context)))
@@ -304,8 +307,9 @@ def SoilContactForce_(T):
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
             chain, qi, vi, law_v = self._kernel_args
             soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, chain, qi, vi, law_v, self._h,
-                      self._implicit, mob, self._scratch.out, self._scratch.slipping,
-                      ds.get_mutable_vector(self._tau_index).get_mutable_value(), self._scratch_anchors)
+                      self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
+                      self._scratch_anchors)
+            ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
 
         def _CalcGeneralizedForces(self, context, output):
             """The reference path's generalized force: J^T f through Drake's Jacobians."""
@@ -328,7 +332,7 @@ def SoilContactForce_(T):
             if self._fixed_anchors is not None:
                 anchors = self._fixed_anchors
             else:
-                anchors = context.get_discrete_state(self._anchor_index).get_value().tolist()
+                anchors = context.get_discrete_state(self._anchor_index).CopyToVector().tolist()
             sol.p, sol.u = foot_kinematics(self._chains, x_np.tolist(), self._nq, self._sin, self._cos)
             sol.force, sol.slipping = reference_forces(
                 self._law, self._h, self._implicit, sol.p, sol.u, anchors,
@@ -367,7 +371,7 @@ def SoilContactForce_(T):
             P, slipping = sol.p, sol.slipping
             moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
             if moved:
-                old = context.get_discrete_state(self._anchor_index).get_value()
+                old = context.get_discrete_state(self._anchor_index).CopyToVector()
                 a = discrete_state.get_mutable_vector(self._anchor_index)
                 for i in moved:
                     p = P[i]

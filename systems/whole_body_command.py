@@ -87,7 +87,7 @@ class SaturationCounter(LeafSystem):
 
     def _Count(self, context, discrete_state):
         at_limit = np.any(np.abs(self._raw.Eval(context)) >= self._limit)
-        c = context.get_discrete_state(self._count).get_value()[0]
+        c = context.get_discrete_state(self._count).CopyToVector()[0]
         discrete_state.get_mutable_vector(self._count).SetAtIndex(0, c + float(at_limit))
 
     def _Reset(self, context, discrete_state):
