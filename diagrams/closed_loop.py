@@ -247,10 +247,10 @@ def SimulateReach(scenario: Scenario, meshcat=None):
     FixScenarioInputs(diagram, simulator.get_mutable_context(), scenario)
     if scenario.visualize and meshcat is not None:
         simulator.set_target_realtime_rate(scenario.realtime_rate)
+    t0 = time.perf_counter()  # from Initialize: a paced run's clock starts there
     simulator.Initialize()
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure = None
-    t0 = time.perf_counter()
     # Advance in chunks to stop a diverging run early, keeping the partial log.
     t, chunk = 0.0, 0.25
     root = simulator.get_context()

@@ -102,8 +102,8 @@ def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
     simulator = Simulator(diagram)
     if scenario.visualize and meshcat is not None:
         simulator.set_target_realtime_rate(scenario.realtime_rate)
+    t0 = time.perf_counter()  # from Initialize: a paced run's clock starts there
     simulator.Initialize()
-    t0 = time.perf_counter()
     simulator.AdvanceTo(scenario.duration)
     wall = time.perf_counter() - t0
     root = simulator.get_context()

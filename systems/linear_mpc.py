@@ -233,7 +233,7 @@ class LinearMpc:
             prog = MathematicalProgram()
             U = prog.NewContinuousVariables(self.Nc * self.nu, "U")
             self._cost = prog.AddQuadraticCost(model.H, np.zeros(len(U)), U, is_convex=True)
-            prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
+            self._box = prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
             self._general = None
             if self.G_u is not None:  # the constructor's G_u fixes the row count
                 rows = self.Nc * len(self.g_u)
@@ -256,10 +256,11 @@ class LinearMpc:
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
         return self._prog
 
-    def _Feasible(self, model, U, lo, hi, G_u, g_u) -> bool:
+    def _Feasible(self, model, U, lo, hi, G_u, g_u, lb=None, ub=None) -> bool:
         """Whether moves U (flat) satisfy every constraint (to a 1e-9 relative margin)."""
         tol = 1e-9
-        lb, ub = self._U_lb, self._U_ub
+        lb = self._U_lb if lb is None else lb
+        ub = self._U_ub if ub is None else ub
         if np.any(U < lb - tol * (1.0 + np.abs(lb))) or np.any(U > ub + tol * (1.0 + np.abs(ub))):
             return False
         if G_u is not None:
@@ -275,7 +276,7 @@ class LinearMpc:
 
     # ---- solve ------------------------------------------------------------------------------
     def SolveWith(self, model: CondensedModel, x0, r, u_prev, w=None, u_ref=None, plan=None,
-                  G_u=None, g_u=None, fail: bool = False) -> MpcSolution:
+                  G_u=None, g_u=None, fail: bool = False, u_min=None, u_max=None) -> MpcSolution:
         """One MPC step from `model`; pure in everything but the scratch program.
 
         Args:
@@ -286,6 +287,8 @@ class LinearMpc:
                 fallback's source.
             G_u, g_u: this step's general constraints (default: the constructor's).
             fail: make this solve fail as a solver failure would (fault injection).
+            u_min, u_max: this step's input bounds per move (Nc x nu; default the constructor's
+                on every move): e.g. a contact schedule that bounds a swing foot's force to zero.
         """
         x0 = np.asarray(x0, float)
         w = np.zeros(self.nx) if w is None else np.asarray(w, float)
@@ -295,6 +298,8 @@ class LinearMpc:
             raise ValueError("SolveWith: G_u given to an MPC constructed without general constraints")
         G_u = self.G_u if G_u is None else np.array(G_u, float)
         g_u = self.g_u if g_u is None else np.array(g_u, float)
+        lb = self._U_lb if u_min is None else np.asarray(u_min, float).ravel()
+        ub = self._U_ub if u_max is None else np.asarray(u_max, float).ravel()
         R_traj = np.broadcast_to(np.asarray(r, float), (self.N, self.ny)).ravel()
         free = model.Phi @ x0 + model.W @ w  # outputs with U = 0
         e = free - R_traj
@@ -311,11 +316,12 @@ class LinearMpc:
             # constraint, it is the constrained optimum too, exactly; the solver is not needed.
             c, low = model.H_factor
             U_free, info = dpotrs(c, -g, lower=low)  # LAPACK's back-substitution (cho_solve less its checks)
-            if self._Feasible(model, U_free, lo, hi, G_u, g_u):
+            if self._Feasible(model, U_free, lo, hi, G_u, g_u, lb, ub):
                 ok, method, U_opt = True, "unconstrained", U_free
                 cost = float(0.5 * U_free @ model.H @ U_free + g @ U_free)
             else:
                 prog = self._Program(model, G_u, g_u)
+                self._box.evaluator().set_bounds(lb, ub)
                 self._cost.evaluator().UpdateCoefficients(model.H, g)
                 if self._output is not None:
                     self._output.evaluator().UpdateLowerBound(lo)
