@@ -63,6 +63,21 @@ def BuildParser() -> argparse.ArgumentParser:
                    help="end-effector target (m, world); default the paper's sand target 1")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
     p.set_defaults(func=C.cmd_reach)
+    p = sub.add_parser("walk", help="walk on the soil: start standing, accelerate, walk, stop, settle")
+    for flag, kw in (("--terrain", dict(default=None, help=f"one of {', '.join(TERRAIN_NAMES)}, or a YAML file")),
+                     ("--gait", dict(default="trot", help="trot (default), pace or walk")),
+                     ("--speed", dict(type=float, default=0.5, help="forward speed (m/s; default 0.5)")),
+                     ("--lateral", dict(type=float, default=0.0, help="lateral speed, left positive (m/s)")),
+                     ("--yaw-rate", dict(type=float, default=0.0, help="turning rate (rad/s)")),
+                     ("--distance", dict(type=float, default=None, help="walk this far (m), then stop and settle")),
+                     ("--duration", dict(type=float, default=None, help="or simulate this long (s)")),
+                     ("--time-step", dict(type=float, default=None, help="plant step (s; default 0.5 ms)")),
+                     ("--scenario-file", dict(default=None, help="YAML file of named scenarios")),
+                     ("--scenario-name", dict(default=None, help="which scenario of --scenario-file")),
+                     ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
+                     ("--json", dict(default=None, help="write the outcome as JSON here"))):
+        p.add_argument(flag, **kw)
+    p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
     p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) in parallel")
     p.add_argument("--out", default="results", help="output directory (default results/)")
     p.add_argument("--random-targets", type=int, default=0, help="random targets per terrain, beyond the paper's 3")

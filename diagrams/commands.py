@@ -125,6 +125,30 @@ def cmd_reach(args):
     return 0 if r.failure is None else 1
 
 
+def cmd_walk(args):
+    from locosoil.diagrams.scenario import Scenario
+    from locosoil.diagrams.walking import RunWalk, WalkPlan
+
+    if (args.distance is None) == (args.duration is None):
+        raise ParameterError("give one of --distance (m) and --duration (s)")
+    walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration)
+    s = _scenario(args, Scenario(duration=total))
+    s.duration = total
+    r, _ = RunWalk(s, walk)
+    print(f"{r.gait} on {r.terrain}: command {r.command['speed']:g} m/s forward, {r.command['lateral']:g} m/s "
+          f"lateral, {r.command['yaw_rate']:g} rad/s; {r.duration:g} s at h = {r.sim_step * 1e3:g} ms, "
+          f"real-time factor {r.realtime_factor:.2f}")
+    print(f"  travelled {r.distance_travelled:.3f} m, mean speed {r.mean_speed:.3f} m/s (error "
+          f"{100 * r.speed_error:+.1f} %), heading error {r.heading_error_deg:+.2f} deg, trunk height rms "
+          f"{1e3 * r.trunk_height_rms_error:.1f} mm, tilt max {r.trunk_tilt_max_deg:.2f} deg")
+    print(f"  foot slip max {1e3 * r.foot_slip_max:.2f} mm per stance, sinkage max {1e3 * r.sinkage_max:.3f} mm, "
+          f"touchdown timing |actual - planned| p50 {r.touchdown_timing_error_ms['p50']:.0f} / p99 "
+          f"{r.touchdown_timing_error_ms['p99']:.0f} ms; leg MPC {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms")
+    print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
+    _write_json(args.json, r.to_json())
+    return 0 if r.success else 1
+
+
 def cmd_reproduce(args):
     import dataclasses
 

@@ -371,6 +371,7 @@ def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
     _check_range(f"{path}.arm.observer_gain", arm.observer_gain, 0.0, 1.0, "(fraction per tick)")
     _check_range(f"{path}.arm.relinearize_angle", arm.relinearize_angle, 0.0, 3.2, "rad")
     _check_range(f"{path}.arm.approach_time", arm.approach_time, 0.0, 60.0, "s")
+    _check_range(f"{path}.arm.replan_distance", arm.replan_distance, 0.0, 10.0, "m")
     for name, p in (("leg", leg), ("arm", arm)):
         if p.solver not in ("osqp", "clarabel"):
             raise ParameterError(f"{path}.{name}.solver = {p.solver!r} is unknown: allowed osqp, clarabel")

@@ -11,8 +11,9 @@ Every T = 0.02 s:
   and the 20 ms hold leave no steady-state offset;
 - reference: a minimum-jerk path from where the end effector starts to the target in
   `approach_time`, previewed over the horizon (the arm's reaction on the trunk stays small, so
-  the feet do not slip); when the `target` input changes, a new path starts from where the end
-  effector is then;
+  the feet do not slip); when the `target` input jumps by more than `replan_distance`, a new
+  path starts from where the end effector is then (a target moving smoothly, as one carried in
+  the trunk frame, is tracked along the current path);
 - constraints: |F| <= f_max per axis;
 - re-linearization rule: Lambda (hence B) is rebuilt when any arm joint moved more than
   `relinearize_angle` since the last linearization;
@@ -45,6 +46,7 @@ class ArmMotionMpcParams:
     observer_gain: float = 0.3  # fraction of the innovation taken each tick
     relinearize_angle: float = 0.05  # rad
     approach_time: float = 1.5  # s, minimum-jerk reference from the start to the target
+    replan_distance: float = 0.05  # m: a target that jumps further between ticks starts a new approach
     solver: str = "osqp"
 
 
@@ -125,7 +127,9 @@ class ArmMotionMpc(MpcController):
         xm = np.concatenate([task.p_W - target, task.v_W])
         a_hat = xd[S["a_hat"]].copy()
         started = xd[S["started"]][0] != 0.0
-        new_goal = not started or np.any(target != xd[S["goal"]])
+        # A target that moves little between ticks (one carried with the trunk) is tracked along
+        # the current approach; a jump starts a new one from where the end effector is.
+        new_goal = not started or np.linalg.norm(target - xd[S["goal"]]) > P.replan_distance
         start = np.r_[task.p_W, context.get_time()] if new_goal else xd[S["start"]].copy()
         r = self.Reference(start[:3] - target, context.get_time() - start[3])
         if started:

@@ -170,25 +170,51 @@ class LegForceMpc(MpcController):
         Psi, K, Bs = model.terms
         return Psi, list(K), list(Bs)
 
-    def TrunkResponse(self, osf, tasks):
+    # ---- hooks (the walking controller overrides them) ----------------------------------------
+    def _Stance(self, context) -> np.ndarray:
+        """The feet in stance now (4 flags): all of them when standing."""
+        return np.ones(N_FEET, bool)
+
+    def _MoveBounds(self, context, stance):
+        """Per-move input bounds (Nc x 12 each) or (None, None): the constructor's on every move."""
+        return None, None
+
+    def _Reference(self, context, xd, started):
+        """(p_ref, R_ref, r): the trunk pose the state's errors are taken from (held: the pose
+        measured at the first tick, kept in xd) and the output reference over the horizon (zero)."""
+        S = self._slices
+        p_ref = xd[S["p_ref"]]
+        R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])))
+        return p_ref, R_ref, np.zeros(NX)
+
+    def TrunkResponse(self, osf, tasks, stance=None):
         """(Psi, a0): the trunk's acceleration [w_dot; v_dot] = Psi f + a0 under the leg torques
         tau_leg = -J^T f - tau_g,leg + C_leg (eq. 12), the arm compensating its own gravity and
-        Coriolis terms, with the feet held by the (stiff) soil: the contact-consistent dynamics
-        M v_dot = S^T tau + J_c^T F_c - C - G, J_c v_dot = -Jdot_c v, solved through the
-        contact-space inertia Lambda_c = (J_c M^-1 J_c^T)^-1."""
+        Coriolis terms, with the stance feet (`stance`, default all) held by the (stiff) soil:
+        the contact-consistent dynamics M v_dot = S^T tau + J_c^T F_c - C - G,
+        J_c v_dot = -Jdot_c v, solved through the contact-space inertia
+        Lambda_c = (J_c M^-1 J_c^T)^-1. A swing foot's columns of Psi are zero."""
+        stance = np.ones(len(tasks), bool) if stance is None else np.asarray(stance, bool)
+        held = [t for t, s in zip(tasks, stance) if s]
         Minv = osf.Minv
-        Jc = np.vstack([t.J for t in tasks])
+        if not held:  # every foot in the air: no force acts on the trunk but gravity and the drift
+            h = osf.C + osf.G
+            gen0 = np.zeros(len(h))
+            gen0[6:] = h[6:]
+            return np.zeros((6, 3 * N_FEET)), (Minv @ (gen0 - h))[0:6]
+        Jc = np.vstack([t.J for t in held])
         Lc = np.linalg.inv(Jc @ Minv @ Jc.T)
         MinvJT = Minv @ Jc.T
         P = Minv - MinvJT @ Lc @ MinvJT.T
         Psi = np.zeros((6, 3 * N_FEET))
         for i, t in enumerate(tasks):
-            vi = self._leg_v[3 * i:3 * i + 3]
-            Psi[:, 3 * i:3 * i + 3] = -P[0:6, vi] @ t.J[:, vi].T
+            if stance[i]:
+                vi = self._leg_v[3 * i:3 * i + 3]
+                Psi[:, 3 * i:3 * i + 3] = -P[0:6, vi] @ t.J[:, vi].T
         h = osf.C + osf.G
         gen0 = np.zeros(len(h))
         gen0[6:] = h[6:]  # joints compensate their own gravity and Coriolis terms
-        jdot_v = np.concatenate([t.Jdot_v for t in tasks])
+        jdot_v = np.concatenate([t.Jdot_v for t in held])
         a0 = (P @ (gen0 - h))[0:6] - (MinvJT @ Lc @ jdot_v)[0:6]
         return Psi, a0
 
@@ -204,12 +230,12 @@ class LegForceMpc(MpcController):
         if not started:
             xd[S["p_ref"]] = p_WB
             xd[S["q_ref"]] = R_WB.ToQuaternion().wxyz()
-        p_ref = xd[S["p_ref"]]
-        R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])))
+        p_ref, R_ref, r_traj = self._Reference(context, xd, started)
+        stance = self._Stance(context)  # the feet the soil holds now (all, standing)
         osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False)
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
-        Psi, a0 = self.TrunkResponse(osf, tasks)
+        Psi, a0 = self.TrunkResponse(osf, tasks, stance)
         r, d, K, Bs, J_leg = [], [], [], [], []
         for i, name in enumerate(self._feet):
             task = osf.task(name)
@@ -221,12 +247,13 @@ class LegForceMpc(MpcController):
             K.append(k)
             Bs.append(max(b, 1e-9))
             J_leg.append(task.J[:, self._leg_v[3 * i:3 * i + 3]])
-        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix())])
+        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix()), stance.astype(float)])
         model = memory.model
         linearizations = xd[S["status"]][2]
         if (model is None
                 or np.max(np.abs(lin[:12] - model.point[:12])) > P.relinearize_distance
-                or np.max(np.abs(lin[12:] - model.point[12:])) > P.relinearize_angle):
+                or np.max(np.abs(lin[12:15] - model.point[12:15])) > P.relinearize_angle
+                or np.any(lin[15:] != model.point[15:])):  # a foot lifted or touched down
             model = self._Linearize(Psi, K, Bs, lin)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
@@ -242,9 +269,13 @@ class LegForceMpc(MpcController):
             d_hat = d_hat + P.observer_gain * (xm[6:12] - pred[6:12]) / self._T
         else:
             u_prev = None
-        # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0).
-        # Psi (6 x 12) has full row rank: the least-norm solution is Psi^T (Psi Psi^T)^-1 b.
-        u_ref = Psi.T @ np.linalg.solve(Psi @ Psi.T, -(a0 + d_hat))
+        # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0),
+        # over the stance feet (Psi's swing columns are zero): Psi^T (Psi Psi^T)^-1 b, or the
+        # pseudo-inverse's where two feet cannot give Psi full row rank.
+        b = -(a0 + d_hat)
+        PPt = Psi @ Psi.T
+        u_ref = Psi.T @ (np.linalg.solve(PPt, b) if stance.sum() > 2 else np.linalg.lstsq(PPt, b, rcond=1e-9)[0]) \
+            if stance.any() else np.zeros(3 * N_FEET)
         if u_prev is None:
             u_prev = u_ref
         # Constraints per move: friction pyramid and torque limits through J^T.
@@ -261,8 +292,9 @@ class LegForceMpc(MpcController):
             g[row:row + 3] = tau_max[3 * i:3 * i + 3] + tg
             G[row + 3:row + 6, c] = JT
             g[row + 3:row + 6] = tau_max[3 * i:3 * i + 3] - tg
-        sol = self._mpc.SolveWith(model.condensed, xm, np.zeros(NX), u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
-                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context))
+        u_lo, u_hi = self._MoveBounds(context, stance)
+        sol = self._mpc.SolveWith(model.condensed, xm, r_traj, u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
+                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context), u_min=u_lo, u_max=u_hi)
         f = sol.u
         # Eq. 12 with the OSF terms compensated: tau_leg = -J^T f - tau_g,leg + C_leg.
         tau = np.zeros(12)

@@ -1,0 +1,53 @@
+"""Pure functions of a walk's logs: speed and heading, trunk height and tilt, foot slip per
+stance, touchdown timing against the schedule.
+
+Logs as Drake's VectorLog gives them (rows are signals, columns samples): `times` (s), `state`
+([q; v]), `contact` (4, the swing controller's stance flags), `contact_state` (32).
+"""
+
+import numpy as np
+
+from locosoil.models.robot import LEG_NAMES
+from locosoil.systems.contact_state import foot_position, penetration
+
+
+def heading(state: np.ndarray) -> np.ndarray:
+    """The trunk's yaw (rad) per sample, from q[0:4]."""
+    w, x, y, z = state[0], state[1], state[2], state[3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def mean_velocity(times, state, t0: float, t1: float) -> np.ndarray:
+    """The trunk's mean horizontal velocity (2, m/s) over [t0, t1] (a least-squares line)."""
+    m = (times >= t0) & (times <= t1)
+    return np.array([np.polyfit(times[m], state[4 + k, m], 1)[0] for k in range(2)])
+
+
+def foot_slip_per_stance(times, contact, contact_state) -> float:
+    """The largest horizontal travel (m) of a foot within one stance interval (flag 1 and in the
+    soil), over all feet and stances."""
+    worst = 0.0
+    for i, leg in enumerate(LEG_NAMES):
+        down = (contact[i] > 0.5) & (penetration(contact_state, leg) > 0.0)
+        p = foot_position(contact_state, leg)[:2]
+        start = None
+        for k in range(len(times) + 1):
+            if k < len(times) and down[k]:
+                start = k if start is None else start
+            elif start is not None:
+                seg = p[:, start:k]
+                worst = max(worst, float(np.max(np.linalg.norm(seg - seg[:, :1], axis=0))))
+                start = None
+    return worst
+
+
+def touchdown_errors(times, contact, schedule) -> np.ndarray:
+    """Actual minus planned touchdown time (s) of every completed swing of every foot."""
+    out = []
+    for i, leg in enumerate(LEG_NAMES):
+        rise = np.nonzero((contact[i, 1:] > 0.5) & (contact[i, :-1] < 0.5))[0] + 1
+        for k in rise:
+            window = schedule.swing_window(leg, times[k] - 1e-9) or schedule.swing_window(leg, times[k - 1])
+            if window is not None:
+                out.append(times[k] - window[1])
+    return np.array(out)

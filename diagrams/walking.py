@@ -1,0 +1,212 @@
+"""The walking closed loop: station + walking leg-force MPC (contact schedule in its horizon) +
+swing-leg controller + arm MPC holding the gripper in the trunk frame + whole-body command.
+
+`MakeWalkingLoop(scenario, walk)` wires it (ports as the reach loop's, less the `target` input:
+the arm's target is the gripper's standing position in the trunk frame); `RunWalk` simulates it
+and summarizes the walk (`WalkResult`).
+"""
+
+import dataclasses
+import math
+import time
+from typing import Optional
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from locosoil.analysis import metrics
+from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerSoil, MakeControllerPlant)
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation
+from locosoil.models.robot import END_EFFECTOR, RobotGeometry
+from locosoil.systems.arm_motion_mpc import ArmMotionMpc
+from locosoil.systems.gait_schedule import GaitParams, GaitSchedule
+from locosoil.systems.linear_mpc import MpcHorizon
+from locosoil.systems.swing_leg_controller import SwingLegController, SwingParams
+from locosoil.systems.trunk_frame_target import TrunkFrameTarget
+from locosoil.systems.walking_leg_mpc import WalkCommand, WalkingLegMpc
+
+
+@dataclasses.dataclass
+class WalkSettings:
+    gait: GaitParams = dataclasses.field(default_factory=GaitParams)  # the gait and its timing
+    command: WalkCommand = dataclasses.field(default_factory=WalkCommand)  # the velocity command
+    swing: SwingParams = dataclasses.field(default_factory=SwingParams)  # the swing legs
+    control_horizon: int = 10  # moves of the leg MPC (10 = its prediction: the schedule in every move)
+    f_max: float = 600.0  # N per foot while walking (a stance pair carries the weight, 2 x 370 N)
+
+
+def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
+    """Returns (diagram, info, loggers, schedule)."""
+    config = scenario.controller
+    builder = DiagramBuilder()
+    station, info = MakeStation(scenario)
+    builder.AddSystem(station)
+    plant = MakeControllerPlant()
+    schedule = GaitSchedule(walk.gait)
+    model_soil = ControllerSoil(scenario)
+    ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
+    h = config.leg.horizon
+    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, walk.control_horizon),
+                                     f_max=walk.f_max)
+    leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command))
+    leg.set_name("leg_force_mpc")
+    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
+    arm.set_name("arm_motion_mpc")
+    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing))
+    swing.set_name("swing_leg_controller")
+    ctx = plant.CreateDefaultContext()
+    X_WB = plant.GetBodyByName("trunk").EvalPoseInWorld(ctx)
+    p_WE = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation()
+    target = builder.AddSystem(TrunkFrameTarget(X_WB.inverse().multiply(p_WE), plant.num_positions(),
+                                                plant.num_velocities()))
+    target.set_name("carry_target")
+    cmd = AddWholeBodyCommand(builder, plant, config.command)
+    state = station.GetOutputPort("state")
+    for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
+                 cmd.GetInputPort("state"), target.GetInputPort("state")):
+        builder.Connect(state, port)
+    builder.Connect(target.get_output_port(), arm.GetInputPort("target"))
+    builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
+    builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
+    builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
+    builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
+    builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
+    builder.ExportOutput(state, "robot_state")
+    builder.ExportOutput(station.GetOutputPort("contact_state"), "contact_state")
+    builder.ExportOutput(swing.GetOutputPort("contact"), "contact")
+    loggers = AddLoggers(builder, {"state": state, "contact_state": station.GetOutputPort("contact_state"),
+                                   "contact": swing.GetOutputPort("contact")}, LOG_PERIOD,
+                         {"leg_status": leg.GetOutputPort("status")}, h.period)
+    diagram = builder.Build()
+    diagram.set_name("walking_loop")
+    return diagram, info, loggers, schedule
+
+
+FALL_HEIGHT = 0.45  # m: a trunk centre below this has fallen (walking height 0.735 m)
+FALL_TILT_DEG = 30.0  # deg
+SUCCESS_TILT_DEG = 10.0  # deg (the issue's bar)
+SUCCESS_SPEED_ERROR = 0.10  # relative
+
+
+@dataclasses.dataclass
+class WalkResult:
+    terrain: str
+    gait: str
+    command: dict  # speed, lateral (m/s), yaw_rate (rad/s)
+    distance_travelled: float  # m, trunk, horizontal
+    mean_speed: float  # m/s, forward, over the steady part
+    speed_error: float  # relative, mean_speed vs the commanded speed
+    heading_error_deg: float  # the heading's drift from the commanded one at the end
+    trunk_height_rms_error: float  # m, vs the starting height, over the steady part
+    trunk_tilt_max_deg: float
+    foot_slip_max: float  # m per stance
+    sinkage_max: float  # m
+    touchdown_timing_error_ms: dict  # p50, p99 of |actual - planned|
+    fell: bool
+    mpc_solve_ms_p50: float
+    mpc_solve_ms_p99: float
+    realtime_factor: float
+    sim_step: float  # s
+    duration: float  # s simulated
+    success: bool
+    failure: Optional[str] = None
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
+    """Simulates scenario.duration s of the walk; returns (WalkResult, logs dict)."""
+    from locosoil.analysis import walking_metrics as wm
+
+    diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
+    sim = Simulator(diagram)
+    plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
+    failure, t = None, 0.0
+    wall0 = time.perf_counter()
+    while t < scenario.duration - 1e-12 and failure is None:
+        t = min(t + 0.25, scenario.duration)
+        try:
+            sim.AdvanceTo(t)
+        except RuntimeError as e:
+            failure = f"simulation error at t = {sim.get_context().get_time():.3f} s: {str(e).splitlines()[0]}"
+            break
+        x = plant.GetPositions(plant.GetMyContextFromRoot(sim.get_context()))
+        tilt = np.degrees(float(metrics.trunk_tilt(np.asarray(x[0:4])[:, None])[0]))
+        if not np.all(np.isfinite(x)) or x[6] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
+            failure = f"fell at t = {t:.2f} s (trunk height {x[6]:.3f} m, tilt {tilt:.1f} deg)"
+    wall = time.perf_counter() - wall0
+    root = sim.get_context()
+    logs = {k: v.FindLog(root) for k, v in loggers.items()}
+    times, state = logs["state"].sample_times(), logs["state"].data()
+    contact, cs = logs["contact"].data(), logs["contact_state"].data()
+    cmd = walk.command
+    steady0 = walk.gait.start_time + cmd.accel_time + 0.5
+    steady1 = min(times[-1], cmd.stop_time)
+    fell = failure is not None
+    if steady1 - steady0 > 0.5 and not fell:
+        v = wm.mean_velocity(times, state, steady0, steady1)
+        yaw = wm.heading(state)
+        mean_speed = float(np.hypot(*v))
+        m = (times >= steady0) & (times <= steady1)
+        height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2)))
+    else:
+        yaw, mean_speed, height_rms = wm.heading(state), float("nan"), float("nan")
+    expected_yaw = yaw[0] + cmd.yaw_rate * max(0.0, times[-1] - walk.gait.start_time - 0.5 * cmd.accel_time)
+    heading_err = float(np.degrees(np.angle(np.exp(1j * (yaw[-1] - expected_yaw)))))
+    commanded = float(np.hypot(cmd.speed, cmd.lateral))
+    speed_error = (mean_speed - commanded) / commanded if commanded > 0 else float("nan")
+    tilt = float(np.degrees(metrics.trunk_tilt(state[0:4])).max())
+    td = np.abs(wm.touchdown_errors(times, contact, schedule)) * 1e3
+    ms = logs["leg_status"].data()[1][logs["leg_status"].sample_times() > 0]
+    success = bool(not fell and tilt <= SUCCESS_TILT_DEG and np.isfinite(speed_error)
+                   and abs(speed_error) <= SUCCESS_SPEED_ERROR)
+    result = WalkResult(
+        terrain=info.soil.name, gait=walk.gait.gait,
+        command={"speed": cmd.speed, "lateral": cmd.lateral, "yaw_rate": cmd.yaw_rate},
+        distance_travelled=float(np.hypot(state[4, -1] - state[4, 0], state[5, -1] - state[5, 0])),
+        mean_speed=mean_speed, speed_error=float(speed_error), heading_error_deg=heading_err,
+        trunk_height_rms_error=height_rms, trunk_tilt_max_deg=tilt,
+        foot_slip_max=wm.foot_slip_per_stance(times, contact, cs), sinkage_max=metrics.max_over_legs(cs, "d"),
+        touchdown_timing_error_ms={"p50": metrics.percentile(td, 50), "p99": metrics.percentile(td, 99)},
+        fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
+        realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
+        duration=float(times[-1]), success=success, failure=failure)
+    return result, {"times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule}
+
+
+MAX_SPEED = {"trot": 1.0, "pace": 0.5, "walk": 0.3, "stand": 0.0}  # m/s a gait is offered for (walk: static)
+
+
+def WalkPlan(gait: str, speed: float, lateral: float = 0.0, yaw_rate: float = 0.0, distance: float = None,
+             duration: float = None, start_time: float = 0.5, accel_time: float = 1.0, settle: float = 1.0):
+    """(WalkSettings, duration): start standing, accelerate over `accel_time`, walk `distance` m
+    (or until `duration` s), decelerate, stop the gait and settle. ValueError on a bad field."""
+    from locosoil.models.terrains import ParameterError
+
+    if gait not in MAX_SPEED:
+        raise ParameterError(f"--gait {gait!r} is unknown: allowed {', '.join(MAX_SPEED)}")
+    v = float(np.hypot(speed, lateral))
+    if not (np.isfinite(v) and v <= MAX_SPEED[gait] + 1e-12):
+        raise ParameterError(f"--speed/--lateral = {v:g} m/s is out of range for {gait}: allowed 0 to "
+                             f"{MAX_SPEED[gait]:g} m/s")
+    if not (np.isfinite(yaw_rate) and abs(yaw_rate) <= 1.0):
+        raise ParameterError(f"--yaw-rate = {yaw_rate!r} is out of range: allowed -1 to 1 rad/s")
+    if distance is not None:
+        if not (np.isfinite(distance) and distance > 0.0):
+            raise ParameterError(f"--distance = {distance!r} is out of range: allowed a finite value > 0 (m)")
+        if v <= 0.0:
+            raise ParameterError("--distance needs a speed > 0 (m/s)")
+        stop = start_time + max(distance / v, accel_time)  # the ramps up and down add half a ramp each
+    else:
+        if duration is None or not (np.isfinite(duration) and duration > 0.0):
+            raise ParameterError(f"--duration = {duration!r} is out of range: allowed a finite value > 0 (s)")
+        stop = math.inf
+    command = WalkCommand(speed=speed, lateral=lateral, yaw_rate=yaw_rate, accel_time=accel_time, stop_time=stop)
+    gait_stop = stop + accel_time if math.isfinite(stop) else math.inf
+    walk = WalkSettings(gait=GaitParams(gait=gait, start_time=start_time, stop_time=gait_stop), command=command)
+    total = duration if distance is None else gait_stop + settle
+    return walk, float(total)

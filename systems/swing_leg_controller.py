@@ -1,0 +1,126 @@
+"""SwingLegController: the swing legs of a walking gait, and the leg torques of all four legs.
+
+Every `period` (2 ms: the swing foot's PD needs more than the MPC's 50 Hz) it reads the plant
+state and the leg MPC's torques and, per foot:
+- in a planned swing (GaitSchedule) that has not touched down yet: tracks the SwingTrajectory
+  from where the foot lifted off to the foothold, re-planned every update (Raibert's rule with
+  capture-point feedback, `raibert_foothold`), `touchdown_depth` below the surface, in the foot's
+  operational space: F = m_f a_d + K_p (p_d - p) + K_d (v_d - v), tau = tau_mpc + J^T F, where
+  tau_mpc (zero force for a swing foot) compensates the leg's gravity and Coriolis terms; past the
+  planned touchdown the target keeps reaching down at `reach_speed`;
+- touchdown is detected from what a robot senses: the leg's kinematics (encoders) and its
+  commanded force: in the second half of the swing, the foot within `touchdown_height` of the
+  ground it expects, stopped (moving down slower than `touchdown_speed`) while the commanded
+  force pushes it down by more than `touchdown_force`; a foot that lands early becomes stance at
+  once;
+- in stance: the MPC's torques.
+
+Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12); outputs `leg_torque` (12, N m), `contact`
+(4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
+window], the held torques and contact flags.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from locosoil.models.robot import LEG_NAMES
+from locosoil.systems.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
+from locosoil.systems.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world
+from locosoil.systems.walking_leg_mpc import WalkCommand, commanded_velocity
+
+N_FEET = len(LEG_NAMES)
+PER_FOOT = 6  # [swinging, t_liftoff, p_liftoff x, y, z, touched]
+
+
+@dataclasses.dataclass
+class SwingParams:
+    period: float = 0.002  # s, the swing controller's update
+    kp: float = 4000.0  # N/m, the foot's position gain
+    kd: float = 120.0  # N s/m
+    foot_mass: float = 1.5  # kg, the feedforward's effective mass of a swinging foot
+    reach_speed: float = 0.1  # m/s, how fast a late foot keeps reaching down
+    touchdown_force: float = 20.0  # N, commanded downward force that, with a stopped foot, is contact
+    touchdown_speed: float = 0.05  # m/s
+    touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
+    arrive_fraction: float = 0.85  # the planned path reaches the foothold at this fraction of the swing
+    below_ground: float = 0.01  # m, the path's end below the expected ground (the PD lag lands it)
+    trunk_height: float = 0.735  # m, for the capture-point gain sqrt(h / g)
+
+
+class SwingLegController(LeafSystem):
+    """Args: plant (finalized; its leg chains), schedule (GaitSchedule), command (WalkCommand),
+    params (SwingParams)."""
+
+    def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None):
+        super().__init__()
+        self._p = params or SwingParams()
+        self._schedule, self._command = schedule, command
+        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+        self._nq = plant.num_positions()
+        self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
+        self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
+        self._feet = self.DeclareDiscreteState(PER_FOOT * N_FEET)
+        self._tau = self.DeclareDiscreteState(3 * N_FEET)
+        self._contact = self.DeclareDiscreteState(np.ones(N_FEET))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
+        self.DeclareStateOutputPort("leg_torque", self._tau)
+        self.DeclareStateOutputPort("contact", self._contact)
+
+    def _Update(self, context, discrete_state):
+        p, t = self._p, context.get_time()
+        x = self._state.Eval(context)
+        tau = self._mpc.Eval(context).copy()
+        feet = context.get_discrete_state(self._feet).CopyToVector()
+        contact = np.ones(N_FEET)
+        P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
+        q = x[0:4] / np.linalg.norm(x[0:4])
+        R_WB = _rotation(q)
+        v_trunk = x[self._nq + 3:self._nq + 6]
+        yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
+        stance_time = self._schedule.stance_duration()
+        for i, leg in enumerate(LEG_NAMES):
+            s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
+            window = self._schedule.swing_window(leg, t)
+            if window is None:
+                s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
+                continue
+            t0, t1 = window
+            if s[5] == 1.0 and s[1] == t0:
+                continue  # touched down early in this window: stance
+            if s[0] == 0.0 or s[1] != t0:  # lift-off
+                s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
+            # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
+            v_cmd, _ = commanded_velocity(self._command, self._schedule.params.start_time, t1, yaw)
+            c = self._chains[i]
+            p_hip = np.asarray(x[4:7]) + R_WB @ np.asarray(c.p_BH)
+            p_hip_td = p_hip + np.r_[v_cmd, 0.0] * max(t1 - t, 0.0)
+            xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
+                                  self._schedule.params.max_step)
+            p1 = (xy[0], xy[1], -self._schedule.params.touchdown_depth - p.below_ground)
+            t_arrive = t0 + p.arrive_fraction * (t1 - t0)
+            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, self._schedule.params.swing_height)
+            p_d, v_d, a_d = traj.at(t)
+            if t > t_arrive:  # late: keep reaching down
+                p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])
+                v_d = np.array([0.0, 0.0, -p.reach_speed])
+            F = p.foot_mass * a_d + p.kp * (p_d - np.asarray(P[i])) + p.kd * (v_d - np.asarray(U[i]))
+            phase = (t - t0) / (t1 - t0)
+            if (phase > 0.5 and P[i][2] < p1[2] + p.below_ground + p.touchdown_height and F[2] < -p.touchdown_force
+                    and U[i][2] > -p.touchdown_speed):
+                s[0], s[5] = 0.0, 1.0  # touched down: stance from now on in this window
+                continue
+            J = leg_jacobian_world(c, x, self._nq, R_WB)
+            tau[3 * i:3 * i + 3] += J.T @ F
+            contact[i] = 0.0
+        discrete_state.get_mutable_vector(self._feet).SetFromVector(feet)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+        discrete_state.get_mutable_vector(self._contact).SetFromVector(contact)
+
+
+def _rotation(q) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
