@@ -23,6 +23,15 @@ def mean_velocity(times, state, t0: float, t1: float) -> np.ndarray:
     return np.array([np.polyfit(times[m], state[4 + k, m], 1)[0] for k in range(2)])
 
 
+def mean_path_speed(times, state, t0: float, t1: float, every: float = 0.1) -> float:
+    """The trunk's mean horizontal speed (m/s) along its path over [t0, t1]: the path sampled
+    every `every` s (the steps' sway averaged out), its length over the time (a turn's arc counts
+    whole, which a straight-line fit would not)."""
+    grid = np.arange(t0, t1 + 1e-9, every)
+    xy = np.array([np.interp(grid, times, state[4 + k]) for k in range(2)])
+    return float(np.sum(np.linalg.norm(np.diff(xy, axis=1), axis=0)) / (grid[-1] - grid[0]))
+
+
 def foot_slip_per_stance(times, contact, contact_state) -> float:
     """The largest horizontal travel (m) of a foot within one stance interval (flag 1 and in the
     soil), over all feet and stances."""

@@ -148,9 +148,8 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     steady1 = min(times[-1], cmd.stop_time)
     fell = failure is not None
     if steady1 - steady0 > 0.5 and not fell:
-        v = wm.mean_velocity(times, state, steady0, steady1)
         yaw = wm.heading(state)
-        mean_speed = float(np.hypot(*v))
+        mean_speed = wm.mean_path_speed(times, state, steady0, steady1)
         m = (times >= steady0) & (times <= steady1)
         height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2)))
     else:
