@@ -13,7 +13,8 @@ state and the leg MPC's torques and, per foot:
   ground it expects, stopped (moving down slower than `touchdown_speed`) while the commanded
   force pushes it down by more than `touchdown_force`; a foot that lands early becomes stance at
   once;
-- in stance: the MPC's torques.
+- in stance: the MPC's torques; a stance foot found `liftoff_height` above the ground it expects
+  (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down.
 
 Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12); outputs `leg_torque` (12, N m), `contact`
 (4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
@@ -44,8 +45,9 @@ class SwingParams:
     touchdown_force: float = 20.0  # N, commanded downward force that, with a stopped foot, is contact
     touchdown_speed: float = 0.05  # m/s
     touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
+    liftoff_height: float = 0.02  # m: a stance foot this far above the ground it expects has bounced off
     arrive_fraction: float = 0.85  # the planned path reaches the foothold at this fraction of the swing
-    below_ground: float = 0.01  # m, the path's end below the expected ground (the PD lag lands it)
+    below_ground: float = 0.0  # m, the path's end below the expected ground (0: land softly at it; 1 cm bounced on gravel)
     trunk_height: float = 0.735  # m, for the capture-point gain sqrt(h / g)
 
 
@@ -80,15 +82,21 @@ class SwingLegController(LeafSystem):
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = self._schedule.stance_duration()
+        ground = -self._schedule.params.touchdown_depth
         for i, leg in enumerate(LEG_NAMES):
             s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
             window = self._schedule.swing_window(leg, t)
+            stance = window is None or (s[5] == 1.0 and s[1] == window[0])
             if window is None:
                 s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
+            if stance:
+                if P[i][2] > ground + p.liftoff_height:  # bounced off (or not yet down): reach down
+                    J = leg_jacobian_world(self._chains[i], x, self._nq, R_WB)
+                    F = p.kp * (np.array([0.0, 0.0, ground - p.below_ground - P[i][2]])) - p.kd * np.asarray(U[i])
+                    tau[3 * i:3 * i + 3] += J.T @ F
+                    contact[i] = 0.0
                 continue
             t0, t1 = window
-            if s[5] == 1.0 and s[1] == t0:
-                continue  # touched down early in this window: stance
             if s[0] == 0.0 or s[1] != t0:  # lift-off
                 s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
             # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
