@@ -32,6 +32,7 @@ from locosoil.systems.leg_kinematics import LegChain, foot_kinematics, leg_jacob
 from locosoil.systems.walking_leg_mpc import WalkCommand, commanded_velocity
 
 N_FEET = len(LEG_NAMES)
+BELOW_GROUND = {"trot": 0.0, "pace": 0.01, "walk": 0.0, "stand": 0.0}  # m, SwingParams.below_ground
 PER_FOOT = 6  # [swinging, t_liftoff, p_liftoff x, y, z, touched]
 
 
@@ -47,7 +48,9 @@ class SwingParams:
     touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
     liftoff_height: float = 0.02  # m: a stance foot this far above the ground it expects has bounced off
     arrive_fraction: float = 0.85  # the planned path reaches the foothold at this fraction of the swing
-    below_ground: float = 0.0  # m, the path's end below the expected ground (0: land softly at it; 1 cm bounced on gravel)
+    below_ground: float = None  # m, the path's end below the expected ground; None: the gait's
+    # (BELOW_GROUND: a trot lands softly at the ground, 1 cm below bounced on gravel; a pace, whose
+    # lateral pairs rock the trunk, needs the firmer landing of 1 cm below)
     trunk_height: float = 0.735  # m, for the capture-point gain sqrt(h / g)
 
 
@@ -57,7 +60,9 @@ class SwingLegController(LeafSystem):
 
     def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None):
         super().__init__()
-        self._p = params or SwingParams()
+        self._p = dataclasses.replace(params or SwingParams())
+        if self._p.below_ground is None:
+            self._p.below_ground = BELOW_GROUND[schedule.params.gait]
         self._schedule, self._command = schedule, command
         self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
         self._nq = plant.num_positions()

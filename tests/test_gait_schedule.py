@@ -127,3 +127,42 @@ def test_swing_feet_carry_no_force_over_the_mpc_horizon():
                 np.testing.assert_allclose(f, 0.0, atol=1e-4)
     support = sum(sol.plan[0, 3 * i + 2] for i in range(4) if plan[0, i])
     assert support == pytest.approx(75.0 * 9.81, rel=0.05)  # the stance pair holds the weight
+
+
+def _swing_controller(foot_lift: float, foot_speed: float, t: float):
+    """The swing controller's contact flags after one update at time t, the robot standing
+    with the trunk raised by foot_lift (m) and moving down at foot_speed (m/s)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from locosoil.models.robot import AddRobot
+    from locosoil.systems.swing_leg_controller import SwingLegController, SwingParams
+    from locosoil.systems.walking_leg_mpc import WalkCommand
+
+    plant = MultibodyPlant(0.0)
+    AddRobot(plant)
+    plant.Finalize()
+    schedule = GaitSchedule(GaitParams(gait="trot", start_time=0.5))
+    swing = SwingLegController(plant, schedule, WalkCommand(speed=0.0), SwingParams(touchdown_force=10.0))
+    ctx = swing.CreateDefaultContext()
+    ctx.SetTime(t)
+    x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+    x[6] += foot_lift
+    x[plant.num_positions() + 5] = foot_speed  # the trunk's (and so every foot's) vertical velocity
+    swing.GetInputPort("state").FixValue(ctx, x)
+    swing.GetInputPort("mpc_leg_torque").FixValue(ctx, np.zeros(12))
+    update = swing.EvalUniquePeriodicDiscreteUpdate(ctx)
+    return update.get_vector(2).CopyToVector()  # the contact flags (LEG_NAMES order)
+
+
+def test_touchdown_is_detected_from_kinematics_and_commanded_force():
+    """front_left and rear_right swing in [0.7, 0.9] s (trot, start 0.5 s). Late in the swing a
+    foot that has come to rest on the ground is detected as down; one still 5 cm up, or still
+    moving down fast, is not; the stance pair is down throughout."""
+    landed = _swing_controller(0.0, 0.0, 0.895)
+    np.testing.assert_array_equal(landed, [1, 1, 1, 1])
+    in_air = _swing_controller(0.05, 0.0, 0.895)
+    np.testing.assert_array_equal(in_air, [0, 0, 0, 0])  # the stance pair is 5 cm up too: reaching down
+    falling = _swing_controller(0.0, -0.3, 0.895)
+    np.testing.assert_array_equal(falling[[0, 3]], [0, 0])  # not stopped yet: still swinging
+    early = _swing_controller(0.0, 0.0, 0.75)  # at the ground early in the swing: not a touchdown
+    np.testing.assert_array_equal(early[[0, 3]], [0, 0])
