@@ -23,13 +23,20 @@ def mean_velocity(times, state, t0: float, t1: float) -> np.ndarray:
     return np.array([np.polyfit(times[m], state[4 + k, m], 1)[0] for k in range(2)])
 
 
-def mean_path_speed(times, state, t0: float, t1: float, every: float = 0.1) -> float:
-    """The trunk's mean horizontal speed (m/s) along its path over [t0, t1]: the path sampled
-    every `every` s (the steps' sway averaged out), its length over the time (a turn's arc counts
-    whole, which a straight-line fit would not)."""
-    grid = np.arange(t0, t1 + 1e-9, every)
-    xy = np.array([np.interp(grid, times, state[4 + k]) for k in range(2)])
-    return float(np.sum(np.linalg.norm(np.diff(xy, axis=1), axis=0)) / (grid[-1] - grid[0]))
+def mean_path_speed(times, state, t0: float, t1: float, period: float) -> float:
+    """The trunk's mean horizontal speed (m/s) along its path over [t0, t1]: the path averaged
+    over each gait period (the steps' sway, a pace's side-to-side rocking, averaged out), its
+    length over the time between the first and last period's centres (a turn's arc counts whole,
+    which a straight-line fit would not)."""
+    edges = np.arange(t0, t1 + 1e-9, period)
+    if len(edges) < 3:
+        return float("nan")
+    centres = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        m = (times >= a) & (times < b)
+        centres.append(state[4:6, m].mean(axis=1))
+    centres = np.array(centres).T
+    return float(np.sum(np.linalg.norm(np.diff(centres, axis=1), axis=0)) / (edges[-2] - edges[0]))
 
 
 def foot_slip_per_stance(times, contact, contact_state) -> float:

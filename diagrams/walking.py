@@ -149,7 +149,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     fell = failure is not None
     if steady1 - steady0 > 0.5 and not fell:
         yaw = wm.heading(state)
-        mean_speed = wm.mean_path_speed(times, state, steady0, steady1)
+        mean_speed = wm.mean_path_speed(times, state, steady0, steady1, schedule.period)
         m = (times >= steady0) & (times <= steady1)
         height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2)))
     else:
