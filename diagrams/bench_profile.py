@@ -148,3 +148,13 @@ def TickMicroseconds(terrain: str = "sand", repeats: int = 200) -> dict:
     out.update({"plant_step_us": plant_us, "tick_budget_us": budget,
                 "leg_over_budget": out["leg_tick_us"] / budget, "arm_over_budget": out["arm_tick_us"] / budget})
     return out
+
+
+def WalkRealtimeFactor(duration: float = 3.0, repeats: int = 1) -> float:
+    """The walking loop's real-time factor: a trot at 0.5 m/s on sand for `duration` s (the
+    fastest of `repeats`)."""
+    from locosoil.diagrams.walking import RunWalk, WalkPlan
+
+    walk, _ = WalkPlan("trot", 0.5, duration=duration)
+    return max(RunWalk(Scenario(terrain="sand", duration=duration), walk)[0].realtime_factor
+               for _ in range(max(1, repeats)))

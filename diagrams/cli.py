@@ -75,7 +75,9 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-file", dict(default=None, help="YAML file of named scenarios")),
                      ("--scenario-name", dict(default=None, help="which scenario of --scenario-file")),
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
-                     ("--json", dict(default=None, help="write the outcome as JSON here"))):
+                     ("--json", dict(default=None, help="write the outcome as JSON here")),
+                     ("--plot", dict(default=None, help="write the walk's figure (path, speed, gait, feet) here")),
+                     ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
     p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) in parallel")

@@ -134,7 +134,7 @@ def cmd_walk(args):
     walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration)
     s = _scenario(args, Scenario(duration=total))
     s.duration = total
-    r, _ = RunWalk(s, walk)
+    r, logs = RunWalk(s, walk)
     print(f"{r.gait} on {r.terrain}: command {r.command['speed']:g} m/s forward, {r.command['lateral']:g} m/s "
           f"lateral, {r.command['yaw_rate']:g} rad/s; {r.duration:g} s at h = {r.sim_step * 1e3:g} ms, "
           f"real-time factor {r.realtime_factor:.2f}")
@@ -146,6 +146,17 @@ def cmd_walk(args):
           f"{r.touchdown_timing_error_ms['p99']:.0f} ms; leg MPC {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms")
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
     _write_json(args.json, r.to_json())
+    if args.plot:
+        from locosoil.analysis import plots
+        from locosoil.analysis.walking_plots import PlotWalk
+
+        path = plots.SaveFigure(PlotWalk(logs, logs["schedule"], r.command["speed"], f"{r.gait} on {r.terrain}"),
+                                Path(args.plot) / f"walk_{r.gait}_{r.terrain}.png")
+        print(f"  wrote {path}")
+    if args.html:
+        from locosoil.diagrams.replay import WriteReplay
+
+        print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain)}")
     return 0 if r.success else 1
 
 

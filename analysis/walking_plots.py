@@ -1,0 +1,52 @@
+"""The figure of one walk (matplotlib Figure, no display): the trunk's path (top view, with the
+footholds), its speed against the command, the gait diagram (planned stance against the
+detected one, per foot), and the feet's heights with the soil's vertical forces."""
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from locosoil.models.robot import LEG_NAMES
+from locosoil.systems.contact_state import foot_force, foot_position
+
+
+def PlotWalk(logs, schedule, command_speed: float, title: str = "") -> Figure:
+    """logs: RunWalk's (times, state, contact, contact_state); schedule: its GaitSchedule."""
+    t, x, contact, cs = logs["times"], logs["state"], logs["contact"], logs["contact_state"]
+    fig = Figure(figsize=(11, 8))
+    (a_path, a_speed), (a_gait, a_feet) = fig.subplots(2, 2)
+    a_path.plot(x[4], x[5], "k-", lw=1, label="trunk")
+    for i, leg in enumerate(LEG_NAMES):
+        p = foot_position(cs, leg)
+        down = (contact[i] > 0.5) & (p[2] <= 0.0)
+        a_path.plot(p[0, down], p[1, down], ".", ms=2, label=f"{leg} footholds")
+    a_path.set_aspect("equal", "datalim")
+    a_path.set_xlabel("x (m)")
+    a_path.set_ylabel("y (m)")
+    a_path.set_title("path (top view)")
+    a_path.legend(fontsize=6)
+    dt = np.gradient(t)
+    v = np.hypot(np.gradient(x[4]) / dt, np.gradient(x[5]) / dt)
+    a_speed.plot(t, v, lw=0.8, label="trunk speed")
+    a_speed.axhline(command_speed, color="k", ls="--", lw=0.8, label="command")
+    a_speed.set_xlabel("t (s)")
+    a_speed.set_ylabel("m/s")
+    a_speed.legend(fontsize=7)
+    for i, leg in enumerate(LEG_NAMES):
+        planned = np.array([schedule.in_stance(leg, ti) for ti in t])
+        a_gait.fill_between(t, i + 0.05, i + 0.45, where=planned, step="post", color="0.7", lw=0)
+        a_gait.fill_between(t, i + 0.5, i + 0.95, where=contact[i] > 0.5, step="post", color="C0", lw=0)
+    a_gait.set_yticks([i + 0.5 for i in range(len(LEG_NAMES))], LEG_NAMES)
+    a_gait.set_xlabel("t (s)")
+    a_gait.set_title("gait: planned stance (grey) and detected (blue)")
+    for leg in LEG_NAMES:
+        a_feet.plot(t, 1e2 * foot_position(cs, leg)[2], lw=0.7, label=f"{leg} height (cm)")
+    ax2 = a_feet.twinx()
+    for leg in LEG_NAMES:
+        ax2.plot(t, foot_force(cs, leg)[2], lw=0.4, alpha=0.5)
+    a_feet.set_xlabel("t (s)")
+    a_feet.set_ylabel("foot height (cm)")
+    ax2.set_ylabel("vertical soil force (N)")
+    a_feet.legend(fontsize=6)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
