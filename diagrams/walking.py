@@ -28,12 +28,19 @@ from locosoil.systems.trunk_frame_target import TrunkFrameTarget
 from locosoil.systems.walking_leg_mpc import WalkCommand, WalkingLegMpc
 
 
+# Moves of the walking leg MPC per gait, its prediction being the paper's 10 x 0.02 s = 0.2 s (a
+# trot's or pace's whole stance). Trot and pace put the contact schedule in every move (10): with
+# the paper's 3 the pace fell on sand. The statically stable walk holds better with 3 (with 10 it
+# fell after 6 s on sand, with 3 after 9 s), its slow stance changes fitting the 3 moves.
+CONTROL_HORIZON = {"trot": 10, "pace": 10, "walk": 3, "stand": 3}
+
+
 @dataclasses.dataclass
 class WalkSettings:
     gait: GaitParams = dataclasses.field(default_factory=GaitParams)  # the gait and its timing
     command: WalkCommand = dataclasses.field(default_factory=WalkCommand)  # the velocity command
     swing: SwingParams = dataclasses.field(default_factory=SwingParams)  # the swing legs
-    control_horizon: int = 10  # moves of the leg MPC (10 = its prediction: the schedule in every move)
+    control_horizon: int = None  # moves of the leg MPC; None: the gait's (CONTROL_HORIZON)
     f_max: float = 600.0  # N per foot while walking (a stance pair carries the weight, 2 x 370 N)
 
 
@@ -48,7 +55,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
     h = config.leg.horizon
-    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, walk.control_horizon),
+    nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
+    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
                                      f_max=walk.f_max)
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command))
     leg.set_name("leg_force_mpc")

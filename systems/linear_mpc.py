@@ -15,9 +15,10 @@ Two layers:
   `SolveWith(model, x0, r, u_prev, plan=...)` one step from it, with the last plan (warm start,
   fallback) passed in and the new one returned: nothing of the run is kept in the object;
 - convenient, for scripts and analysis: `SetModel` keeps one model and `Solve` the last plan.
-Each solve first takes the unconstrained minimizer U = -H^-1 g (one back-substitution): the QP
-is convex, so when U satisfies every constraint it is the optimum, exactly, and the solver is
-skipped. Otherwise one MathematicalProgram, built once, gets the model's cost Hessian and output
+Each solve first takes the unconstrained minimizer U = -H^-1 g (one back-substitution; with
+inputs whose bounds coincide, such as a swing foot's zero force, the minimizer over the others
+with those held): the QP is convex, so when U satisfies every constraint it is the optimum,
+exactly, and the solver is skipped. Otherwise one MathematicalProgram, built once, gets the model's cost Hessian and output
 rows (when its model changed), the linear cost term and the bounds in place, and the reused
 solver starts from the shifted last plan. The program is scratch: every coefficient it is solved
 with is set from the call's arguments. A failed solve returns the shifted previous plan
@@ -314,8 +315,18 @@ class LinearMpc:
         if not fail:
             # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
             # constraint, it is the constrained optimum too, exactly; the solver is not needed.
-            c, low = model.H_factor
-            U_free, info = dpotrs(c, -g, lower=low)  # LAPACK's back-substitution (cho_solve less its checks)
+            fixed = lb == ub  # e.g. a swing foot's force, bounded to zero
+            if fixed.any():
+                # The minimizer over the other moves with these held at their value: the QP less
+                # the fixed variables (its own Cholesky factor, the free set changing per call).
+                U_free = np.where(fixed, lb, 0.0)
+                f = ~fixed
+                rhs = -(g[f] + model.H[np.ix_(f, fixed)] @ U_free[fixed])
+                c, low = cho_factor(model.H[np.ix_(f, f)])
+                U_free[f], info = dpotrs(c, rhs, lower=low)
+            else:
+                c, low = model.H_factor
+                U_free, info = dpotrs(c, -g, lower=low)  # LAPACK's back-substitution (cho_solve less its checks)
             if self._Feasible(model, U_free, lo, hi, G_u, g_u, lb, ub):
                 ok, method, U_opt = True, "unconstrained", U_free
                 cost = float(0.5 * U_free @ model.H @ U_free + g @ U_free)
