@@ -281,11 +281,11 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         out["terrains"][t] = row
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
-    from locosoil.diagrams.bench_profile import ProfileClosedLoop, TickMicroseconds, WalkRealtimeFactor
+    from locosoil.diagrams.bench_profile import ProfileClosedLoop, TickMicroseconds, WalkFigures
 
     out["ticks"] = TickMicroseconds(config.terrains[0] if config.terrains else "sand")
     note("walking: trot at 0.5 m/s on sand ...")
-    out["walking_realtime_factor"] = WalkRealtimeFactor(max(config.duration, 1.5), config.repeats)
+    out["walking"] = WalkFigures(max(config.duration, 1.5), config.repeats)
     if config.profile:
         note("profile of one closed-loop second ...")
         out["profile"] = ProfileClosedLoop(config.terrains[0] if config.terrains else "sand")
@@ -331,9 +331,11 @@ def FormatBench(b: dict) -> str:
                      f"{ref['per_step_us']:.1f} us; mobility refresh {first['soil_step_us']['mobility_refresh_us']:.0f} us "
                      f"every {10} steps")
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
-    if "walking_realtime_factor" in b:
+    if "walking" in b:
+        w = b["walking"]
         lines.append(f"walking (trot at 0.5 m/s on sand, swing legs every 2 ms): real-time factor "
-                     f"{b['walking_realtime_factor']:.2f}")
+                     f"{w['realtime_factor']:.2f}; walking leg MPC solve p50 / p99 {w['mpc_solve_ms_p50']:.2f} / "
+                     f"{w['mpc_solve_ms_p99']:.2f} ms")
     if "ticks" in b:
         k = b["ticks"]
         lines.append(f"controller tick (OSF + model + QP): leg {k['leg_tick_us']:.0f} us, arm {k['arm_tick_us']:.0f} us; "

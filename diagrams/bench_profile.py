@@ -150,11 +150,13 @@ def TickMicroseconds(terrain: str = "sand", repeats: int = 200) -> dict:
     return out
 
 
-def WalkRealtimeFactor(duration: float = 3.0, repeats: int = 1) -> float:
-    """The walking loop's real-time factor: a trot at 0.5 m/s on sand for `duration` s (the
-    fastest of `repeats`)."""
+def WalkFigures(duration: float = 3.0, repeats: int = 1) -> dict:
+    """The walking loop on a trot at 0.5 m/s on sand for `duration` s (the fastest of `repeats`):
+    {"realtime_factor", "mpc_solve_ms_p50", "mpc_solve_ms_p99"} (the walking leg MPC's solves)."""
     from locosoil.diagrams.walking import RunWalk, WalkPlan
 
     walk, _ = WalkPlan("trot", 0.5, duration=duration)
-    return max(RunWalk(Scenario(terrain="sand", duration=duration), walk)[0].realtime_factor
-               for _ in range(max(1, repeats)))
+    runs = [RunWalk(Scenario(terrain="sand", duration=duration), walk)[0] for _ in range(max(1, repeats))]
+    best = max(runs, key=lambda r: r.realtime_factor)
+    return {"realtime_factor": best.realtime_factor, "mpc_solve_ms_p50": best.mpc_solve_ms_p50,
+            "mpc_solve_ms_p99": best.mpc_solve_ms_p99}

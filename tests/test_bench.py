@@ -34,7 +34,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     assert {row["entry"] for row in p["rows"]} >= {"soil: per-step update (kernel, mobility refresh)",
                                                   "leg MPC: tick (OSF, model, QP)"}
     assert all(row["us_per_step"] >= 0 for row in p["rows"] if not row["entry"].startswith("Drake"))
-    assert b["walking_realtime_factor"] > 0
+    assert b["walking"]["realtime_factor"] > 0 and b["walking"]["mpc_solve_ms_p99"] > 0
     k = b["ticks"]
     assert k["leg_tick_us"] > 0 and k["plant_step_us"] > 0 and k["tick_budget_us"] > 0
     # The MuJoCo peer row: present with the bench extra (CI installs it), None without it.
