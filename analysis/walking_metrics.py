@@ -67,3 +67,26 @@ def touchdown_errors(times, contact, schedule) -> np.ndarray:
             if window is not None:
                 out.append(times[k] - window[1])
     return np.array(out)
+
+
+def end_effector_deviation(plant, state, frame: str = "world", mask=None):
+    """(max, rms) of the end effector's distance (m) from where it was at the first sample (the
+    point it is held at), measured in world or in the trunk frame over the samples in `mask`
+    (default all), and the largest rotation (deg) of the gripper from its first orientation."""
+    from locosoil.models.robot import END_EFFECTOR
+
+    ctx = plant.CreateDefaultContext()
+    ee = plant.GetFrameByName(END_EFFECTOR)
+    trunk = plant.GetBodyByName("trunk").body_frame()
+    ref = plant.world_frame() if frame == "world" else trunk
+    nq = plant.num_positions()
+    p, R = [], []
+    for k in range(state.shape[1]):
+        plant.SetPositions(ctx, state[:nq, k])
+        X = ee.CalcPose(ctx, ref)
+        p.append(X.translation())
+        R.append(X.rotation())
+    mask = np.ones(len(p), bool) if mask is None else np.asarray(mask, bool)
+    d = np.linalg.norm(np.array(p) - p[0], axis=1)[mask]
+    angles = [np.degrees((R[0].inverse() @ r).ToAngleAxis().angle()) for r, m in zip(R, mask) if m]
+    return float(d.max()), float(np.sqrt(np.mean(d * d))), float(max(angles))

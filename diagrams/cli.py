@@ -77,6 +77,8 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
                      ("--plot", dict(default=None, help="write the walk's figure (path, speed, gait, feet) here")),
+                     ("--hold-ee", dict(default="trunk", help="hold the gripper in the trunk frame (carry, default) "
+                                                              "or in world (it should not move while the base walks)")),
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)

@@ -131,7 +131,8 @@ def cmd_walk(args):
 
     if (args.distance is None) == (args.duration is None):
         raise ParameterError("give one of --distance (m) and --duration (s)")
-    walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration)
+    walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration,
+                           hold=args.hold_ee)
     s = _scenario(args, Scenario(duration=total))
     s.duration = total
     r, logs = RunWalk(s, walk)
@@ -144,6 +145,8 @@ def cmd_walk(args):
     print(f"  foot slip max {1e3 * r.foot_slip_max:.2f} mm per stance, sinkage max {1e3 * r.sinkage_max:.3f} mm, "
           f"touchdown timing |actual - planned| p50 {r.touchdown_timing_error_ms['p50']:.0f} / p99 "
           f"{r.touchdown_timing_error_ms['p99']:.0f} ms; leg MPC {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms")
+    print(f"  gripper held in the {r.ee_frame} frame: deviation max {1e3 * r.ee_deviation_max:.2f} mm, rms "
+          f"{1e3 * r.ee_deviation_rms:.2f} mm, rotation max {r.ee_orientation_deviation_max_deg:.2f} deg")
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
     _write_json(args.json, r.to_json())
     if args.plot:

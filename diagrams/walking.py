@@ -42,6 +42,7 @@ class WalkSettings:
     swing: SwingParams = dataclasses.field(default_factory=SwingParams)  # the swing legs
     control_horizon: int = None  # moves of the leg MPC; None: the gait's (CONTROL_HORIZON)
     f_max: float = 600.0  # N per foot while walking (a stance pair carries the weight, 2 x 370 N)
+    hold: str = "trunk"  # the gripper held fixed in the trunk frame (carry) or in "world" (hold while walking)
 
 
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
@@ -67,15 +68,21 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     ctx = plant.CreateDefaultContext()
     X_WB = plant.GetBodyByName("trunk").EvalPoseInWorld(ctx)
     p_WE = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation()
-    target = builder.AddSystem(TrunkFrameTarget(X_WB.inverse().multiply(p_WE), plant.num_positions(),
-                                                plant.num_velocities()))
-    target.set_name("carry_target")
+    if walk.hold not in ("trunk", "world"):
+        raise ValueError(f"hold = {walk.hold!r} is unknown: allowed trunk, world")
+    # The gripper's standing point, fixed in the trunk frame (carry) or in world (hold): in world
+    # it is the trunk-frame point with the trunk frozen where it starts.
+    p_BT = X_WB.inverse().multiply(p_WE)
+    target = builder.AddSystem(TrunkFrameTarget(p_BT, plant.num_positions(), plant.num_velocities(),
+                                                frozen=walk.hold == "world"))
+    target.set_name("arm_target")
     cmd = AddWholeBodyCommand(builder, plant, config.command)
     state = station.GetOutputPort("state")
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
                  cmd.GetInputPort("state"), target.GetInputPort("state")):
         builder.Connect(state, port)
-    builder.Connect(target.get_output_port(), arm.GetInputPort("target"))
+    builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
+    builder.Connect(target.GetOutputPort("target_velocity"), arm.GetInputPort("target_velocity"))
     builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
     builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
@@ -113,6 +120,10 @@ class WalkResult:
     foot_slip_max: float  # m per stance
     sinkage_max: float  # m
     touchdown_timing_error_ms: dict  # p50, p99 of |actual - planned|
+    ee_frame: str  # where the gripper was held: "trunk" (carry) or "world" (hold while walking)
+    ee_deviation_max: float  # m, the gripper's distance from the point it is held at, in ee_frame, while walking
+    ee_deviation_rms: float  # m
+    ee_orientation_deviation_max_deg: float  # the gripper's largest rotation, in ee_frame
     fell: bool
     mpc_solve_ms_p50: float
     mpc_solve_ms_p99: float
@@ -171,6 +182,9 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     ms = logs["leg_status"].data()[1][logs["leg_status"].sample_times() > 0]
     success = bool(not fell and tilt <= SUCCESS_TILT_DEG and np.isfinite(speed_error)
                    and abs(speed_error) <= SUCCESS_SPEED_ERROR)
+    # The gripper over the walk (from the gait's start: an unknown payload's first sag, while
+    # standing, is the reach's business).
+    ee_max, ee_rms, ee_rot = wm.end_effector_deviation(plant, state, walk.hold, times >= walk.gait.start_time)
     result = WalkResult(
         terrain=info.soil.name, gait=walk.gait.gait,
         command={"speed": cmd.speed, "lateral": cmd.lateral, "yaw_rate": cmd.yaw_rate},
@@ -179,6 +193,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         trunk_height_rms_error=height_rms, trunk_tilt_max_deg=tilt,
         foot_slip_max=wm.foot_slip_per_stance(times, contact, cs), sinkage_max=metrics.max_over_legs(cs, "d"),
         touchdown_timing_error_ms={"p50": metrics.percentile(td, 50), "p99": metrics.percentile(td, 99)},
+        ee_frame=walk.hold, ee_deviation_max=ee_max, ee_deviation_rms=ee_rms, ee_orientation_deviation_max_deg=ee_rot,
         fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
@@ -189,7 +204,8 @@ MAX_SPEED = {"trot": 1.0, "pace": 0.5, "walk": 0.3, "stand": 0.0}  # m/s a gait 
 
 
 def WalkPlan(gait: str, speed: float, lateral: float = 0.0, yaw_rate: float = 0.0, distance: float = None,
-             duration: float = None, start_time: float = 0.5, accel_time: float = 1.0, settle: float = 1.0):
+             duration: float = None, start_time: float = 0.5, accel_time: float = 1.0, settle: float = 1.0,
+             hold: str = "trunk"):
     """(WalkSettings, duration): start standing, accelerate over `accel_time`, walk `distance` m
     (or until `duration` s), decelerate, stop the gait and settle. ValueError on a bad field."""
     from locosoil.models.terrains import ParameterError
@@ -214,6 +230,9 @@ def WalkPlan(gait: str, speed: float, lateral: float = 0.0, yaw_rate: float = 0.
         stop = math.inf
     command = WalkCommand(speed=speed, lateral=lateral, yaw_rate=yaw_rate, accel_time=accel_time, stop_time=stop)
     gait_stop = stop + accel_time if math.isfinite(stop) else math.inf
-    walk = WalkSettings(gait=GaitParams(gait=gait, start_time=start_time, stop_time=gait_stop), command=command)
+    if hold not in ("trunk", "world"):
+        raise ParameterError(f"--hold-ee {hold!r} is unknown: allowed trunk, world")
+    walk = WalkSettings(gait=GaitParams(gait=gait, start_time=start_time, stop_time=gait_stop), command=command,
+                        hold=hold)
     total = duration if distance is None else gait_stop + settle
     return walk, float(total)

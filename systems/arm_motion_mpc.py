@@ -19,7 +19,8 @@ Every T = 0.02 s:
   `relinearize_angle` since the last linearization;
 - torques by eq. 12: tau_arm = Jbar^T F_e.
 
-Ports: input `state`, `target` (3, m, world); outputs `arm_torque` (6, N m, ARM_JOINTS order),
+Ports: input `state`, `target` (3, m, world), optional `target_velocity` (3, m/s, world: the
+state is then the end effector's motion relative to the target); outputs `arm_torque` (6, N m, ARM_JOINTS order),
 `ee_force` (3, N, F_e), `status` ([solver status, solve time (ms), linearization count]).
 """
 
@@ -96,6 +97,9 @@ class ArmMotionMpc(MpcController):
         )
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._target_port = self.DeclareVectorInputPort("target", 3)
+        # Optional: the target's velocity (m/s, world), for a target that moves (carried with the
+        # trunk); unconnected, the target is taken at rest.
+        self._target_velocity_port = self.DeclareVectorInputPort("target_velocity", 3)
         # start: where (m, world) and when (s) the current approach began; goal: its target.
         self._DeclarePackedState(dict(tau=6, F=3, status=3, a_hat=3, x_prev=6, start=4, goal=3, started=1), self._T)
         for name, key in (("arm_torque", "tau"), ("ee_force", "F"), ("status", "status")):
@@ -124,7 +128,9 @@ class ArmMotionMpc(MpcController):
             model = self._Linearize(task.Lambda, q_arm)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
-        xm = np.concatenate([task.p_W - target, task.v_W])
+        v_target = (self._target_velocity_port.Eval(context) if self._target_velocity_port.HasValue(context)
+                    else np.zeros(3))
+        xm = np.concatenate([task.p_W - target, task.v_W - v_target])  # relative to the target
         a_hat = xd[S["a_hat"]].copy()
         started = xd[S["started"]][0] != 0.0
         # A target that moves little between ticks (one carried with the trunk) is tracked along
