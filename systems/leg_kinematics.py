@@ -93,3 +93,11 @@ def leg_jacobian_world(chain, x, nq, R_WB) -> np.ndarray:
     cols = np.array([[0.0, -cr * sz, -sr * sz], [sz, sr * sx, -cr * sx],
                      [-chain.l2 * cb, -sr * chain.l2 * sb, cr * chain.l2 * sb]]).T
     return np.asarray(R_WB) @ cols
+
+
+def rotation_from_quaternion(q) -> np.ndarray:
+    """R (3 x 3) of a quaternion (w, x, y, z), normalized here."""
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

@@ -28,7 +28,7 @@ from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robot import LEG_NAMES
 from locosoil.systems.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
-from locosoil.systems.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world
+from locosoil.systems.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world, rotation_from_quaternion
 from locosoil.systems.walking_leg_mpc import WalkCommand, commanded_velocity
 
 N_FEET = len(LEG_NAMES)
@@ -82,8 +82,7 @@ class SwingLegController(LeafSystem):
         feet = context.get_discrete_state(self._feet).CopyToVector()
         contact = np.ones(N_FEET)
         P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
-        q = x[0:4] / np.linalg.norm(x[0:4])
-        R_WB = _rotation(q)
+        R_WB = rotation_from_quaternion(x[0:4])
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = self._schedule.stance_duration()
@@ -131,9 +130,3 @@ class SwingLegController(LeafSystem):
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._contact).SetFromVector(contact)
 
-
-def _rotation(q) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

@@ -11,6 +11,8 @@ State (frozen): the world point (discrete, set at initialization).
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from locosoil.systems.leg_kinematics import rotation_from_quaternion
+
 
 class TrunkFrameTarget(LeafSystem):
     """Args: p_BT (3, m): the point in the trunk frame; nq: the plant's position count."""
@@ -38,8 +40,4 @@ class TrunkFrameTarget(LeafSystem):
 
     def _Point(self, context):
         x = self._state.Eval(context)
-        w, qx, qy, qz = x[0:4] / np.linalg.norm(x[0:4])
-        R = np.array([[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - w * qz), 2 * (qx * qz + w * qy)],
-                      [2 * (qx * qy + w * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - w * qx)],
-                      [2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy)]])
-        return x[4:7] + R @ self._p_BT
+        return x[4:7] + rotation_from_quaternion(x[0:4]) @ self._p_BT
