@@ -17,12 +17,6 @@ def heading(state: np.ndarray) -> np.ndarray:
     return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def mean_velocity(times, state, t0: float, t1: float) -> np.ndarray:
-    """The trunk's mean horizontal velocity (2, m/s) over [t0, t1] (a least-squares line)."""
-    m = (times >= t0) & (times <= t1)
-    return np.array([np.polyfit(times[m], state[4 + k, m], 1)[0] for k in range(2)])
-
-
 def mean_path_speed(times, state, t0: float, t1: float, period: float) -> float:
     """The trunk's mean horizontal speed (m/s) along its path over [t0, t1]: the path averaged
     over each gait period (the steps' sway, a pace's side-to-side rocking, averaged out), its

@@ -365,9 +365,5 @@ class LinearMpc:
         self._prev_plan, self.last_method = sol.plan, sol.method
         return sol
 
-    def SetGeneralConstraints(self, G_u, g_u):
-        """Convenience layer: the general constraints G_u u <= g_u of the next Solve calls."""
-        self.G_u, self.g_u = np.asarray(G_u, float), np.asarray(g_u, float)
-
     def Reset(self):
         self._prev_plan = None
