@@ -74,7 +74,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     # it is the trunk-frame point with the trunk frozen where it starts.
     p_BT = X_WB.inverse().multiply(p_WE)
     target = builder.AddSystem(TrunkFrameTarget(p_BT, plant.num_positions(), plant.num_velocities(),
-                                                frozen=walk.hold == "world", period=h.period))
+                                                frozen=walk.hold == "world"))
     target.set_name("arm_target")
     cmd = AddWholeBodyCommand(builder, plant, config.command)
     state = station.GetOutputPort("state")

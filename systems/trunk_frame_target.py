@@ -4,10 +4,7 @@ taken once, with the trunk where it is at the first evaluation after initializat
 world (hold while walking: the gripper should not move while the base walks).
 
 Ports: input `state` ([q; v]); outputs `target` (3, m, world) = p_WB + R_WB p_BT and
-`target_velocity` (3, m/s, world): v_WB + w_WB x (R_WB p_BT) low-passed with time constant
-`velocity_filter` (the gait's step-by-step sway taken out, its mean velocity kept: an arm that
-chased the sway rocked a side-stepping trunk), zero when frozen. State: the held point (frozen)
-or the filtered velocity, updated every `period`.
+`target_velocity` (3, m/s, world) = v_WB + w_WB x (R_WB p_BT) (zero when frozen).
 State (frozen): the world point (discrete, set at initialization).
 """
 
@@ -20,8 +17,7 @@ from locosoil.systems.leg_kinematics import rotation_from_quaternion
 class TrunkFrameTarget(LeafSystem):
     """Args: p_BT (3, m): the point in the trunk frame; nq: the plant's position count."""
 
-    def __init__(self, p_BT, nq: int, nv: int, frozen: bool = False, period: float = 0.02,
-                 velocity_filter: float = 0.1):
+    def __init__(self, p_BT, nq: int, nv: int, frozen: bool = False):
         super().__init__()
         self._p_BT = np.asarray(p_BT, float)
         self._state = self.DeclareVectorInputPort("state", nq + nv)
@@ -33,22 +29,14 @@ class TrunkFrameTarget(LeafSystem):
             self.DeclareVectorOutputPort("target_velocity", 3, lambda c, o: o.SetFromVector(np.zeros(3)))
         else:
             self.DeclareVectorOutputPort("target", 3, lambda c, o: o.SetFromVector(self._Point(c)))
-            self._alpha = period / (velocity_filter + period)
-            self._filtered = self.DeclareDiscreteState(3)
-            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Filter)
-            self.DeclareStateOutputPort("target_velocity", self._filtered)
+            self.DeclareVectorOutputPort("target_velocity", 3, self._Velocity)
         self._nq = nq
 
-    def _Velocity(self, context):
+    def _Velocity(self, context, output):
         x = self._state.Eval(context)
         r = self._Point(context) - x[4:7]  # R_WB p_BT
         w, v = x[self._nq:self._nq + 3], x[self._nq + 3:self._nq + 6]
-        return v + np.cross(w, r)
-
-    def _Filter(self, context, discrete_state):
-        old = context.get_discrete_state(self._filtered).CopyToVector()
-        discrete_state.get_mutable_vector(self._filtered).SetFromVector(
-            old + self._alpha * (self._Velocity(context) - old))
+        output.SetFromVector(v + np.cross(w, r))
 
     def _Point(self, context):
         x = self._state.Eval(context)

@@ -54,8 +54,7 @@ def test_bad_walk_input_is_one_line_exit_2(args, field, capsys):
 def test_the_gripper_is_held_while_the_base_walks():
     """The standard hold test: the base trots 0.3 m, the gripper holds its world position; and
     the carry: the gripper held in the trunk frame over a 1.5 m trot (the arm MPC told the
-    target's velocity, low-passed at 0.1 s). Measured: hold 8.5 mm max / 2.4 mm rms; carry
-    22.0 / 8.8 mm (the issue's carry target is 5 mm: not met yet; the bounds guard the measured)."""
+    target's velocity). Measured: hold 8.5 mm max / 2.3 mm rms; carry 12.7 / 4.0 mm."""
     walk, total = WalkPlan("trot", 0.15, distance=0.3, hold="world")
     r, _ = RunWalk(Scenario(terrain="sand", duration=total), walk)
     assert not r.fell and r.distance_travelled == pytest.approx(0.3, rel=0.05)
@@ -63,4 +62,4 @@ def test_the_gripper_is_held_while_the_base_walks():
     assert r.ee_deviation_rms <= 0.0035
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
     r, _ = RunWalk(Scenario(terrain="sand", duration=total), walk)
-    assert r.ee_frame == "trunk" and r.ee_deviation_rms <= 0.011 and r.ee_deviation_max <= 0.027
+    assert r.ee_frame == "trunk" and r.ee_deviation_rms <= 0.005 and r.ee_deviation_max <= 0.02
