@@ -173,7 +173,11 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2)))
     else:
         yaw, mean_speed, height_rms = wm.heading(state), float("nan"), float("nan")
-    expected_yaw = yaw[0] + cmd.yaw_rate * max(0.0, times[-1] - walk.gait.start_time - 0.5 * cmd.accel_time)
+    from locosoil.systems.walking_leg_mpc import command_scale
+
+    ramp = np.array([command_scale(cmd, walk.gait.start_time, ti) for ti in times])
+    commanded_turn = float(np.sum(0.5 * (ramp[1:] + ramp[:-1]) * np.diff(times)))  # s at the full yaw rate
+    expected_yaw = yaw[0] + cmd.yaw_rate * commanded_turn
     heading_err = float(np.degrees(np.angle(np.exp(1j * (yaw[-1] - expected_yaw)))))
     commanded = float(np.hypot(cmd.speed, cmd.lateral))
     speed_error = (mean_speed - commanded) / commanded if commanded > 0 else float("nan")

@@ -66,21 +66,26 @@ class GaitSchedule:
         if not (0.0 < self.duty <= 1.0 and self.period > 0.0):
             raise ValueError(f"duty = {self.duty!r}, period = {self.period!r}: allowed 0 < duty <= 1, period > 0")
 
-    def _phase(self, leg: str, t: float) -> float:
-        return ((t - self.params.start_time) / self.period + self.offsets[leg]) % 1.0
+    def _cycle(self, leg: str, t: float):
+        """(cycle index, phase in [0, 1)) of `leg` at t: u = (t - start) / period + offset."""
+        u = (t - self.params.start_time) / self.period + self.offsets[leg]
+        k = math.floor(u)
+        return k, u - k
 
     def swing_window(self, leg: str, t: float):
-        """(t_liftoff, t_touchdown) of the swing `leg` is in at t, or None when it is in stance."""
+        """(t_liftoff, t_touchdown) of the swing `leg` is in at t, or None when it is in stance.
+        The window is computed from the cycle index, so it is the same, to the last bit, for
+        every t inside it (a controller may compare it for equality)."""
         p = self.params
         if self.duty >= 1.0 or t < p.start_time:
             return None
-        phase = self._phase(leg, t)
+        k, phase = self._cycle(leg, t)
         if phase < self.duty:
             return None
-        t_lift = t - (phase - self.duty) * self.period
+        t_lift = p.start_time + (k + self.duty - self.offsets[leg]) * self.period
         if t_lift < p.start_time - 1e-12 or t_lift >= p.stop_time:
             return None  # the gait had not started at that lift-off, or it had stopped
-        return t_lift, t_lift + (1.0 - self.duty) * self.period
+        return t_lift, p.start_time + (k + 1 - self.offsets[leg]) * self.period
 
     def in_stance(self, leg: str, t: float) -> bool:
         return self.swing_window(leg, t) is None

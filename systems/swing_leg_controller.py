@@ -4,10 +4,12 @@ Every `period` (2 ms: the swing foot's PD needs more than the MPC's 50 Hz) it re
 state and the leg MPC's torques and, per foot:
 - in a planned swing (GaitSchedule) that has not touched down yet: tracks the SwingTrajectory
   from where the foot lifted off to the foothold, re-planned every update (Raibert's rule with
-  capture-point feedback, `raibert_foothold`), `touchdown_depth` below the surface, in the foot's
-  operational space: F = m_f a_d + K_p (p_d - p) + K_d (v_d - v), tau = tau_mpc + J^T F, where
-  tau_mpc (zero force for a swing foot) compensates the leg's gravity and Coriolis terms; past the
-  planned touchdown the target keeps reaching down at `reach_speed`;
+  capture-point feedback, `raibert_foothold`), `touchdown_depth` below the surface, reached at
+  `arrive_fraction` of the swing, in the foot's operational space: F = m_f a_d + K_p (p_d - p) +
+  K_d (v_d - v), tau = tau_mpc + J^T F, where tau_mpc (zero force for a foot the MPC saw in
+  swing) compensates the leg's gravity and Coriolis terms; from the arrival to the planned
+  touchdown the target keeps reaching down at `reach_speed`; a foot still up then is treated as
+  a stance foot that has not landed (below);
 - touchdown is detected from what a robot senses: the leg's kinematics (encoders) and its
   commanded force: in the second half of the swing, the foot within `touchdown_height` of the
   ground it expects, stopped (moving down slower than `touchdown_speed`) while the commanded
@@ -90,7 +92,7 @@ class SwingLegController(LeafSystem):
         for i, leg in enumerate(LEG_NAMES):
             s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
             window = self._schedule.swing_window(leg, t)
-            stance = window is None or (s[5] == 1.0 and s[1] == window[0])
+            stance = window is None or (s[5] == 1.0 and abs(s[1] - window[0]) < 1e-9)
             if window is None:
                 s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
             if stance:
@@ -101,7 +103,7 @@ class SwingLegController(LeafSystem):
                     contact[i] = 0.0
                 continue
             t0, t1 = window
-            if s[0] == 0.0 or s[1] != t0:  # lift-off
+            if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
                 s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
             # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
             v_cmd, _ = commanded_velocity(self._command, self._schedule.params.start_time, t1, yaw)

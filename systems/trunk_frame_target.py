@@ -1,7 +1,7 @@
 """TrunkFrameTarget: a point fixed in the trunk frame, expressed in world: the arm's target while
 the base walks (carry: the gripper held where it is relative to the trunk). Frozen, the point is
-taken once, with the trunk where it is at the first evaluation after initialization, and held in
-world (hold while walking: the gripper should not move while the base walks).
+taken once, by an initialization event, with the trunk where it starts, and held in world (hold
+while walking: the gripper should not move while the base walks).
 
 Ports: input `state` ([q; v]); outputs `target` (3, m, world) = p_WB + R_WB p_BT and
 `target_velocity` (3, m/s, world) = v_WB + w_WB x (R_WB p_BT) (zero when frozen).

@@ -52,6 +52,20 @@ def test_stand_before_start_and_after_stop_with_the_last_step_finished():
     np.testing.assert_array_equal(plan[3], s.contact(1.06))
 
 
+def test_a_swing_window_is_the_same_to_the_last_bit_all_through_it():
+    """The swing controller keys a swing by its lift-off time: every t inside one swing must give
+    the identical window (a floating-point wobble of the lift-off time restarted swings in the
+    air). Over 30 s of trot sampled every 2 ms, each leg's distinct windows are one per period."""
+    s = GaitSchedule(GaitParams(gait="trot", start_time=0.5))
+    for leg in LEG_NAMES:
+        windows = sorted({s.swing_window(leg, t) for t in np.arange(0.5, 30.0, 0.002)} - {None})
+        lifts = np.array([w[0] for w in windows])
+        assert len(windows) >= 70
+        assert np.diff(lifts).min() == pytest.approx(0.4, abs=1e-9), leg  # no near-duplicate windows
+        for w in windows:
+            assert w[1] - w[0] == pytest.approx(0.2, abs=1e-12)
+
+
 def test_swing_trajectory_ends_at_rest_at_its_end_points_with_the_apex_midway():
     p0, p1 = (0.3, 0.2, 0.0), (0.42, 0.21, -0.004)
     tr = SwingTrajectory(p0, p1, 1.0, 1.2, 0.08)
