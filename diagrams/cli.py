@@ -76,7 +76,7 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-name", dict(default=None, help="which scenario of --scenario-file")),
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
-                     ("--plot", dict(default=None, help="write the walk's figure (path, speed, gait, feet) here")),
+                     ("--plot", dict(default=None, help="directory for the walk's figure (path, speed, gait, feet)")),
                      ("--hold-ee", dict(default="trunk", help="hold the gripper in the trunk frame (carry, default) "
                                                               "or in world (it should not move while the base walks)")),
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):

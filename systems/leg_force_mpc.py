@@ -20,7 +20,8 @@ model is the trunk's dynamics with the robot-soil interaction:
   limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max_sinkage;
 - re-linearization rule: (A, B) are rebuilt when a foot's lever arm r_i moved more than
   `relinearize_distance`, or the trunk rotated more than `relinearize_angle`, since the last
-  linearization; the constraints (J, tau_g) are updated every tick.
+  linearization, or the stance set changed (walking); the constraints (J, tau_g) are updated
+  every tick.
 The forces become leg torques by eq. 12 with the OSF gravity and Coriolis terms compensated:
     tau_leg = -J_c,leg^T f - tau_g,leg + C_leg.
 
