@@ -347,8 +347,9 @@ class LinearMpc:
         dt = time.perf_counter() - t0
         if ok:
             new_plan, status = U_opt.reshape(self.Nc, self.nu), STATUS_OPTIMAL
-        elif plan is not None:
-            new_plan = np.vstack([plan[1:], plan[-1:]])
+        elif plan is not None:  # the shifted last plan, within this call's bounds (a lifted foot: none)
+            new_plan = np.clip(np.vstack([plan[1:], plan[-1:]]), lb.reshape(self.Nc, self.nu),
+                               ub.reshape(self.Nc, self.nu))
             status, cost = STATUS_FALLBACK, float("nan")
         else:
             new_plan = np.tile(u_ref, (self.Nc, 1))

@@ -136,3 +136,15 @@ def test_solve_with_is_pure_in_the_model_and_plan():
     import copy
 
     assert copy.deepcopy(m1) is m1
+
+
+def test_the_fallback_plan_respects_this_calls_bounds():
+    """A failed solve shifts the last plan, clipped to the bounds of this call (a foot that has
+    just lifted gets no force from the fallback either)."""
+    mpc, A, B = _double_integrator(u_max=5.0)
+    model = mpc.Condense(A, B, np.eye(2))
+    plan = np.array([[1.0], [2.0], [3.0]])
+    sol = mpc.SolveWith(model, np.zeros(2), np.zeros(2), np.zeros(1), plan=plan, fail=True,
+                        u_min=np.array([[-5.0], [0.0], [-5.0]]), u_max=np.array([[5.0], [0.0], [5.0]]))
+    assert sol.status == STATUS_FALLBACK
+    np.testing.assert_array_equal(sol.plan, [[2.0], [0.0], [3.0]])
