@@ -31,6 +31,7 @@ from locosoil.diagrams.stand import BuildStandingLoop
 from locosoil.diagrams.station import MakeStation
 from locosoil.models.robot import ACTUATED_JOINTS, AddRobot, RobotGeometry
 from locosoil.models.terrains import SOFT_TERRAINS
+from locosoil.systems.soil_contact_force import MOBILITY_REFRESH_STEPS
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
 
@@ -329,7 +330,7 @@ def FormatBench(b: dict) -> str:
         ref = first["soil_step_reference_us"]
         lines.append(f"soil per step: kernel {first['soil_step_us']['per_step_us']:.1f} us, plain-Python reference "
                      f"{ref['per_step_us']:.1f} us; mobility refresh {first['soil_step_us']['mobility_refresh_us']:.0f} us "
-                     f"every {10} steps")
+                     f"every {MOBILITY_REFRESH_STEPS} steps")
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
     if "walking" in b:
         w = b["walking"]

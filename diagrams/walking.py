@@ -111,8 +111,8 @@ class WalkResult:
     terrain: str
     gait: str
     command: dict  # speed, lateral (m/s), yaw_rate (rad/s)
-    distance_travelled: float  # m, trunk, horizontal
-    mean_speed: float  # m/s, forward, over the steady part
+    distance_travelled: float  # m, the trunk's horizontal displacement, start to end (straight line)
+    mean_speed: float  # m/s along the path (averaged over each gait period), over the steady part
     speed_error: float  # relative, mean_speed vs the commanded speed
     heading_error_deg: float  # the heading's drift from the commanded one at the end
     trunk_height_rms_error: float  # m, vs the starting height, over the steady part

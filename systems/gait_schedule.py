@@ -95,8 +95,9 @@ class GaitSchedule:
         return np.array([self.in_stance(leg, t) for leg in LEG_NAMES])
 
     def contact_plan(self, t: float, dt: float, steps: int) -> np.ndarray:
-        """Planned stance (steps x 4) over a horizon sampled at t, t + dt, ..., t + (steps-1) dt:
-        what an MPC's move k sees (a foot that is in swing at the sample carries no force)."""
+        """Planned stance (steps x 4) sampled at t, t + dt, ..., t + (steps-1) dt. An MPC whose
+        move k acts over [t_k, t_k + dt) passes t = t_0 + dt/2: each move sees the schedule at its
+        middle (a foot in swing there carries no force in that move)."""
         return np.array([self.contact(t + k * dt) for k in range(steps)])
 
     def stance_duration(self) -> float:

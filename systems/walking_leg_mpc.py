@@ -69,8 +69,9 @@ class WalkingLegMpc(LegForceMpc):
     def _MoveBounds(self, context, stance):
         t, T = context.get_time(), self._T
         lo, hi = self._lo.copy(), self._hi.copy()
-        for k in range(self._mpc.Nc):
-            planned = stance if k == 0 else self._schedule.contact(t + (k + 0.5) * T)
+        plan = self._schedule.contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
+        plan[0] = stance  # move 0: what the feet are doing now
+        for k, planned in enumerate(plan):
             for i in range(N_FEET):
                 if not planned[i]:
                     lo[k, 3 * i:3 * i + 3] = hi[k, 3 * i:3 * i + 3] = 0.0
