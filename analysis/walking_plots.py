@@ -1,6 +1,7 @@
-"""The figure of one walk (matplotlib Figure, no display): the trunk's path (top view, with the
+"""The figures of one walk (matplotlib Figures, no display): the trunk's path (top view, with the
 footholds), its speed against the command, the gait diagram (planned stance against the
-detected one, per foot), and the feet's heights with the soil's vertical forces."""
+detected one, per foot), and the feet's heights with the soil's vertical forces; on a plastic
+soil, the footprints left (top view, coloured by depth)."""
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -48,5 +49,32 @@ def PlotWalk(logs, schedule, command_speed: float, title: str = "") -> Figure:
     ax2.set_ylabel("vertical soil force (N)")
     a_feet.legend(fontsize=6)
     fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def PlotFootprints(footprints, radius: float, path_xy=None, title: str = "") -> Figure:
+    """Top view of the footprints (rows of x, y, plastic depth z_p (m), ...: BekkerSoilForce's) as
+    pads of `radius` (m) coloured by depth (mm), with the trunk's path (2 x N, m) if given."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    fig = Figure(figsize=(11, 3.5))
+    ax = fig.subplots()
+    fp = np.asarray(footprints, float)
+    pads = PatchCollection([Circle((x, y), radius) for x, y in fp[:, :2]], cmap="viridis_r", edgecolor="k", lw=0.3)
+    pads.set_array(1e3 * fp[:, 2])
+    ax.add_collection(pads)
+    fig.colorbar(pads, ax=ax, label="plastic depth (mm)")
+    if path_xy is not None:
+        ax.plot(path_xy[0], path_xy[1], "k-", lw=0.8, label="trunk path")
+        ax.legend(fontsize=7)
+    if len(fp):
+        ax.set_xlim(fp[:, 0].min() - 3 * radius, fp[:, 0].max() + 3 * radius)
+        ax.set_ylim(fp[:, 1].min() - 3 * radius, fp[:, 1].max() + 3 * radius)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"{len(fp)} footprints (top view)")
     fig.tight_layout()
     return fig

@@ -31,6 +31,8 @@ from locosoil.diagrams.stand import BuildStandingLoop
 from locosoil.diagrams.station import MakeStation
 from locosoil.models.robot import ACTUATED_JOINTS, AddRobot, RobotGeometry
 from locosoil.models.terrains import SOFT_TERRAINS
+
+BEKKER_BENCH_SOILS = ("lete_sand", "dry_sand", "sandy_loam", "clayey_soil")  # the four
 from locosoil.systems.soil_contact_force import MOBILITY_REFRESH_STEPS
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 from locosoil.systems.operational_space import CalcOperationalSpaceModel
@@ -280,6 +282,8 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         row["stand_over_floor"] = row["stand_realtime_factor"] / out["floor_realtime_factor"]
         row["closed_loop_over_floor"] = row["closed_loop_realtime_factor"] / out["floor_realtime_factor"]
         out["terrains"][t] = row
+    note("bekker soils: soil step ...")
+    out["bekker_soil_step_us"] = {t: SoilStepMicroseconds(t, config.soil_steps) for t in BEKKER_BENCH_SOILS}
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
     from locosoil.diagrams.bench_profile import ProfileClosedLoop, TickMicroseconds, WalkFigures
@@ -331,6 +335,9 @@ def FormatBench(b: dict) -> str:
         lines.append(f"soil per step: kernel {first['soil_step_us']['per_step_us']:.1f} us, plain-Python reference "
                      f"{ref['per_step_us']:.1f} us; mobility refresh {first['soil_step_us']['mobility_refresh_us']:.0f} us "
                      f"every {MOBILITY_REFRESH_STEPS} steps")
+    if b.get("bekker_soil_step_us"):
+        lines.append("bekker soil per step (kernel, with its mobility refresh): " + ", ".join(
+            f"{t} {r['with_refresh_us']:.1f} us" for t, r in b["bekker_soil_step_us"].items()))
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
     if "walking" in b:
         w = b["walking"]

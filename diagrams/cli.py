@@ -53,7 +53,9 @@ def BuildParser() -> argparse.ArgumentParser:
     """The `locosoil` argument parser (every flag has help text; tests/test_cli.py checks it)."""
     parser = _Parser(prog="locosoil", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    sub.add_parser("terrains", help="print the Table I catalogue").set_defaults(func=C.cmd_terrains)
+    p = sub.add_parser("terrains", help="print both soil catalogues (Table I and the Bekker soils)")
+    p.add_argument("--json", default=None, help="write every entry's parameters (SI) as JSON here ('-': stdout)")
+    p.set_defaults(func=C.cmd_terrains)
     p = sub.add_parser("stand", help="PD standing baseline")
     _scenario_args(p, duration=C.STAND_DURATION)
     p.set_defaults(func=C.cmd_stand)

@@ -2,6 +2,7 @@
 the outcome. `locosoil.diagrams.cli` parses the command line and calls them.
 """
 
+import dataclasses
 import json
 import sys
 import time
@@ -22,7 +23,8 @@ def _scenario(args, defaults=None):
 
     if (args.scenario_file is None) != (args.scenario_name is None):
         raise ParameterError("--scenario-file and --scenario-name go together")
-    s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario())
+    s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario(),
+                     validate=False)
     for flag, field in (("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
                         ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate")):
         value = getattr(args, flag, None)
@@ -56,6 +58,23 @@ def _write_json(path, payload):
 
 
 def cmd_terrains(args):
+    from locosoil.models.bekker import BEKKER_NAMES, bekker_row, bekker_terrain
+    from locosoil.models.terrains import terrain
+
+    if args.json:
+        payload = {"spring_damper": {n: dataclasses.asdict(terrain(n)) | {"source": "paper Table I"}
+                                     for n in TERRAIN_NAMES},
+                   "bekker": {n: dataclasses.asdict(bekker_terrain(n)) for n in BEKKER_NAMES},
+                   "units": {"K_N": "N/m^n", "B_N": "N s/m", "K_H": "N/m", "B_H": "N s/m", "k_c": "N/m^(n+1)",
+                             "k_phi": "N/m^(n+2)", "c": "Pa", "phi": "deg", "K_e": "Pa/m", "R": "Pa s/m",
+                             "K_shear": "m", "foot_radius": "m"}}
+        if args.json == "-":
+            print(json.dumps(payload, indent=2))
+        else:
+            _write_json(args.json, payload)
+            print(f"wrote {args.json}")
+        return 0
+    print("spring-damper soils (the paper's Table I; eq. 3, --terrain NAME):")
     print(f"{'terrain':<14}{'E (kN/m^2)':>18}{'K_N (N/m)':>12}{'B_N (N s/m)':>13}{'K_H (N/m)':>12}{'B_H (N s/m)':>13}")
     for name in TERRAIN_NAMES:
         r = terrain_row(name)
@@ -64,6 +83,16 @@ def cmd_terrains(args):
             e = f"{e}-{r['youngs_modulus_max_kN_m2']}"
         print(f"{name:<14}{e:>18}{float(r['K_N']):>12.3g}{float(r['B_N']):>13.3g}"
               f"{float(r['K_H']):>12.3g}{float(r['B_H']):>13.3g}")
+    print("\nbekker soils (Bekker-Wong pressure-sinkage, plastic footprints, Janosi-Hanamoto shear; "
+          "--terrain NAME):")
+    print(f"{'terrain':<13}{'n':>5}{'k_c (kN/m^(n+1))':>18}{'k_phi (kN/m^(n+2))':>20}{'c (kPa)':>9}"
+          f"{'phi (deg)':>10}{'K_e (Pa/m)':>11}{'R (Pa s/m)':>11}{'K (m)':>7}  source")
+    for name in BEKKER_NAMES:
+        r = bekker_row(name)
+        print(f"{name:<13}{float(r['n']):>5g}{float(r['k_c_kN']):>18g}{float(r['k_phi_kN']):>20g}"
+              f"{float(r['c_kPa']):>9g}{float(r['phi_deg']):>10g}{float(r['K_e']):>11.3g}{float(r['R']):>11.3g}"
+              f"{float(r['K_shear']):>7g}  {r['source']}")
+    print("bekker pad radius (Bekker's b): 0.05 m by default (soil: {foot_radius: ...})")
     return 0
 
 
@@ -75,15 +104,18 @@ def cmd_stand(args):
     r = RunStand(s, meshcat=_live_meshcat(s))
     print(f"standing baseline on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
           f"({r.scheme} soil), real-time factor {r.realtime_factor:.2f}")
-    print(f"{'foot':<13}{'load (N)':>10}{'sinkage (mm)':>14}{'load/K_N (mm)':>15}{'diff (%)':>10}")
+    closed = "closed form (mm)" if r.soil_model == "bekker" else "load/K_N (mm)"
+    print(f"{'foot':<13}{'load (N)':>10}{'sinkage (mm)':>14}{closed:>17}{'diff (%)':>10}")
     for leg in r.sinkage:
         meas, ana = r.sinkage[leg], r.sinkage_analytic[leg]
         diff = 100.0 * (meas - ana) / ana if ana > 0 else float("nan")
-        print(f"{leg:<13}{r.foot_load[leg]:>10.1f}{meas * 1e3:>14.5f}{ana * 1e3:>15.5f}{diff:>10.3f}")
+        print(f"{leg:<13}{r.foot_load[leg]:>10.1f}{meas * 1e3:>14.5f}{ana * 1e3:>17.5f}{diff:>10.3f}")
     print(f"trunk height {r.trunk_height:.5f} m (change {r.trunk_height_change * 1e3:+.4f} mm), "
           f"max tilt {r.trunk_tilt_max_deg:.4f} deg, max foot slip {r.foot_slip_max * 1e3:.4f} mm")
+    if not r.success:
+        print(f"stand failed: {r.failure}")
     _write_json(args.json, r.to_json())
-    return 0 if r.finite else 1
+    return 0 if r.success else 1
 
 
 def cmd_reach(args):
@@ -155,11 +187,21 @@ def cmd_walk(args):
 
         path = plots.SaveFigure(PlotWalk(logs, logs["schedule"], r.command["speed"], f"{r.gait} on {r.terrain}"),
                                 Path(args.plot) / f"walk_{r.gait}_{r.terrain}.png")
+        if logs["footprints"] is not None:
+            from locosoil.analysis.walking_plots import PlotFootprints
+
+            fp = plots.SaveFigure(PlotFootprints(logs["footprints"], logs["foot_radius"], logs["state"][4:6],
+                                                 f"footprints after the {r.gait} on {r.terrain}"),
+                                  Path(args.plot) / f"footprints_{r.gait}_{r.terrain}.png")
+            print(f"  wrote {fp}")
         print(f"  wrote {path}")
     if args.html:
         from locosoil.diagrams.replay import WriteReplay
 
-        print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain)}")
+        extra = {}
+        if logs["footprints"] is not None:
+            extra = dict(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
+        print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain, **extra)}")
     return 0 if r.success else 1
 
 
@@ -267,7 +309,8 @@ def cmd_stability(args):
     from locosoil.diagrams.stability import TerrainStability
 
     if args.terrain not in TERRAIN_NAMES:
-        raise ParameterError(f"--terrain {args.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)}")
+        raise ParameterError(f"--terrain {args.terrain!r} is unknown: allowed {', '.join(TERRAIN_NAMES)} (a bekker "
+                             "soil's plastic footprints are a hysteresis, with no linearization)")
     r = TerrainStability(args.terrain, sweeps=True, simulate=not args.no_simulation)
     print(StabilityText(r, args.modes))
     _write_json(args.json, r)

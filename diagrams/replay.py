@@ -43,7 +43,8 @@ def _get_meshcat():
     return _meshcat
 
 
-def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: float = REPLAY_FPS) -> str:
+def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: float = REPLAY_FPS,
+               footprints=None, foot_radius: float = 0.05) -> str:
     """The HTML text of a replay of logged plant states.
 
     Args:
@@ -52,9 +53,13 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
         target: p_W of the target (m), drawn as a sphere, or None.
         terrain: terrain name, for the ground's colour.
         ee: 3 x N end-effector positions (m), drawn as a line, or None.
+        footprints: rows of (x, y, plastic depth z_p, peak pressure, t_made) of a plastic soil
+            (BekkerSoilForce.Footprints), drawn as discs of `foot_radius` on the surface, darker
+            where deeper, each shown from the time it was made.
     """
     from pydrake.geometry import (
         Box,
+        Cylinder,
         MeshcatVisualizer,
         MeshcatVisualizerParams,
         Rgba,
@@ -88,7 +93,18 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
         meshcat.SetLine("/locosoil/end_effector_path", np.asarray(ee, float), 2.0, Rgba(0.1, 0.1, 0.9, 1.0))
     times = np.asarray(times, float)
     nq = plant.num_positions()
-    viz.StartRecording(set_transforms_while_recording=False)
+    prints = [] if footprints is None else np.asarray(footprints, float)
+    deepest = max([p[2] for p in prints] + [1e-9])
+    for j, p in enumerate(prints):  # on the surface, brown to black with depth
+        shade = 1.0 - 0.8 * p[2] / deepest
+        meshcat.SetObject(f"/locosoil/footprints/{j}", Cylinder(foot_radius, 0.002),
+                          Rgba(0.45 * shade, 0.3 * shade, 0.15 * shade, 1.0))
+        meshcat.SetTransform(f"/locosoil/footprints/{j}", RigidTransform([p[0], p[1], 0.001]))
+    animation = viz.StartRecording(set_transforms_while_recording=False)
+    for j, p in enumerate(prints):
+        if p[4] > times[0]:
+            animation.SetProperty(0, f"/locosoil/footprints/{j}", "visible", False)
+            animation.SetProperty(int(round((p[4] - times[0]) * fps)), f"/locosoil/footprints/{j}", "visible", True)
     next_frame = times[0] if len(times) else 0.0
     for k, t in enumerate(times):
         if t + 1e-9 < next_frame and k != len(times) - 1:
@@ -107,11 +123,12 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
     return html
 
 
-def WriteReplay(path, times, states, target=None, terrain: str = "", ee=None) -> Path:
-    """Writes ReplayHtml(...) to `path` atomically; returns the path."""
+def WriteReplay(path, times, states, target=None, terrain: str = "", ee=None, **footprints) -> Path:
+    """Writes ReplayHtml(...) to `path` atomically (footprints: ReplayHtml's footprints and
+    foot_radius); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(ReplayHtml(times, states, target, terrain, ee))
+    tmp.write_text(ReplayHtml(times, states, target, terrain, ee, **footprints))
     tmp.replace(path)
     return path

@@ -25,27 +25,14 @@ from locosoil.models.terrains import (
     SoilParameters,
     terrain,
 )
+from locosoil.diagrams.soils import ResolveSoil, SoilOverrides, load_terrain_file  # noqa: F401 (re-exported)
+from locosoil.diagrams.yaml_files import check_yaml_fields, read_yaml_file, yaml_error
 from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
 from locosoil.systems.leg_force_mpc import LegForceMpcParams
 from locosoil.systems.whole_body_command import WholeBodyCommandParams
 
 SCENARIOS_DIR = Path(__file__).resolve().parent / "scenarios"
 PAPER_TIME_STEP = 5e-4  # s, Table II simulation sampling time
-
-
-@dataclasses.dataclass
-class SoilOverrides:
-    """Fields that replace the terrain's Table I values; None keeps the terrain's."""
-
-    K_N: Optional[float] = None  # N/m^n
-    B_N: Optional[float] = None  # N s/m
-    K_H: Optional[float] = None  # N/m
-    B_H: Optional[float] = None  # N s/m
-    law: Optional[str] = None  # "linear" (eq. 3) or "nonlinear" (eq. 4); default linear
-    n: Optional[float] = None  # exponent of eq. 4; default 1
-    friction: Optional[float] = None  # Coulomb mu; default 0.8
-    lambda_N: Optional[float] = None  # N s/m^(n+1), eq. 4; default B_N / d_ref^n
-    damping_reference_depth: Optional[float] = None  # m, d_ref; default the standing sinkage
 
 
 @dataclasses.dataclass
@@ -98,7 +85,7 @@ class ControllerConfig:
 class Scenario:
     """One simulation case. Units SI; the world frame has z up, origin on the undeformed ground."""
 
-    terrain: str = "sand"  # a Table I name, or a YAML file with SoilOverrides fields
+    terrain: str = "sand"  # a Table I or Bekker catalogue name, or a YAML file of SoilOverrides fields
     soil: SoilOverrides = dataclasses.field(default_factory=SoilOverrides)  # overrides
     soil_scheme: str = "implicit"  # "implicit" (backward-Euler soil) or "explicit"
     time_step: Optional[float] = None  # s; None: 0.5 ms (paper), or the explicit bound if lower
@@ -115,60 +102,6 @@ class Scenario:
     state_noise: StateNoise = dataclasses.field(default_factory=StateNoise)
     controller_model: ControllerModel = dataclasses.field(default_factory=ControllerModel)
     faults: Faults = dataclasses.field(default_factory=Faults)
-
-
-def _yaml_error(e) -> str:
-    """One line of a YAML error: the line and column, and the problem."""
-    mark = getattr(e, "problem_mark", None)
-    problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-    return f"line {mark.line + 1}, column {mark.column + 1}: {problem}" if mark is not None else problem
-
-
-def _read_yaml_file(path: str, what: str):
-    """The YAML data of a user's file; ParameterError naming it (and the line) when it does not
-    exist or does not parse."""
-    if not Path(path).is_file():
-        raise ParameterError(f"{what} {path!r} does not exist")
-    try:
-        return yaml_load(filename=path)
-    except (RuntimeError, yaml.YAMLError) as e:
-        raise ParameterError(f"{what} {path}: does not parse as YAML: {_yaml_error(e)}") from None
-
-
-def _load_terrain_file(path: str) -> SoilOverrides:
-    """A terrain file's soil fields, checked: syntax, unknown fields and types (ParameterError
-    naming the file and the line or field)."""
-    raw = _read_yaml_file(path, "terrain file")
-    if not isinstance(raw, dict):
-        allowed = ", ".join(f.name for f in dataclasses.fields(SoilOverrides))
-        raise ParameterError(f"terrain file {path}: allowed a YAML mapping of soil fields ({allowed})")
-    _check_yaml_fields(raw, SoilOverrides, label=f"terrain file {path}: ", kind="soil")
-    try:
-        return yaml_load_typed(schema=SoilOverrides, filename=path)
-    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
-        raise ParameterError(f"terrain file {path}: {str(e).splitlines()[0]}") from None
-
-
-def ResolveSoil(scenario: Scenario) -> SoilParameters:
-    """The SoilParameters of a scenario: its terrain (catalogue name or YAML file) with its
-    `soil` overrides. Raises ParameterError naming the bad field."""
-    overrides = dataclasses.asdict(scenario.soil)
-    name = scenario.terrain
-    if name in TERRAIN_NAMES:
-        return terrain(name, **overrides)
-    if name.endswith((".yaml", ".yml")):
-        base = dataclasses.asdict(_load_terrain_file(name))
-        missing = [k for k in ("K_N", "B_N", "K_H", "B_H") if base[k] is None and overrides[k] is None]
-        if missing:
-            raise ParameterError(f"terrain file {name}: {missing[0]} is missing: allowed a finite value")
-        base.update({k: v for k, v in overrides.items() if v is not None})
-        try:
-            return SoilParameters(name=Path(name).stem, **{k: v for k, v in base.items() if v is not None})
-        except ParameterError as e:
-            raise ParameterError(f"terrain file {name}: {e}") from None
-    raise ParameterError(
-        f"terrain = {name!r} is unknown: allowed {', '.join(TERRAIN_NAMES)} or a .yaml file"
-    )
 
 
 def _bad(field: str, value, allowed: str):
@@ -233,65 +166,12 @@ def ValidateScenario(s: Scenario) -> None:
             _bad("faults.mpc_failure", w, "[t0, t1] with 0 <= t0 < t1 (s)")
 
 
-def _check_yaml_fields(data, schema, path: str = "", label: str = "", kind: str = "scenario"):
-    """Raises ParameterError for a YAML key that `schema` (a dataclass) does not have, naming
-    its full path (e.g. `soil.bogus`), and for a mapping where a number or a list is expected.
-    `label` prefixes the message (e.g. the file's name)."""
-    if not isinstance(data, dict):
-        return
-    fields = {f.name: f for f in dataclasses.fields(schema)}
-    for key, value in data.items():
-        where = f"{path}{key}"
-        if key not in fields:
-            raise ParameterError(f"{label}{where} is an unknown {kind} field: allowed {', '.join(fields)}"
-                                 + (f" under {path[:-1]}" if path else ""))
-        ftype = fields[key].type
-        sub = next((t for t in (ftype, *getattr(ftype, "__args__", ())) if dataclasses.is_dataclass(t)), None)
-        if sub is not None:
-            if not isinstance(value, dict) and value is not None:
-                raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a mapping of "
-                                     f"{', '.join(f.name for f in dataclasses.fields(sub))}")
-            _check_yaml_fields(value or {}, sub, where + ".", label, kind)
-        elif isinstance(value, dict):
-            raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a value, not a mapping")
-        elif value is not None:
-            try:
-                _check_yaml_type(where, value, ftype)
-            except ParameterError as e:
-                raise ParameterError(f"{label}{e}") from None
-
-
-def _check_yaml_type(where: str, value, ftype):
-    """A YAML scalar or list against a field type (float, int, str, bool, list[float], Optional)."""
-    args = [a for a in getattr(ftype, "__args__", ()) if a is not type(None)]
-    base = args[0] if getattr(ftype, "__origin__", None) is not list and args else ftype
-    origin = getattr(base, "__origin__", None)
-    def is_num(x):  # YAML 1.1 reads 5.0e6 (no exponent sign) as a string; Drake converts it
-        if isinstance(x, str):
-            try:
-                float(x)
-                return True
-            except ValueError:
-                return False
-        return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-    if base is float and not is_num(value):
-        raise ParameterError(f"{where} = {value!r} is out of range: allowed a number")
-    if base is int and not (isinstance(value, int) and not isinstance(value, bool)):
-        raise ParameterError(f"{where} = {value!r} is out of range: allowed an integer")
-    if base is str and not isinstance(value, str):
-        raise ParameterError(f"{where} = {value!r} is out of range: allowed a string")
-    if base is bool and not isinstance(value, bool):
-        raise ParameterError(f"{where} = {value!r} is out of range: allowed true or false")
-    if origin is list and not (isinstance(value, list) and all(is_num(x) for x in value)):
-        raise ParameterError(f"{where} = {value!r} is out of range: allowed a list of numbers")
-
-
 def LoadScenario(
     filename: Optional[str] = None,
     scenario_name: Optional[str] = None,
     scenario_text: str = "{}",
     defaults: Optional[Scenario] = None,
+    validate: bool = True,
 ) -> Scenario:
     """Reads a scenario: `defaults`, then the named one from `filename`, then `scenario_text`.
 
@@ -300,6 +180,7 @@ def LoadScenario(
         scenario_name: which one; required with `filename`.
         scenario_text: inline YAML overrides, e.g. "{terrain: gravel, duration: 3}".
         defaults: the starting point (default Scenario()); it is not mutated.
+        validate: False leaves the final check to the caller (the CLI, after its flags).
 
     Raises:
         ParameterError: a field out of range, or a YAML field that does not parse.
@@ -308,16 +189,16 @@ def LoadScenario(
     try:
         raw_text = yaml_load(data=scenario_text) if scenario_text.strip() else {}
     except (RuntimeError, yaml.YAMLError) as e:
-        raise ParameterError(f"--scenario-text does not parse as YAML: {_yaml_error(e)}") from None
+        raise ParameterError(f"--scenario-text does not parse as YAML: {yaml_error(e)}") from None
     if raw_text is not None and not isinstance(raw_text, dict):
         raise ParameterError(f"scenario text = {scenario_text!r} is out of range: allowed a YAML mapping of fields")
-    _check_yaml_fields(raw_text or {}, Scenario)
+    check_yaml_fields(raw_text or {}, Scenario)
     if filename is not None:
-        raw_file = _read_yaml_file(filename, "scenario file")
+        raw_file = read_yaml_file(filename, "scenario file")
         if not isinstance(raw_file, dict) or scenario_name not in raw_file:
             names = ", ".join(raw_file) if isinstance(raw_file, dict) else "none"
             raise ParameterError(f"scenario_name = {scenario_name!r} is not in {filename}: allowed {names}")
-        _check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "", label=f"scenario file {filename}: ")
+        check_yaml_fields(raw_file[scenario_name] or {}, Scenario, "", label=f"scenario file {filename}: ")
     if filename is not None:
         where = f"scenario file {filename} ({scenario_name}): "
         try:
@@ -332,7 +213,8 @@ def LoadScenario(
         result = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=result)
     except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
         raise ParameterError(f"--scenario-text: {str(e).splitlines()[0]}") from None
-    ValidateScenario(result)
+    if validate:
+        ValidateScenario(result)
     return result
 
 

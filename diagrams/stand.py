@@ -24,6 +24,7 @@ from locosoil.systems.contact_state import contact_field
 from locosoil.systems.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
+MAX_TILT_DEG = 10.0  # deg, a stand that tilts more has failed
 
 
 def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=None):
@@ -90,6 +91,10 @@ class StandResult:
     finite: bool  # the state stayed finite
     ee_final: list = None  # m, mean p_WE over the last SETTLE_WINDOW
     ee_error_abs: list = None  # m per axis vs scenario.target, when one is set
+    soil_model: str = "spring_damper"  # or "bekker"
+    foot_radius: float = None  # m, the Bekker pad's radius (None: the spring-damper's point foot)
+    success: bool = True  # finite, tilt <= MAX_TILT_DEG, every foot within the legs' sinkage bound
+    failure: str = ""  # why not, in one line
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -109,7 +114,8 @@ def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
     root = simulator.get_context()
     xs = loggers["state"].FindLog(root)
     cs = loggers["contact_state"].FindLog(root)
-    result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data())
+    result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data(),
+                            scenario.controller.leg.max_sinkage)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     times = xs.sample_times()
     last = xs.data()[:, times >= times[-1] - SETTLE_WINDOW]
@@ -120,8 +126,9 @@ def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
     return result
 
 
-def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> StandResult:
-    """A StandResult from the logs (pure)."""
+def SummarizeStand(info: StationInfo, duration, wall, times, x, contact, max_sinkage: float = 0.05) -> StandResult:
+    """A StandResult from the logs (pure). `max_sinkage` (m): the deepest a foot may stand and
+    the legs still work (the leg MPC's bound, controller.leg.max_sinkage)."""
     finite = bool(np.all(np.isfinite(x)))
     sink, analytic, load = {}, {}, {}
     for leg in LEG_NAMES:
@@ -132,7 +139,7 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> Stan
     tilt = metrics.trunk_tilt(x[0:4])
     height = x[6]
     slip = max(float(metrics.foot_slip(contact, leg).max()) for leg in LEG_NAMES)
-    return StandResult(
+    result = StandResult(
         terrain=info.soil.name,
         time_step=info.time_step,
         scheme=info.scheme,
@@ -146,4 +153,17 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact) -> Stan
         trunk_tilt_max_deg=float(np.degrees(tilt.max())),
         foot_slip_max=slip,
         finite=finite,
+        soil_model=getattr(info.soil, "model", "spring_damper"),
+        foot_radius=getattr(info.soil, "foot_radius", None),
     )
+    deepest = max(sink.values())
+    if not finite:
+        result.success, result.failure = False, "the state diverged"
+    elif deepest > max_sinkage:
+        result.success = False
+        result.failure = (f"the feet sink {deepest:.3f} m ({max(analytic.values()):.3f} m in closed form), deeper "
+                          f"than the {max_sinkage:g} m the legs work with (controller.leg.max_sinkage)")
+    elif result.trunk_tilt_max_deg > MAX_TILT_DEG:
+        result.success = False
+        result.failure = f"the trunk tilted {result.trunk_tilt_max_deg:.1f} deg (> {MAX_TILT_DEG:g} deg)"
+    return result

@@ -9,7 +9,11 @@ Ports of the returned Diagram:
   unconnected and unfixed, it adds nothing. The soil's forces reach the plant as generalized
   forces (`applied_generalized_force`);
 - the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
-- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`.
+- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`, and on a
+  Bekker soil `footprints` (BekkerSoilForce's).
+On a Bekker soil the soil system is BekkerSoilForce, and a robot left at its default pose is put
+down at its static sinkage (each pad at the closed-form sinkage of a quarter of the weight, its
+footprint pressed there quasi-statically): a plastic soil remembers the peak of a dynamic drop.
 """
 
 from __future__ import annotations
@@ -22,10 +26,16 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
-from locosoil.models.robot import END_EFFECTOR, AddRobot, RobotGeometry
+from locosoil.diagrams.soils import is_bekker
+import numpy as np
+
+from locosoil.models.robot import END_EFFECTOR, LEG_NAMES, TRUNK, AddRobot, RobotGeometry, foot_frame_name
 from locosoil.models.terrains import ParameterError, SoilParameters
+from locosoil.systems import bekker_law
+from locosoil.systems.bekker_soil_force import BekkerSoilForce
 from locosoil.systems.soil_contact_force import MOBILITY_REFRESH_STEPS, SoilContactForce
 from locosoil.systems.soil_law import SoilLaw, explicit_step_bound
+from locosoil.systems.joint_pd_controller import StaticBalance
 from locosoil.systems.spatial_force_sum import SpatialForceSum
 from locosoil.systems.trunk_push import TrunkPush
 
@@ -38,8 +48,8 @@ EXPLICIT_STEP_FRACTION = 0.5  # the explicit scheme's automatic step, as a fract
 class StationInfo:
     """What MakeStation decided: the soil, its law and the step."""
 
-    soil: SoilParameters
-    law: SoilLaw
+    soil: SoilParameters  # or BekkerParameters
+    law: SoilLaw  # or BekkerLaw
     time_step: float  # s
     scheme: str
     explicit_bound: float  # s, the explicit scheme's stability bound (for the record)
@@ -68,9 +78,13 @@ def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) ->
     g = geometry or RobotGeometry()
     soil = ResolveSoil(scenario)
     ref_depth = soil.static_sinkage(g.total_mass * GRAVITY / 4.0)
-    law = SoilLaw.FromParameters(soil, ref_depth)
     m_eff = _foot_effective_mass(g)
-    bound = explicit_step_bound(law, m_eff)
+    if is_bekker(soil):
+        law = bekker_law.BekkerLaw.FromParameters(soil)
+        bound = bekker_law.explicit_step_bound(law, m_eff)
+    else:
+        law = SoilLaw.FromParameters(soil, ref_depth)
+        bound = explicit_step_bound(law, m_eff)
     h = scenario.time_step
     if scenario.soil_scheme == "explicit":
         if h is None:
@@ -123,12 +137,21 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
+    bekker = is_bekker(info.soil)
     instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
     if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
         AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
     plant.Finalize()
-    soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
-                                              soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel))
+    if bekker and scenario.initial_trunk_xyz is None:
+        PutDownAtStaticSinkage(plant, info.law)
+    if bekker:
+        if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
+            raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
+                                 "hysteresis with no linearization; allowed a spring-damper terrain")
+        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme))
+    else:
+        soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
+                                                  soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
     # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
@@ -150,6 +173,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     builder.ExportOutput(plant.get_state_output_port(), "state")
     builder.ExportOutput(soil.GetOutputPort("contact_state"), "contact_state")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    if bekker:
+        builder.ExportOutput(soil.GetOutputPort("footprints"), "footprints")
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 
@@ -159,6 +184,35 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     diagram = builder.Build()
     diagram.set_name("station")
     return diagram, info
+
+
+def PutDownAtStaticSinkage(plant, law) -> np.ndarray:
+    """Moves the finalized plant's default trunk pose (height, roll, pitch) so that each foot
+    stands at the closed-form Bekker sinkage of its own load in the static balance of the default
+    pose (least-norm foot forces); returns those sinkages (m, LEG_NAMES order)."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    ctx = plant.CreateDefaultContext()
+    _, F = StaticBalance(plant, ctx)
+    target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
+    trunk = plant.GetBodyByName(TRUNK)
+    feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+    X0 = plant.GetFreeBodyPose(ctx, trunk)
+
+    def residual(u):  # u = (dz, roll, pitch)
+        X = RigidTransform(RollPitchYaw(u[1], u[2], 0.0), X0.translation() + [0.0, 0.0, u[0]])
+        plant.SetFreeBodyPose(ctx, trunk, X)
+        z = [plant.CalcPointsPositions(ctx, f, np.zeros(3), plant.world_frame())[2, 0] for f in feet]
+        return np.array(z) + target, X
+
+    u = np.zeros(3)
+    for _ in range(4):  # Gauss-Newton; the residual is nearly linear in u
+        r, X = residual(u)
+        J = np.column_stack([(residual(u + 1e-6 * e)[0] - r) / 1e-6 for e in np.eye(3)])
+        u -= np.linalg.lstsq(J, r, rcond=None)[0]
+    _, X = residual(u)
+    plant.SetDefaultFloatingBaseBodyPose(trunk, X)
+    return target
 
 
 def AddPayload(plant, instance, mass: float):

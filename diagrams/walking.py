@@ -16,7 +16,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from locosoil.analysis import metrics
-from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerSoil, MakeControllerPlant)
+from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
+                                          MakeControllerPlant)
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robot import END_EFFECTOR, RobotGeometry
@@ -57,7 +58,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
     h = config.leg.horizon
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
-    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
+    leg_params = dataclasses.replace(ControllerLegParams(config.leg, info), horizon=MpcHorizon(h.period, h.prediction, nc),
                                      f_max=walk.f_max)
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command))
     leg.set_name("leg_force_mpc")
@@ -201,7 +202,20 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
-    return result, {"times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule}
+    return result, {"times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
+                    "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None)}
+
+
+def Footprints(diagram, root_context):
+    """The footprints left so far (k x 5: x, y (m), plastic depth z_p (m), peak pressure (Pa), the
+    time it was made (s)), or None on a soil that leaves none (the spring-damper is elastic)."""
+    from locosoil.systems.bekker_soil_force import footprint_rows
+
+    station = diagram.GetSubsystemByName("station")
+    if not station.HasOutputPort("footprints"):
+        return None
+    port = station.GetOutputPort("footprints")
+    return footprint_rows(port.Eval(station.GetMyContextFromRoot(root_context)))
 
 
 MAX_SPEED = {"trot": 1.0, "pace": 0.5, "walk": 0.3, "stand": 0.0}  # m/s a gait is offered for (walk: static)

@@ -127,8 +127,6 @@ def _solve(A, b):
 def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, slipping, tau, anchors_out):
     """One evaluation of the soil force at state x (see the module docstring). Returns nothing;
     fills out, slipping, tau and anchors_out."""
-    na = act.shape[0]
-    oW, oB, o0 = 1, 1 + 144, 1 + 144 + 12 * na  # offsets of W, J M^-1 B and r0 in mob
     R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
     KH, BH, mu = law[4], law[5], law[6]
     gh = -h * KH - BH
@@ -148,6 +146,30 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
             F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
             G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
             rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
+    active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit)
+    for i in range(4):
+        if active[i]:
+            fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
+            cap = mu * fz
+            n2 = fx * fx + fy * fy
+            if n2 > cap * cap:
+                s = cap / n2**0.5 if n2 > 0.0 else 0.0
+                fx, fy = fx * s, fy * s
+                slipping[i] = True
+            out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
+    _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+    update_anchors(out, slipping, anchors, law[4], anchors_out)
+
+
+@njit(cache=True)
+def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit):
+    """The feet's forces of one step into out[:, 0:3], from each contact row's law value F0, its
+    derivative G = h dF/dp + dF/du and rhs = F0 - (dF/du) u (12 each): the implicit step solves
+    (I - h G W) f = rhs + G u_free+ over the feet in contact, releasing feet whose normal force
+    comes out negative and re-solving; the explicit one takes F0. Returns the feet still in
+    contact (the friction cap is the caller's). mob: SoilContactForce's flat mobility terms."""
+    na = act.shape[0]
+    oW, oB, o0 = 1, 1 + 144, 1 + 144 + 12 * na  # offsets of W, J M^-1 B and r0 in mob
     active = contact.copy()
     if implicit and contact.any():
         u_free = np.empty(12)
@@ -188,18 +210,7 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
         for i in range(4):
             if contact[i]:
                 out[i, 0], out[i, 1], out[i, 2] = F0[3 * i], F0[3 * i + 1], F0[3 * i + 2]
-    for i in range(4):
-        if active[i]:
-            fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
-            cap = mu * fz
-            n2 = fx * fx + fy * fy
-            if n2 > cap * cap:
-                s = cap / n2**0.5 if n2 > 0.0 else 0.0
-                fx, fy = fx * s, fy * s
-                slipping[i] = True
-            out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
-    _generalized_force(x, nq, chain, qi, vi, R, out, tau)
-    update_anchors(out, slipping, anchors, law[4], anchors_out)
+    return active
 
 
 @njit(cache=True)

@@ -1,0 +1,273 @@
+"""The Bekker-Wong / Janosi-Hanamoto soil: closed forms, plastic memory, dissipation, shear, the
+kernel against the pure law, and the robot standing and stepping on it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.stand import RunStand
+from locosoil.diagrams.station import MakeStation, ResolveStation
+from locosoil.models.bekker import BEKKER_NAMES, bekker_terrain
+from locosoil.models.terrains import ParameterError
+from locosoil.systems import bekker_kernel as K
+from locosoil.systems import bekker_law as L
+from locosoil.systems.contact_state import contact_field
+
+H = 5e-4  # s, the paper's step
+
+
+def law(name, **kw):
+    return L.BekkerLaw.FromParameters(bekker_terrain(name, **kw))
+
+
+def press_pad(lw, loads, mass=2.0, h=H):
+    """A pad of `mass` kg pressed by the load profile `loads` (N per step, down) on the pure law,
+    semi-implicit Euler; returns (z per step, f_z per step, the plastic depth at the end)."""
+    z, v, z_p = 0.0, 0.0, 0.0
+    zs, fs = [], []
+    for F in loads:
+        f = L.normal_force(lw, z, v, z_p)
+        z_p = L.plastic_depth_after(lw, z, z_p)
+        v += h * (F - f) / mass
+        z += h * v
+        zs.append(z)
+        fs.append(f)
+    return np.array(zs), np.array(fs), z_p
+
+
+def ramp(F, t_ramp=2.0, t_hold=1.0, h=H):
+    n1, n2 = int(t_ramp / h), int(t_hold / h)
+    return np.concatenate([np.linspace(0.0, F, n1), np.full(n2, F)])
+
+
+@pytest.mark.parametrize("name", BEKKER_NAMES)
+def test_static_sinkage_of_a_pad_is_the_closed_form(name):
+    # 1 % (the issue's): a quasi-static 2 s ramp to 184 N (a quarter of the robot) then 1 s held.
+    lw = law(name)
+    F = 184.0
+    zs, _, _ = press_pad(lw, ramp(F))
+    closed = (F / (lw.area * lw.k)) ** (1.0 / lw.n)
+    assert closed == pytest.approx(bekker_terrain(name).static_sinkage(F), rel=1e-12)
+    assert zs[-1] == pytest.approx(closed, rel=0.01)
+
+
+@pytest.mark.parametrize("name", [n for n in BEKKER_NAMES if n != "snow"])
+def test_standing_robot_sinks_to_the_closed_form_of_its_own_loads(name):
+    # 1 % per foot, the load being each foot's measured mean f_z at the simulation's equilibrium.
+    r = RunStand(Scenario(terrain=name, duration=1.5))
+    assert r.success and r.soil_model == "bekker" and r.foot_radius == 0.05
+    for leg, z in r.sinkage.items():
+        assert z == pytest.approx(r.sinkage_analytic[leg], rel=0.01), leg
+    assert sum(r.foot_load.values()) == pytest.approx(75.0 * 9.81, rel=0.01)
+
+
+def test_snow_is_a_failure_that_names_the_sinkage():
+    r = RunStand(Scenario(terrain="snow", duration=0.5))
+    assert r.finite and not r.success
+    assert "sink" in r.failure and "max_sinkage" in r.failure
+    assert max(r.sinkage.values()) > 0.15  # tens of centimetres
+
+
+def test_reload_is_elastic_until_the_old_peak_then_virgin():
+    lw = law("dry_sand")
+    F1 = 184.0
+    zs, fs, z_p = press_pad(lw, ramp(F1))
+    z_peak = zs[-1]
+    assert z_p == pytest.approx(z_peak - lw.k * z_peak**lw.n / lw.K_e, rel=1e-3)
+    # Quasi-static unload and reload along the pure law (no dynamics): the reload to F1 sinks
+    # only sigma / K_e from the plastic depth; past F1 the virgin curve again.
+    for F in np.linspace(0.0, F1, 50):
+        sigma = F / lw.area
+        z_elastic = z_p + sigma / lw.K_e
+        assert L.pressure(lw, z_elastic, z_p) == pytest.approx(sigma, rel=1e-9, abs=1e-9)
+        assert z_elastic <= z_peak * (1 + 1e-6)
+    rebound = z_peak - z_p
+    assert rebound == pytest.approx(F1 / lw.area / lw.K_e, rel=2e-3)
+    assert rebound < 0.01 * z_peak  # the footprint keeps 99 % of its depth
+    F2 = 1.5 * F1
+    z2 = bekker_terrain("dry_sand").static_sinkage(F2)
+    assert L.pressure(lw, z2, z_p) == pytest.approx(L.virgin_pressure(lw, z2), rel=1e-12)
+    # Dynamically: load F1, unload, reload F1 -> back to the first depth within the rebound.
+    loads = np.concatenate([ramp(F1), np.linspace(F1, 0.0, 2000), np.linspace(0.0, F1, 4000), np.full(2000, F1)])
+    zs2, _, z_p2 = press_pad(lw, loads)
+    assert z_p2 == pytest.approx(z_p, rel=2e-3)  # no new yield below the old peak
+    assert zs2[-1] == pytest.approx(z_peak, abs=2.0 * rebound)
+
+
+@pytest.mark.parametrize("name", BEKKER_NAMES)
+def test_a_closed_cycle_dissipates(name):
+    # Work of the soil force on the pad over z: 0 -> z1 -> back to the floor -> z1 -> floor.
+    lw = law(name)
+    z1 = bekker_terrain(name).static_sinkage(184.0)
+    z_p, work, z_prev = 0.0, 0.0, 0.0
+    path = np.concatenate([np.linspace(0, z1, 4001), np.linspace(z1, 0.9 * z1, 2001)[1:],
+                           np.linspace(0.9 * z1, z1, 2001)[1:], np.linspace(z1, 0.0, 4001)[1:]])
+    f_prev = 0.0
+    for z in path:
+        f = L.normal_force(lw, z, 0.0, z_p)
+        work += 0.5 * (f + f_prev) * (z - z_prev)  # done on the soil
+        z_p = L.plastic_depth_after(lw, z, z_p)
+        z_prev, f_prev = z, f
+    virgin = lw.area * lw.k * z1 ** (lw.n + 1) / (lw.n + 1)
+    assert work > 0.0
+    assert work == pytest.approx(virgin - 0.5 * lw.area * lw.k**2 * z1 ** (2 * lw.n) / lw.K_e, rel=0.01)
+
+
+def test_janosi_shear_and_the_traction_limit():
+    lw = law("sandy_loam")
+    fz = 300.0
+    T = lw.area * lw.c + fz * lw.tan_phi
+    assert T == pytest.approx(bekker_terrain("sandy_loam").traction_limit(fz))
+    for j in (1e-9, 1e-4, 0.003, 0.01, 0.03, 0.2):
+        fx, fy, _ = L.shear_force(lw, fz, j, 0.0)
+        assert -fx == pytest.approx(T * (1.0 - math.exp(-j / lw.K_shear)), rel=1e-9)
+        assert fy == 0.0
+        assert K.janosi_factor(j, lw.K_shear) == pytest.approx(L.janosi_factor(j, lw.K_shear), rel=1e-15)
+    fx, fy, slipping = L.shear_force(lw, fz, 0.001, 0.0, 50.0, 0.0)  # 50 m/s: the damper saturates
+    assert math.hypot(fx, fy) == pytest.approx(T, rel=1e-12) and slipping
+    assert L.shear_force(lw, fz, 0.0, -0.002)[1] > 0.0  # opposes the displacement
+
+
+@pytest.mark.parametrize("name", BEKKER_NAMES)
+def test_kernel_pressure_matches_the_pure_law(name):
+    lw = law(name)
+    v = np.array(lw.as_vector())
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        z_p = rng.uniform(0.0, 0.05)
+        z = z_p + rng.uniform(1e-6, 0.05)
+        sigma, dsigma, virgin = K.pad_pressure(v, z, z_p)
+        assert sigma == pytest.approx(L.pressure(lw, z, z_p), rel=1e-12)
+        eps = 1e-9 * max(z, 1e-3)
+        if abs(L.virgin_pressure(lw, z) - lw.K_e * (z - z_p)) > 1e-3 * sigma:  # away from the kink
+            fd = (L.pressure(lw, z + eps, z_p) - L.pressure(lw, z - eps, z_p)) / (2 * eps)
+            assert dsigma == pytest.approx(fd, rel=1e-4)
+
+
+def _station_context(name, scheme="explicit"):
+    s = Scenario(terrain=name, soil_scheme=scheme, time_step=H)
+    diagram, info = MakeStation(s)
+    ctx = diagram.CreateDefaultContext()
+    diagram.GetInputPort("actuation").FixValue(ctx, np.zeros(18))
+    diagram.ExecuteInitializationEvents(ctx)
+    return diagram, info, ctx
+
+
+def test_the_system_applies_the_law_at_the_state():
+    # Explicit scheme: the force is the law at the state (to 1e-9 relative); a foot sinking at
+    # 0.1 m/s with its footprint preloaded at the initial sinkage.
+    diagram, info, ctx = _station_context("dry_sand")
+    plant = diagram.GetSubsystemByName("plant")
+    soil = diagram.GetSubsystemByName("soil")
+    pc = plant.GetMyMutableContextFromRoot(ctx)
+    v = plant.GetVelocities(pc)
+    v[5] = -0.1  # the trunk sinks at 0.1 m/s
+    plant.SetVelocities(pc, v)
+    cs = diagram.GetOutputPort("contact_state").Eval(ctx)
+    prints = soil.Footprints(soil.GetMyContextFromRoot(ctx))
+    assert len(prints) == 4
+    lw = info.law
+    for i, leg in enumerate(("front_left", "front_right", "rear_left", "rear_right")):
+        z, zdot = contact_field(cs, leg, "d"), contact_field(cs, leg, "d_dot")
+        assert zdot == pytest.approx(0.1, rel=1e-9)
+        expected = L.normal_force(lw, z, zdot, prints[i, 2])
+        assert contact_field(cs, leg, "f_z") == pytest.approx(expected, rel=1e-9)
+        assert expected > lw.area * L.virgin_pressure(lw, z)  # the damper pushes back
+
+
+@pytest.mark.parametrize("scheme", ["implicit", "explicit"])
+@pytest.mark.parametrize("name", BEKKER_NAMES)
+def test_stable_at_the_papers_step(name, scheme):
+    # Explicit bound (A K_e, A R on the foot's effective mass) above 0.5 ms on every soil; both
+    # schemes stand 1 s, finite and level, at the closed-form sinkage within 3 % (snow too: the
+    # soil is stable, only the legs cannot work there).
+    info = ResolveStation(Scenario(terrain=name, soil_scheme=scheme))
+    assert info.explicit_bound > H and info.time_step == H
+    r = RunStand(Scenario(terrain=name, soil_scheme=scheme, duration=1.0))
+    assert r.finite and r.trunk_tilt_max_deg < 2.0
+    for leg, z in r.sinkage.items():
+        assert z == pytest.approx(r.sinkage_analytic[leg], rel=0.03), leg
+
+
+def test_explicit_beyond_the_bound_is_refused():
+    info = ResolveStation(Scenario(terrain="lete_sand", soil_scheme="explicit"))
+    with pytest.raises(ParameterError, match="time_step"):
+        ResolveStation(Scenario(terrain="lete_sand", soil_scheme="explicit", time_step=1.5 * info.explicit_bound))
+
+
+def test_footprints_are_found_again_and_rings_wrap():
+    prints = np.zeros(1 + K.PRINT_FIELDS * 3)
+    for j, (x, y) in enumerate([(0.0, 0.0), (0.3, 0.0), (0.6, 0.0)]):
+        prints[1 + 5 * j:1 + 5 * j + 5] = [x, y, 0.01 * (j + 1), 1e4, 0.1 * j]
+    prints[0] = 3
+    assert K.find_footprint(prints, 0.31, 0.02, 0.05) == 1
+    assert K.find_footprint(prints, 0.45, 0.0, 0.05) == -1
+    from locosoil.systems.bekker_soil_force import footprint_rows
+
+    prints[0] = 5  # two overwritten: the oldest first
+    rows = footprint_rows(prints)
+    assert rows[0, 0] == 0.6 and len(rows) == 3
+
+
+def test_a_trot_leaves_footprints_where_it_stepped():
+    # 3 s of trot at 0.5 m/s on dry sand, 1 m: the four standing prints stay (deepened by the
+    # trot's two-foot loads), new ones are made ahead, every one is a plastic hole (z_p > 0), and
+    # each records when it was made.
+    from locosoil.diagrams.walking import RunWalk, WalkPlan
+
+    walk, _ = WalkPlan("trot", 0.5, duration=3.0)
+    r, logs = RunWalk(Scenario(terrain="dry_sand", duration=3.0), walk)
+    assert not r.fell and r.trunk_tilt_max_deg < 3.0
+    fp = logs["footprints"]
+    assert len(fp) >= 12 and np.all(fp[:, 2] > 0.0)
+    assert fp[:, 0].max() > fp[:4, 0].max() + 0.5
+    standing = bekker_terrain("dry_sand").static_sinkage(184.0)
+    assert np.all(fp[:4, 2] > 0.9 * standing)
+    t_made = fp[:, 4]
+    assert np.all(t_made[:4] == 0.0) and np.all(np.diff(t_made) >= 0.0) and t_made[-1] > 2.0
+    assert t_made[4] >= walk.gait.start_time
+    assert r.sinkage_max < 0.08
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{soil: {K_N: 5.0}}", "soil.K_N does not apply to a bekker soil: allowed model, n, k_c"),
+    ("{soil: {phi: 95}}", "soil.phi = 95.0 is out of range: allowed a finite value in [0, 90) (deg)"),
+    ("{soil: {K_e: -1.0}}", "soil.K_e = -1.0 is out of range: allowed a finite value > 0 (Pa/m)"),
+    ("{soil: {foot_radius: 2.0}}", "soil.foot_radius = 2.0 is out of range"),
+    ("{soil: {model: clay}}", "soil.model = 'clay' is unknown: allowed spring_damper, bekker"),
+])
+def test_bad_bekker_fields_are_one_line(text, message, capsys):
+    from locosoil.diagrams.cli import main
+
+    assert main(["stand", "--terrain", "dry_sand", "--duration", "0.1", "--scenario-text", text]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_a_custom_bekker_soil_needs_its_five_fields(tmp_path, capsys):
+    from locosoil.diagrams.cli import main
+
+    f = tmp_path / "my_soil.yaml"
+    f.write_text("model: bekker\nn: 1.0\nk_c: 0\nk_phi: 8.0e5\nc: 500\n")
+    assert main(["stand", "--terrain", str(f), "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"terrain file {f}: soil.phi is missing" in err
+    f.write_text("model: bekker\nn: 1.0\nk_c: 0\nk_phi: 8.0e5\nc: 500\nphi: 25\n")
+    from locosoil.diagrams.soils import ResolveSoil
+
+    soil = ResolveSoil(Scenario(terrain=str(f)))
+    assert soil.name == "my_soil" and soil.k_phi == 8.0e5 and soil.K_e == 2e8
+
+
+def test_terrains_json_lists_both_catalogues(tmp_path):
+    import json
+
+    from locosoil.diagrams.cli import main
+
+    out = tmp_path / "t.json"
+    assert main(["terrains", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert set(d["bekker"]) == set(BEKKER_NAMES) and "sand" in d["spring_damper"]
+    assert d["bekker"]["dry_sand"]["k_phi"] == pytest.approx(1528.43e3) and d["units"]["k_phi"] == "N/m^(n+2)"
