@@ -75,7 +75,7 @@ def ControllerLegParams(params, info):
     if not hasattr(soil, "traction_coefficient"):
         return params
     mu = TRACTION_MARGIN * soil.traction_coefficient(RobotGeometry().total_mass * GRAVITY / 2)
-    return dataclasses.replace(params, friction=min(params.friction, round(mu, 3)))
+    return dataclasses.replace(params, friction=min(params.friction, max(round(mu, 3), 0.01)))
 
 
 def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):

@@ -89,6 +89,7 @@ def validate_bekker(s: BekkerParameters) -> None:
     _check("c", s.c, _finite(s.c) and s.c >= 0, "a finite value >= 0 (Pa)")
     _check("phi", s.phi, _finite(s.phi) and 0 <= s.phi < 90, "a finite value in [0, 90) (deg)")
     _check("K_e", s.K_e, _finite(s.K_e) and s.K_e > 0, "a finite value > 0 (Pa/m)")
+    _check("K_e", s.K_e, s.K_e >= s.k_phi, f"a value >= k_phi = {s.k_phi:g} (SCM's rule: unloading is stiffer than loading)")
     _check("R", s.R, _finite(s.R) and s.R >= 0, "a finite value >= 0 (Pa s/m)")
     _check("K_shear", s.K_shear, _finite(s.K_shear) and s.K_shear > 0, "a finite value > 0 (m)")
     _check("foot_radius", s.foot_radius, _finite(s.foot_radius) and 0.005 <= s.foot_radius <= 0.5,

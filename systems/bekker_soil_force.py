@@ -81,7 +81,9 @@ class BekkerSoilForce(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._actuation_port = self.DeclareVectorInputPort("actuation", na)
         self._n_prints = 1 + PRINT_FIELDS * int(capacity)
-        self._feet_index = self.DeclareDiscreteState(FOOT_FIELDS * n)
+        free = np.zeros(FOOT_FIELDS * n)
+        free[0::FOOT_FIELDS] = -1.0  # no footprint until the initialization (or a touchdown) binds one
+        self._feet_index = self.DeclareDiscreteState(free)
         self._prints_index = self.DeclareDiscreteState(self._n_prints)
         self._mobility_index = self.DeclareDiscreteState(1 + 9 * n * n + 3 * n * na + 3 * n)
         self._tau_index = self.DeclareDiscreteState(self._nv)
@@ -210,7 +212,7 @@ def initial_memory(law: BekkerLaw, p_WF: np.ndarray, n_prints: int):
             j = int(prints[0])
             q = 1 + PRINT_FIELDS * j
             sigma = law.k * z**law.n
-            prints[q:q + PRINT_FIELDS] = [px, py, z - sigma / law.K_e, sigma, 0.0]
+            prints[q:q + PRINT_FIELDS] = [px, py, max(z - sigma / law.K_e, 0.0), sigma, 0.0]
             prints[0] += 1.0
             feet[o:o + 4] = [float(j), 1.0, px, py]
     return feet, prints
