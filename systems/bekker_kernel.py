@@ -20,11 +20,11 @@ import math
 
 import numpy as np
 
+from locosoil.systems.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
 from locosoil.systems.soil_kernel import _generalized_force, foot_kinematics_kernel, njit, solve_contact_forces
 
 FOOT_FIELDS = 5  # per foot in `feet`
 PRINT_FIELDS = 5  # per footprint in `prints`
-J_SLIP_FACTOR = 5.0  # |j| / K beyond which the anchor follows the pad (bekker_law.J_SLIP_FACTOR)
 
 
 @njit(cache=True)

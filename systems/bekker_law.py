@@ -122,8 +122,3 @@ def explicit_step_bound(law: BekkerLaw, effective_mass: float) -> float:
     K, B = elastic_stiffness(law), law.area * law.R
     return (-2.0 * B + math.sqrt(4.0 * B * B + 16.0 * K * effective_mass)) / (2.0 * K)
 
-
-def equivalent_spring(law: BekkerLaw, load: float):
-    """(K_N, n, B_N): the virgin curve in the form of the paper's eq. 4 (f = K_N z^n with
-    K_N = A k) and the pad's damping A R (N s/m) - what a spring-damper model of this soil is."""
-    return law.area * law.k, law.n, law.area * law.R
