@@ -82,7 +82,7 @@ class StandResult:
     duration: float  # s
     realtime_factor: float  # simulated s per wall-clock s
     sinkage: dict  # leg -> m, mean over the last SETTLE_WINDOW
-    sinkage_analytic: dict  # leg -> m, load / K_N (n = 1)
+    sinkage_analytic: dict  # leg -> m, the closed form of the foot's load: (load / K_N)^(1/n), or Bekker's
     foot_load: dict  # leg -> N, mean f_z
     trunk_height: float  # m, final mean p_WB_z
     trunk_height_change: float  # m, final minus initial

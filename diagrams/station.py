@@ -12,8 +12,9 @@ Ports of the returned Diagram:
 - outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`, and on a
   Bekker soil `footprints` (BekkerSoilForce's).
 On a Bekker soil the soil system is BekkerSoilForce, and a robot left at its default pose is put
-down at its static sinkage (each pad at the closed-form sinkage of a quarter of the weight, its
-footprint pressed there quasi-statically): a plastic soil remembers the peak of a dynamic drop.
+down at its static sinkage (`PutDownAtStaticSinkage`: each pad at the closed-form sinkage of its
+own load in the static balance, its footprint pressed there quasi-statically): a plastic soil
+remembers the peak of a dynamic drop.
 """
 
 from __future__ import annotations
@@ -21,14 +22,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.diagrams.soils import is_bekker
-import numpy as np
-
 from locosoil.models.robot import END_EFFECTOR, LEG_NAMES, TRUNK, AddRobot, RobotGeometry, foot_frame_name
 from locosoil.models.terrains import ParameterError, SoilParameters
 from locosoil.systems import bekker_law
@@ -142,12 +143,12 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
         AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
     plant.Finalize()
-    if bekker and scenario.initial_trunk_xyz is None:
-        PutDownAtStaticSinkage(plant, info.law)
     if bekker:
         if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
             raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
                                  "hysteresis with no linearization; allowed a spring-damper terrain")
+        if scenario.initial_trunk_xyz is None:
+            PutDownAtStaticSinkage(plant, info.law)
         soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme))
     else:
         soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
