@@ -63,16 +63,14 @@ def touchdown_errors(times, contact, schedule) -> np.ndarray:
     return np.array(out)
 
 
-def end_effector_deviation(plant, state, frame: str = "world", mask=None):
-    """(max, rms) of the end effector's distance (m) from where it was at the first sample (the
-    point it is held at), measured in world or in the trunk frame over the samples in `mask`
-    (default all), and the largest rotation (deg) of the gripper from its first orientation."""
+def end_effector_deviation_series(plant, state, frame: str = "world"):
+    """(distance (m), rotation (deg)) per sample of the end effector from where it was at the
+    first sample (the point it is held at), measured in world or in the trunk frame."""
     from locosoil.models.robot import END_EFFECTOR
 
     ctx = plant.CreateDefaultContext()
     ee = plant.GetFrameByName(END_EFFECTOR)
-    trunk = plant.GetBodyByName("trunk").body_frame()
-    ref = plant.world_frame() if frame == "world" else trunk
+    ref = plant.world_frame() if frame == "world" else plant.GetBodyByName("trunk").body_frame()
     nq = plant.num_positions()
     p, R = [], []
     for k in range(state.shape[1]):
@@ -80,7 +78,14 @@ def end_effector_deviation(plant, state, frame: str = "world", mask=None):
         X = ee.CalcPose(ctx, ref)
         p.append(X.translation())
         R.append(X.rotation())
-    mask = np.ones(len(p), bool) if mask is None else np.asarray(mask, bool)
-    d = np.linalg.norm(np.array(p) - p[0], axis=1)[mask]
-    angles = [np.degrees((R[0].inverse() @ r).ToAngleAxis().angle()) for r, m in zip(R, mask) if m]
-    return float(d.max()), float(np.sqrt(np.mean(d * d))), float(max(angles))
+    d = np.linalg.norm(np.array(p) - p[0], axis=1)
+    return d, np.array([np.degrees((R[0].inverse() @ r).ToAngleAxis().angle()) for r in R])
+
+
+def end_effector_deviation(plant, state, frame: str = "world", mask=None):
+    """(max, rms) of end_effector_deviation_series's distance (m) over the samples in `mask`
+    (default all), and its largest rotation (deg)."""
+    d, angles = end_effector_deviation_series(plant, state, frame)
+    mask = np.ones(len(d), bool) if mask is None else np.asarray(mask, bool)
+    d, angles = d[mask], angles[mask]
+    return float(d.max()), float(np.sqrt(np.mean(d * d))), float(angles.max())

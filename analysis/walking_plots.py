@@ -1,7 +1,8 @@
 """The figures of one walk (matplotlib Figures, no display): the trunk's path (top view, with the
 footholds), its speed against the command, the gait diagram (planned stance against the
 detected one, per foot), and the feet's heights with the soil's vertical forces; on a plastic
-soil, the footprints left (top view, coloured by depth)."""
+soil, the footprints left (top view, coloured by depth); a fetch's path to its target and the
+end effector's error against time."""
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -78,3 +79,47 @@ def PlotFootprints(footprints, radius: float, path_xy=None, title: str = "") -> 
     ax.set_title(title or f"{len(fp)} footprints (top view)")
     fig.tight_layout()
     return fig
+
+
+def PlotPathAndError(logs, times, error, error_label: str, title: str = "", target=None, mark_time=None,
+                     levels=(5e-3, 1e-3)) -> Figure:
+    """A loco-manipulation case: the top view of the trunk's path, its footholds, the end
+    effector's path (and the target, if any); beside it `error` (m) against `times` on a log
+    scale with the `levels` drawn, and `mark_time` (s, e.g. when a reach starts) marked."""
+    x, contact, cs = logs["state"], logs["contact"], logs["contact_state"]
+    fig = Figure(figsize=(11, 4.5))
+    a_path, a_err = fig.subplots(1, 2)
+    a_path.plot(x[4], x[5], "k-", lw=1, label="trunk")
+    for i, leg in enumerate(LEG_NAMES):
+        f = foot_position(cs, leg)
+        down = (contact[i] > 0.5) & (f[2] <= 0.0)
+        a_path.plot(f[0, down], f[1, down], ".", ms=2, label=f"{leg} footholds")
+    ee = logs.get("end_effector_position")
+    if ee is not None:
+        a_path.plot(ee[0], ee[1], "b-", lw=0.6, label="end effector")
+    if target is not None:
+        a_path.plot(target[0], target[1], "g*", ms=12, label="target")
+    a_path.set_aspect("equal", "datalim")
+    a_path.set_xlabel("x (m)")
+    a_path.set_ylabel("y (m)")
+    a_path.set_title("path (top view)")
+    a_path.legend(fontsize=6)
+    a_err.semilogy(times, np.maximum(np.asarray(error, float), 1e-9), lw=0.8, label=error_label)
+    for level, style in zip(levels, ("--", ":")):
+        a_err.axhline(level, color="k", ls=style, lw=0.8, label=f"{level * 1e3:g} mm")
+    if mark_time is not None:
+        a_err.axvline(mark_time, color="C3", lw=0.8, label="reach starts")
+    a_err.set_xlabel("t (s)")
+    a_err.set_ylabel("m")
+    a_err.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def PlotFetch(logs, target, reach_time: float, title: str = "") -> Figure:
+    """A fetch (RunFetch's logs, with "end_effector_position"): PlotPathAndError of the end
+    effector's distance to the target."""
+    p = np.asarray(target, float)
+    err = np.linalg.norm(logs["end_effector_position"] - p[:, None], axis=0)
+    return PlotPathAndError(logs, logs["times"], err, "|p_WE - p_WT|", title, p, reach_time)

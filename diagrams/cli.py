@@ -19,6 +19,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 from locosoil.diagrams import commands as C  # noqa: E402
+from locosoil.diagrams import commands_loco as L  # noqa: E402
 from locosoil.models.terrains import SOFT_TERRAINS, TERRAIN_NAMES, ParameterError  # noqa: E402
 
 EXIT_BAD_INPUT = 2
@@ -79,12 +80,23 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
                      ("--plot", dict(default=None, help="directory for the walk's figure (path, speed, gait, feet)")),
+                     ("--payload", dict(type=float, default=None, help="an unknown payload at the gripper (kg; "
+                                                                        "scenario: payload)")),
                      ("--hold-ee", dict(default="trunk", help="hold the gripper in the trunk frame (carry, default) "
                                                               "or in world (it should not move while the base walks)")),
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
-    p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) in parallel")
+    p = sub.add_parser("fetch", help="walk to a stance from which a world target is in reach, stop, reach it")
+    _scenario_args(p, duration=0.0)
+    p.add_argument("--target", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"),
+                   help="the target (m, world): up to 5 m from the robot, any bearing, heights the stance reaches")
+    p.add_argument("--plot", default=None, help="directory for the fetch's figure (path, end-effector error)")
+    p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
+    p.set_defaults(func=L.cmd_fetch)
+    p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) and the loco-manipulation suite")
+    p.add_argument("--suite", default="table3", choices=("table3", "loco", "all"),
+                   help="table3 (default): the paper's Table III; loco: fetch, hold and carry per soft soil; all: both")
     p.add_argument("--out", default="results", help="output directory (default results/)")
     p.add_argument("--random-targets", type=int, default=0, help="random targets per terrain, beyond the paper's 3")
     p.add_argument("--seed", type=int, default=0, help="seed of the random targets")

@@ -26,7 +26,7 @@ def _scenario(args, defaults=None):
     s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario(),
                      validate=False)
     for flag, field in (("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
-                        ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate")):
+                        ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate"), ("payload", "payload")):
         value = getattr(args, flag, None)
         if value is not None:
             setattr(s, field, value)
@@ -209,7 +209,8 @@ def cmd_reproduce(args):
     import dataclasses
 
     from locosoil.analysis.report import TerminalTable, WorstCase
-    from locosoil.diagrams import reproduce
+    from locosoil.diagrams import commands_loco, reproduce
+    from locosoil.diagrams.loco_suite import LocoCases, RunAnyCase
     from locosoil.diagrams.scenario import Scenario, ValidateScenario
     from locosoil.diagrams.table_iii import CASE_DURATION, RandomCases, TableIIICases
 
@@ -217,13 +218,18 @@ def cmd_reproduce(args):
         raise ParameterError(f"--random-targets = {args.random_targets} is out of range: allowed an integer >= 0")
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
-    defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
-    ValidateScenario(defaults)
-    cases = TableIIICases(defaults)
-    if args.duration is not None:
-        cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=args.duration))
-                 for c in cases]
-    cases += RandomCases(args.random_targets, args.seed, defaults=defaults)
+    suite = getattr(args, "suite", "table3")
+    cases = []
+    if suite != "loco":
+        defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
+        ValidateScenario(defaults)
+        cases = TableIIICases(defaults)
+        if args.duration is not None:
+            cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=args.duration))
+                     for c in cases]
+        cases += RandomCases(args.random_targets, args.seed, defaults=defaults)
+    if suite != "table3":
+        cases = LocoCases() + cases  # the longer runs first: the pool ends together
     if args.cases:
         known = [c.name for c in cases]
         bad = [n for n in args.cases if n not in known]
@@ -232,27 +238,37 @@ def cmd_reproduce(args):
         cases = [c for c in cases if c.name in args.cases]
     out = Path(args.out)
     workers = args.workers or reproduce.DefaultWorkers(len(cases))
-    print(f"reproducing Table III: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
+    what = {"table3": "Table III", "loco": "the loco-manipulation suite", "all": "Table III and the loco-manipulation suite"}
+    print(f"reproducing {what[suite]}: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
     t0 = time.perf_counter()
     try:
-        rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume)
+        rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume,
+                                  runner=RunAnyCase)
     except KeyboardInterrupt:
         done = sum(1 for c in cases if reproduce.LoadFinished(out, c) is not None)
         sys.stderr.write(f"locosoil: interrupted: {done} of {len(cases)} cases are finished in {out}/cases; "
                          f"run the same command again to resume\n")
         return 130
-    paths = reproduce.WriteReport(rows, out)
+    loco = [r for r in rows if r.get("task")]
+    rows = [r for r in rows if not r.get("task")]
+    wrote = []
+    if rows:
+        paths = reproduce.WriteReport(rows, out)
+        wrote += [str(paths["csv"]), str(paths["md"])]
+        print(TerminalTable([r for r in rows if not r.get("error")]))
+        worst = WorstCase([r for r in rows if not r.get("error")])
+        if worst is not None:
+            axis = "xyz"[max(range(3), key=lambda i: worst["error_abs"][i])]
+            print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
+    if loco:
+        wrote += commands_loco.ReportLoco(loco, out)
     svg = reproduce.WriteDiagramSvg(out)
-    print(TerminalTable([r for r in rows if not r.get("error")]))
-    worst = WorstCase([r for r in rows if not r.get("error")])
-    if worst is not None:
-        axis = "xyz"[max(range(3), key=lambda i: worst["error_abs"][i])]
-        print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
-    failed = [r["case"] for r in rows if not r["success"]]
-    print(f"{len(rows) - len(failed)} of {len(rows)} cases succeeded"
+    wrote.append(str(commands_loco.WriteIndex(out)))
+    failed = [r["case"] for r in rows + loco if not r["success"]]
+    print(f"{len(rows) + len(loco) - len(failed)} of {len(rows) + len(loco)} cases succeeded"
           + (f"; failed: {', '.join(failed)}" if failed else "")
           + f" ({time.perf_counter() - t0:.0f} s)")
-    print(f"wrote {paths['csv']}, {paths['md']}, {out}/figures/, "
+    print(f"wrote {', '.join(wrote)}, {out}/figures/, "
           + ("" if args.no_replay else f"{out}/replays/, ")
           + (f"{svg}" if svg else f"{out}/closed_loop.dot (no Graphviz `dot` here: no SVG)"))
     return 0 if not failed else 1
@@ -348,7 +364,8 @@ def cmd_bench(args):
 
 
 def cmd_demo(args):
-    """The main job on its built-in default: the Table III reproduction into results/."""
-    args.out, args.random_targets, args.seed, args.workers = "results", 0, 0, None
+    """The main job on its built-in default: Table III and the loco-manipulation suite into
+    results/, with results/index.html linking every table, figure and replay."""
+    args.out, args.random_targets, args.seed, args.workers, args.suite = "results", 0, 0, None, "all"
     args.duration, args.cases, args.no_replay, args.no_resume = None, None, False, False
     return cmd_reproduce(args)

@@ -93,7 +93,7 @@ def RunMargins(terrains=SOFT_TERRAINS, kinds=tuple(SEARCHES), iterations: int = 
     """All searches, `workers` at a time; writes margins.json and margins.md into out_dir."""
     import sys
 
-    from locosoil.diagrams.reproduce import SingleThreadedChildren, _atomic_write
+    from locosoil.diagrams.reproduce import AtomicWrite, SingleThreadedChildren
 
     stream = stream or sys.stderr
     tasks = [(t, k) for t in terrains for k in kinds]
@@ -112,8 +112,8 @@ def RunMargins(terrains=SOFT_TERRAINS, kinds=tuple(SEARCHES), iterations: int = 
     results.sort(key=lambda r: order[(r["terrain"], r["kind"])])
     if out_dir is not None:
         out = Path(out_dir)
-        _atomic_write(out / "margins.json", json.dumps(results, indent=2))
-        _atomic_write(out / "margins.md", "# Disturbance margins\n\n" + MarginsTable(results) + "\n")
+        AtomicWrite(out / "margins.json", json.dumps(results, indent=2))
+        AtomicWrite(out / "margins.md", "# Disturbance margins\n\n" + MarginsTable(results) + "\n")
     return results
 
 

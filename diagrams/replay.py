@@ -84,8 +84,15 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
     diagram = builder.Build()
     ctx = diagram.CreateDefaultContext()
     pctx = plant.GetMyContextFromRoot(ctx)
-    meshcat.SetObject("/locosoil/ground", Box(*GROUND_SIZE), Rgba(*GROUND_COLOUR.get(terrain, DEFAULT_GROUND_COLOUR)))
-    meshcat.SetTransform("/locosoil/ground", RigidTransform([0.3, 0.0, -GROUND_SIZE[2] / 2]))
+    # The ground: GROUND_SIZE about the start, grown to cover the trunk's path (a walk, a fetch).
+    xy = np.asarray(states, float)[4:6]
+    xy = xy[:, np.all(np.isfinite(xy), axis=0)] if xy.size else np.zeros((2, 1))
+    lo = np.minimum([0.3 - GROUND_SIZE[0] / 2, -GROUND_SIZE[1] / 2], xy.min(axis=1, initial=0.0) - 1.2)
+    hi = np.maximum([0.3 + GROUND_SIZE[0] / 2, GROUND_SIZE[1] / 2], xy.max(axis=1, initial=0.0) + 1.2)
+    meshcat.SetObject("/locosoil/ground", Box(hi[0] - lo[0], hi[1] - lo[1], GROUND_SIZE[2]),
+                      Rgba(*GROUND_COLOUR.get(terrain, DEFAULT_GROUND_COLOUR)))
+    meshcat.SetTransform("/locosoil/ground", RigidTransform([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+                                                             -GROUND_SIZE[2] / 2]))
     if target is not None:
         meshcat.SetObject("/locosoil/target", Sphere(0.03), Rgba(0.1, 0.8, 0.2, 1.0))
         meshcat.SetTransform("/locosoil/target", RigidTransform(np.asarray(target, float)))

@@ -34,7 +34,7 @@ from locosoil.diagrams.table_iii import ReachCase
 RESULT_VERSION = 1  # bump when a case's outcome would change for the same scenario
 
 
-def _atomic_write(path: Path, text: str):
+def AtomicWrite(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
@@ -56,7 +56,8 @@ def LoadFinished(out_dir, case: ReachCase) -> Optional[dict]:
         d = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if d.get("scenario") != ScenarioText(case.scenario) or d.get("version") != RESULT_VERSION or d.get("error"):
+    if (d.get("scenario") != ScenarioText(case.scenario) or d.get("version") != RESULT_VERSION or d.get("error")
+            or d.get("task") != case.task):
         return None
     return d
 
@@ -111,7 +112,7 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
         return _error_outcome(case, out_dir, f"{type(e).__name__}: {e}", traceback.format_exc(),
                               time.perf_counter() - t0)
     d["wall_time"] = time.perf_counter() - t0
-    _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
+    AtomicWrite(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
     return d
 
 
@@ -143,6 +144,8 @@ class SingleThreadedChildren:
 def _progress_line(done: int, total: int, d: dict, stream):
     if d.get("error"):
         msg = f"ERROR {d['error']}"
+    elif "summary" in d:  # a loco-manipulation case's own line
+        msg = d["summary"] + (", ok" if d["success"] else f", FAILED: {d.get('failure')}")
     else:
         why = d.get("failure") or ("tilt > 5 deg" if d["trunk_tilt_max_deg"] > 5.0 else "error > 5 mm")
         msg = f"max |err| {1e3 * max(d['error_abs']):.2e} mm, " + ("ok" if d["success"] else f"FAILED: {why}")
@@ -171,10 +174,10 @@ MAX_POOL_RESTARTS = 3  # a pool whose worker died is rebuilt at most this many t
 
 def _error_outcome(case: ReachCase, out_dir, message: str, trace: str = "", wall_time: float = 0.0) -> dict:
     """A case that raised instead of finishing: written (a resume reruns it) and returned."""
-    d = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error,
+    d = {"case": case.name, "paper_ee": case.paper_ee, "paper_error": case.paper_error, "task": case.task,
          "scenario": ScenarioText(case.scenario), "version": RESULT_VERSION, "terrain": case.scenario.terrain,
          "error": message, "traceback": trace, "success": False, "failure": message, "wall_time": wall_time}
-    _atomic_write(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
+    AtomicWrite(CaseJsonPath(out_dir, case.name), json.dumps(d, indent=2))
     return d
 
 
@@ -189,6 +192,7 @@ def RunCases(
     on_result: Optional[Callable[[dict], None]] = None,
     in_process: Optional[bool] = None,
     executor_factory=None,
+    runner: Optional[Callable] = None,
 ) -> List[dict]:
     """Runs `cases` (skipping finished ones when `resume`) and returns their outcome dicts in the
     order of `cases`; each is on disk as soon as it finishes (`cases/<case>.json`, atomic).
@@ -199,6 +203,8 @@ def RunCases(
             executor_factory is given).
         executor_factory: a callable returning a concurrent.futures.Executor (e.g. a Dask
             client's `get_executor(pure=False)`), called again if the executor breaks.
+        runner: runner(case, out_dir, replay, figures) -> outcome dict; default RunCase (a reach;
+            `loco_suite.RunLocoCase` runs a loco-manipulation case).
 
     A process pool whose worker dies (BrokenProcessPool) is rebuilt and the cases still pending
     are resubmitted, up to MAX_POOL_RESTARTS times; after that they are recorded as errors. A
@@ -230,9 +236,10 @@ def RunCases(
 
     if in_process is None:
         in_process = executor_factory is None and (workers <= 1 or len(todo) <= 1)
+    runner = runner or RunCase
     if in_process:
         for c in todo:
-            finish(RunCase(c, out_dir, replay, figures))
+            finish(runner(c, out_dir, replay, figures))
         return [results[c.name] for c in cases]
     factory = executor_factory or ProcessExecutorFactory(min(workers, max(1, len(todo))))
     pending = {c.name: c for c in todo}
@@ -241,7 +248,7 @@ def RunCases(
         executor = factory()
         try:
             with SingleThreadedChildren():  # pool workers start at the first submits
-                futures = {executor.submit(RunCase, c, out_dir, replay, figures): name
+                futures = {executor.submit(runner, c, out_dir, replay, figures): name
                            for name, c in pending.items()}
             for f in concurrent.futures.as_completed(futures):
                 name = futures[f]
@@ -280,7 +287,7 @@ def WriteDiagramSvg(out_dir, scenario: Scenario = Scenario()) -> Optional[Path]:
     diagram, _, _ = MakeClosedLoop(dataclasses.replace(scenario, duration=0.1))
     out_dir = Path(out_dir)
     dot_path = out_dir / "closed_loop.dot"
-    _atomic_write(dot_path, diagram.GetGraphvizString(max_depth=2))
+    AtomicWrite(dot_path, diagram.GetGraphvizString(max_depth=2))
     dot = shutil.which("dot")
     if dot is None:
         return None
@@ -297,7 +304,7 @@ def WriteReport(rows: List[dict], out_dir) -> dict:
     ok = [r for r in rows if not r.get("error")]
     paths = {"csv": report.WriteCsv(ok, out_dir / "table_III.csv")}
     md = out_dir / "table_III.md"
-    _atomic_write(md, "# Table III reproduction: ours beside the paper's\n\n" + report.MarkdownTable(ok))
+    AtomicWrite(md, "# Table III reproduction: ours beside the paper's\n\n" + report.MarkdownTable(ok))
     paths["md"] = md
     paths["summary"] = plots.SaveFigure(plots.PlotErrorSummary(ok), out_dir / "figures" / "error_summary.png")
     return paths

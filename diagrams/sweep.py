@@ -159,7 +159,7 @@ def RunSweep(cases, out_dir, executor: str = "process", workers: int = 2, schedu
     import sys
 
     from locosoil.analysis import plots, report
-    from locosoil.diagrams.reproduce import RunCases, _atomic_write
+    from locosoil.diagrams.reproduce import AtomicWrite, RunCases
 
     out_dir = Path(out_dir)
     factory = MakeExecutorFactory(executor, workers, scheduler)
@@ -170,7 +170,7 @@ def RunSweep(cases, out_dir, executor: str = "process", workers: int = 2, schedu
         factory.close()
     summary = SummarizeSweep(rows)
     report.WriteCsv([r for r in rows if not r.get("error")], out_dir / "sweep.csv")
-    _atomic_write(out_dir / "sweep_summary.json", json.dumps(summary, indent=2))
-    _atomic_write(out_dir / "sweep_summary.md", "# Sweep summary\n\n```\n" + SummaryText(summary) + "\n```\n")
+    AtomicWrite(out_dir / "sweep_summary.json", json.dumps(summary, indent=2))
+    AtomicWrite(out_dir / "sweep_summary.md", "# Sweep summary\n\n```\n" + SummaryText(summary) + "\n```\n")
     plots.SaveFigure(plots.PlotSweepErrors(rows), out_dir / "figures" / "sweep_errors.png")
     return rows, summary

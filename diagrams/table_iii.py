@@ -38,6 +38,7 @@ class ReachCase:
     scenario: Scenario
     paper_ee: Optional[List[float]] = None  # m, the paper's final end-effector position
     paper_error: Optional[List[float]] = None  # m, the paper's absolute error per axis
+    task: Optional[str] = None  # a loco-manipulation case's task (diagrams.loco_suite), None for a reach
 
 
 def TableIIICaseNames() -> List[str]:

@@ -14,6 +14,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder
 
 from locosoil.analysis import metrics
 from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
@@ -21,6 +22,7 @@ from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, Cont
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robot import END_EFFECTOR, RobotGeometry
+from locosoil.systems.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.gait_schedule import GaitParams, GaitSchedule
 from locosoil.systems.linear_mpc import MpcHorizon
@@ -44,6 +46,10 @@ class WalkSettings:
     control_horizon: int = None  # moves of the leg MPC; None: the gait's (CONTROL_HORIZON)
     f_max: float = 600.0  # N per foot while walking (a stance pair carries the weight, 2 x 370 N)
     hold: str = "trunk"  # the gripper held fixed in the trunk frame (carry) or in "world" (hold while walking)
+    reach: Optional[tuple] = None  # (t_reach (s), p_WT (3, m, world)): from t_reach the arm reaches p_WT (fetch)
+    # The gripper held (carry or hold, until a fetch's reach) also by an operational-space
+    # impedance at 500 Hz under the arm MPC (systems.arm_impedance); None: the MPC alone.
+    impedance: Optional[ArmImpedanceParams] = dataclasses.field(default_factory=ArmImpedanceParams)
 
 
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
@@ -75,7 +81,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     # it is the trunk-frame point with the trunk frozen where it starts.
     p_BT = X_WB.inverse().multiply(p_WE)
     target = builder.AddSystem(TrunkFrameTarget(p_BT, plant.num_positions(), plant.num_velocities(),
-                                                frozen=walk.hold == "world"))
+                                                frozen=walk.hold == "world", then=walk.reach))
     target.set_name("arm_target")
     cmd = AddWholeBodyCommand(builder, plant, config.command)
     state = station.GetOutputPort("state")
@@ -87,7 +93,19 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
     builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
-    builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
+    arm_torque = arm.GetOutputPort("arm_torque")
+    if walk.impedance is not None and walk.reach is None:
+        imp = builder.AddSystem(ArmImpedance(plant, walk.impedance))
+        imp.set_name("arm_impedance")
+        add = builder.AddSystem(Adder(2, arm_torque.size()))
+        add.set_name("arm_torque_sum")
+        builder.Connect(state, imp.GetInputPort("state"))
+        builder.Connect(target.GetOutputPort("target"), imp.GetInputPort("target"))
+        builder.Connect(target.GetOutputPort("target_velocity"), imp.GetInputPort("target_velocity"))
+        builder.Connect(arm_torque, add.get_input_port(0))
+        builder.Connect(imp.GetOutputPort("arm_torque"), add.get_input_port(1))
+        arm_torque = add.get_output_port()
+    builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.ExportOutput(state, "robot_state")
@@ -174,11 +192,10 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2)))
     else:
         yaw, mean_speed, height_rms = wm.heading(state), float("nan"), float("nan")
-    from locosoil.systems.walking_leg_mpc import command_scale
+    from locosoil.systems.walking_leg_mpc import body_velocity
 
-    ramp = np.array([command_scale(cmd, walk.gait.start_time, ti) for ti in times])
-    commanded_turn = float(np.sum(0.5 * (ramp[1:] + ramp[:-1]) * np.diff(times)))  # s at the full yaw rate
-    expected_yaw = yaw[0] + cmd.yaw_rate * commanded_turn
+    wz = np.array([body_velocity(cmd, walk.gait.start_time, ti)[2] for ti in times])
+    expected_yaw = yaw[0] + float(np.sum(0.5 * (wz[1:] + wz[:-1]) * np.diff(times)))  # rad, the commanded turn
     heading_err = float(np.degrees(np.angle(np.exp(1j * (yaw[-1] - expected_yaw)))))
     commanded = float(np.hypot(cmd.speed, cmd.lateral))
     speed_error = (mean_speed - commanded) / commanded if commanded > 0 else float("nan")
@@ -202,7 +219,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
-    return result, {"times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
+    return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
                     "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None)}
 
 

@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from locosoil.systems.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
-from locosoil.systems.soil_kernel import _generalized_force, foot_kinematics_kernel, njit, solve_contact_forces
+from locosoil.systems.soil_kernel import (_generalized_force, foot_kinematics_kernel, njit, released_count,
+                                         solve_contact_forces)
 
 FOOT_FIELDS = 5  # per foot in `feet`
 PRINT_FIELDS = 5  # per footprint in `prints`
@@ -65,7 +66,8 @@ def find_footprint(prints, px, py, radius):
 @njit(cache=True)
 def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, out, slipping, tau,
                 feet_out, prints_out, t):
-    """One step of the Bekker soil at state x (see the module docstring); fills the outputs."""
+    """One step of the Bekker soil at state x (see the module docstring); fills the outputs and
+    returns how many feet in the soil the implicit solve released."""
     R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
     k, n, K_e, Rd, c, tan_phi, K_j, radius, A = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7], law[8]
     b = A * Rd  # N s/m, the pad's damping (normal and horizontal)
@@ -146,3 +148,4 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
             feet_out[o + 4] += jn - j_max
             slipping[i] = True
     _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+    return released_count(contact, active)

@@ -6,7 +6,9 @@ Time stepping is SoilContactForce's: one periodic unrestricted update per plant 
 compiled `bekker_step` at the step's start state and writes the generalized force J^T f (a state
 output, read by the plant's `applied_generalized_force`), the feet's memory and the footprints;
 the "implicit" scheme solves the backward-Euler step through the feet's mobility W = J M^-1 J^T
-(discrete state, refreshed every `MOBILITY_REFRESH_STEPS` steps), linearized on the branch the
+(discrete state, refreshed every `MOBILITY_REFRESH_STEPS` steps, and whenever a pad has touched
+down or lifted off since, or a solve releases a pad in the soil: that step is re-solved on the
+fresh terms), linearized on the branch the
 pad is on (virgin curve or elastic K_e line). "explicit" takes the law at the step's start; it
 is stable below `bekker_law.explicit_step_bound` (the stiff elastic branch, A K_e), which the
 station enforces.
@@ -85,7 +87,7 @@ class BekkerSoilForce(LeafSystem):
         free[0::FOOT_FIELDS] = -1.0  # no footprint until the initialization (or a touchdown) binds one
         self._feet_index = self.DeclareDiscreteState(free)
         self._prints_index = self.DeclareDiscreteState(self._n_prints)
-        self._mobility_index = self.DeclareDiscreteState(1 + 9 * n * n + 3 * n * na + 3 * n)
+        self._mobility_index = self.DeclareDiscreteState(1 + 9 * n * n + 3 * n * na + 3 * n + n)  # + loaded pads
         self._tau_index = self.DeclareDiscreteState(self._nv)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
@@ -142,14 +144,18 @@ class BekkerSoilForce(LeafSystem):
         """What the per-step update writes, from `context`: (the generalized force (nv), the feet's
         memory (20), the footprints) - the update's work without committing it. The arrays are
         scratch, overwritten by the next call: copy them to keep them."""
-        self._Solve(context, self._scratch)
+        self._Solve(context, self._scratch, fresh=[])
         return self._scratch.tau, self._feet_out, self._prints_out
 
-    def CalcMobility(self, x):
-        return feet_mobility(self._plant, self._ctx, self._feet, self._B, x)
+    def CalcMobility(self, x, loaded=(0.0, 0.0, 0.0, 0.0)):
+        """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the pads loaded when computed (4)] at state x."""
+        return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), loaded]
 
     # ---- the step -------------------------------------------------------------------------------
-    def _Solve(self, context, sol, feet=None, prints=None, mob=None):
+    def _Solve(self, context, sol, feet=None, prints=None, mob=None, fresh=None):
+        """Solves the step into sol (and the memory scratch); with a list `fresh`, a step whose pads
+        loaded differ from those when the mobility terms were computed, or that releases a pad in
+        the soil, is re-solved on fresh terms, appended to it."""
         x = self._state_port.Eval(context)
         feet = context.get_discrete_state(self._feet_index).CopyToVector() if feet is None else feet
         prints = context.get_discrete_state(self._prints_index).CopyToVector() if prints is None else prints
@@ -157,21 +163,30 @@ class BekkerSoilForce(LeafSystem):
             mob = context.get_discrete_state(self._mobility_index).CopyToVector()
             if mob[0] != 1.0:  # a Context that was never initialized
                 mob = self.CalcMobility(x)
-        bekker_step(x, self._nq, self._actuation_port.Eval(context), feet, prints, self._chain, self._qi,
-                    self._vi, self._law_v, self._h, self._implicit, mob, sol.out, sol.slipping, sol.tau,
-                    self._feet_out, self._prints_out, context.get_time())
+        args = (x, self._nq, self._actuation_port.Eval(context), feet, prints, self._chain, self._qi, self._vi,
+                self._law_v, self._h, self._implicit)
+        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, context.get_time())
+        released = bekker_step(*args, mob, *outs)
+        if fresh is not None and self._implicit and (released or np.any((sol.out[:, 2] > 0.0) != (mob[-4:] > 0.5))):
+            # Lagging terms across a touchdown or lift-off may leave a pad sinking unloaded: re-solve.
+            fresh.append(self.CalcMobility(x))
+            bekker_step(*args, fresh[0], *outs)
+            fresh[0][-4:] = sol.out[:, 2] > 0.0
 
     def _CalcSolution(self, context, abstract):
-        self._Solve(context, abstract.get_mutable_value())
+        self._Solve(context, abstract.get_mutable_value(), fresh=[])
 
     def _Step(self, context, state):
-        self._Solve(context, self._scratch)
+        fresh = []
+        self._Solve(context, self._scratch, fresh=fresh)
         ds = state.get_mutable_discrete_state()
         ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
         ds.get_mutable_vector(self._feet_index).SetFromVector(self._feet_out)
         ds.get_mutable_vector(self._prints_index).SetFromVector(self._prints_out)
-        if round(context.get_time() / self._h) % MOBILITY_REFRESH_STEPS == 0:
-            ds.get_mutable_vector(self._mobility_index).SetFromVector(self.CalcMobility(self._state_port.Eval(context)))
+        if not fresh and round(context.get_time() / self._h) % MOBILITY_REFRESH_STEPS == 0:
+            fresh.append(self.CalcMobility(self._state_port.Eval(context), self._scratch.out[:, 2] > 0.0))
+        if fresh:
+            ds.get_mutable_vector(self._mobility_index).SetFromVector(fresh[0])
 
     def _Initialize(self, context, state):
         x = self._state_port.Eval(context)
@@ -182,8 +197,9 @@ class BekkerSoilForce(LeafSystem):
         ds = state.get_mutable_discrete_state()
         ds.get_mutable_vector(self._feet_index).SetFromVector(feet)
         ds.get_mutable_vector(self._prints_index).SetFromVector(prints)
-        ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
         self._Solve(context, self._scratch, feet, prints, mob)
+        mob[-4:] = self._scratch.out[:, 2] > 0.0  # the pads the terms were computed with
+        ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
         ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
 
     # ---- outputs --------------------------------------------------------------------------------

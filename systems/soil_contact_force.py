@@ -17,22 +17,23 @@ discrete plant will do (it is explicit in all non-contact forces). The one linea
 equilibrium (sinkage = load / K_N) and unconditionally stable for the linear law; feet whose
 normal force comes out negative are released and the rest re-solved; the friction cap is then
 applied. W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
-recomputed every `mobility_refresh_steps` steps (10: 5 ms) and at initialization; between
-refreshes they lag the configuration by at most 5 ms, which only changes how closely the force
-tracks the end-of-step law in motion (at rest they are exact, and so is the equilibrium). The
-station refuses an explicit step beyond the bound (`explicit_step_bound`).
+recomputed every `mobility_refresh_steps` steps (10: 5 ms), at initialization, and in any step
+in which a foot has entered or left the soil since, or whose solve releases a foot in the soil;
+that step is re-solved on the fresh terms (measured: on 5 ms-old terms a landing foot on sand was
+released and sank 20 mm unloaded for 40 ms, then kicked out at 59 kN; a turn on gravel diverged).
+Otherwise they lag by at most 5 ms, which changes only how closely the force tracks the
+end-of-step law in motion (at rest they are exact). The station refuses an explicit step beyond
+the bound (`explicit_step_bound`).
 
 Two evaluation paths, the same law:
-- the kernel (`systems.soil_kernel`, numba-compiled when the `fast` extra is installed): the
-  float system with anchor state. One periodic unrestricted update per plant step evaluates it at
-  the step's start state, writes the generalized force tau = sum_i J_i^T f_i, the new anchors
-  and (every refresh) the mobility into the discrete state; `generalized_forces` is a state
-  output port (no Python runs when the plant reads it). Drake runs unrestricted updates before
-  the plant's discrete step of the same instant, so the plant's step at t applies the force
-  computed from the state at t, as it must.
+- the kernel (`systems.soil_kernel`, numba-compiled with the `fast` extra): the float system
+  with anchor state. One unrestricted update per plant step evaluates it at the step's start
+  state and writes tau = sum_i J_i^T f_i, the anchors and (on refresh) the mobility into the
+  discrete state; `generalized_forces` is a state output (no Python when the plant reads it).
+  Drake runs unrestricted updates before the plant's step of the same instant, so the step at
+  t applies the force computed from the state at t.
 - the reference (plain Python lists, also on AutoDiffXd): every other instantiation (fixed
-  anchors, the AutoDiffXd system that `Linearize` converts to), outputs computed from the
-  current state.
+  anchors, the AutoDiffXd system `Linearize` converts to), outputs from the current state.
 
 Ports:
 - input `state` (plant state [q; v]) and `actuation` (the plant's actuation u, N m);
@@ -43,8 +44,8 @@ Ports:
 - output `contact_state`: per foot (LEG_NAMES order) [d (m), d_dot (m/s), f_x, f_y, f_z (N),
   p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.contact_state`;
 - discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
-  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v)]; group 2
-  (kernel path), the generalized force of the step (N, N m).
+  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v), the feet in
+  the soil then]; group 2 (kernel path), the generalized force of the step (N, N m).
 """
 
 import math
@@ -67,8 +68,6 @@ from locosoil.systems.soil_reference import SoilSolution, feet_jacobian, feet_mo
 from locosoil.systems.soil_law import SoilLaw
 
 SCHEMES = ("implicit", "explicit")
-
-
 MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
 
 
@@ -88,12 +87,9 @@ def SoilContactForce_(T):
                 every evaluation (the exact scheme, which `Linearize` needs).
             use_kernel: False runs the float system on the reference path too (tests compare).
 
-        Hot path (the kernel path): one compiled `soil_step` per plant step, the mobility read
-        from the discrete state.
-
-        Scalar types: float and AutoDiffXd (TemplateSystem); the AutoDiffXd instance runs the
-        reference path on an AutoDiffXd copy of the plant (build with mobility_refresh_steps=0
-        and fixed anchors to linearize).
+        Hot path: one compiled `soil_step` per plant step. Scalar types: float and AutoDiffXd; the
+        AutoDiffXd instance runs the reference path on an AutoDiffXd copy of the plant (build
+        with mobility_refresh_steps=0 and fixed anchors to linearize).
         """
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
@@ -151,14 +147,13 @@ def SoilContactForce_(T):
             self._mob_slices = (slice(1, 1 + m * m), slice(1 + m * m, 1 + m * m + m * self._na),
                                 slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
             if self._stateful_mobility:
-                self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m)
+                self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m + n)
             if self._kernel:
                 self._tau_index = self.DeclareDiscreteState(self._nv)
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
                 self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
                 self._kernel_args = self._KernelConstants()
-                # Scratch for the update's per-foot results (fully overwritten by each call) and
-                # the explicit scheme's (unused) mobility.
+                # Scratch (overwritten by each call) and the explicit scheme's (unused) mobility.
                 self._scratch = SoilSolution(n, self._nv, True)
                 self._scratch_anchors = np.zeros(3 * n)
                 self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
@@ -184,15 +179,11 @@ def SoilContactForce_(T):
                 f.body_index = body
                 f.p_BoBq_B = p
             self._forces = forces
-            self.DeclareAbstractOutputPort(
-                "spatial_forces",
-                lambda: AbstractValue.Make(list(forces)),
-                self._CalcSpatialForces,
-                prerequisites_of_calc={self._solution.ticket()},
-            )
-            self.DeclareVectorOutputPort(
-                "contact_state", FIELDS_PER_FOOT * n, self._CalcContactState, prerequisites_of_calc={self._solution.ticket()}
-            )
+            sol_ticket = {self._solution.ticket()}
+            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(list(forces)),
+                                           self._CalcSpatialForces, prerequisites_of_calc=sol_ticket)
+            self.DeclareVectorOutputPort("contact_state", FIELDS_PER_FOOT * n, self._CalcContactState,
+                                         prerequisites_of_calc=sol_ticket)
 
         @property
         def law(self) -> SoilLaw:
@@ -211,13 +202,15 @@ def SoilContactForce_(T):
         def _FeetJacobian(self, ctx):
             return feet_jacobian(self._plant, ctx, self._feet)
 
-        # ---- mobility (implicit scheme) -----------------------------------------------------------
         def CalcMobility(self, x):
-            """[1, W, J M^-1 B, J M^-1 (tau_g - C v)] flattened, at plant state x (the implicit
-            scheme's mobility terms, as a refresh writes them)."""
+            """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
+            at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
+            P, _ = foot_kinematics(self._chains, list(x), self._nq, self._sin, self._cos)
+            below = [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in P]
             if self._float:
-                return feet_mobility(self._plant, self._ctx, self._feet, self._B, x)
-            return feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
+                return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), below]
+            mob = feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
+            return np.concatenate([mob, np.array([AutoDiffXd(b) for b in below], dtype=object)])
 
         def _Mobility(self, context, x):
             """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices (the reference path)."""
@@ -226,7 +219,6 @@ def SoilContactForce_(T):
             a, b, c = self._mob_slices
             return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
-        # ---- the kernel path -------------------------------------------------------------------
         def _KernelConstants(self):
             law = self._law
             chain = np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains])
@@ -236,35 +228,47 @@ def SoilContactForce_(T):
             return chain, qi, vi, law_v
 
         def _MobilityVector(self, context, x):
-            """The flat mobility terms: the state's when valid (not so in a Context that was never
-            initialized), else computed from x; the explicit kernel gets zeros it does not read."""
+            """The flat mobility terms: the state's when valid, else from x (explicit: unread zeros)."""
             if self._stateful_mobility:
                 mob = context.get_discrete_state(self._mobility_index).CopyToVector()
                 if value_of(mob[0]) == 1.0:
                     return mob
             return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
 
-        def _SolveKernel(self, context, sol, tau, anchors_out):
+        def _SolveKernel(self, context, sol, tau, anchors_out, mob=None):
+            """Solves the step into sol, tau, anchors_out; returns the feet released in the soil."""
             chain, qi, vi, law_v = self._kernel_args
             x = self._state_port.Eval(context)
-            soil_step(x, self._nq, self._actuation_port.Eval(context),
-                      context.get_discrete_state(self._anchor_index).CopyToVector(), chain, qi, vi, law_v, self._h,
-                      self._implicit, self._MobilityVector(context, x), sol.out, sol.slipping, tau, anchors_out)
+            return soil_step(x, self._nq, self._actuation_port.Eval(context),
+                             context.get_discrete_state(self._anchor_index).CopyToVector(), chain, qi, vi, law_v,
+                             self._h, self._implicit, self._MobilityVector(context, x) if mob is None else mob,
+                             sol.out, sol.slipping, tau, anchors_out)
+
+        def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
+            """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
+            they were computed, or the solve released a foot in the soil (on lagging terms a
+            landing foot may be left sinking unloaded). Returns fresh terms to store, or None."""
+            released = self._SolveKernel(context, sol, tau, anchors_out)
+            if not self._stateful_mobility:
+                return None
+            stored = context.get_discrete_state(self._mobility_index).get_value()
+            changed = released or any((sol.out[i, 5] < 0.0) != (stored[-4 + i] > 0.5) for i in range(4))
+            if not (changed or (scheduled and round(context.get_time() / self._h) % self._refresh == 0)):
+                return None
+            mob = self.CalcMobility(self._state_port.Eval(context))
+            if changed:
+                self._SolveKernel(context, sol, tau, anchors_out, mob)
+            return mob
 
         def _CalcKernelSolution(self, context, abstract):
             sol = abstract.get_mutable_value()
-            self._SolveKernel(context, sol, sol.tau, self._scratch_anchors)
+            self._SolveStep(context, sol, sol.tau, self._scratch_anchors, scheduled=False)
 
         def StepValues(self, context):
-            """What the kernel path's per-step update writes, from `context`: (this step's
-            generalized force (nv), the anchors after the step (12), the refreshed mobility terms
-            or None when this step does not refresh them)."""
+            """What the kernel path's per-step update writes, from `context`: (this step's generalized
+            force (nv), the anchors after it (12), the refreshed mobility terms or None)."""
             tau, anchors = np.zeros(self._nv), np.zeros(12)
-            self._SolveKernel(context, self._scratch, tau, anchors)
-            mobility = None
-            if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
-                mobility = self.CalcMobility(self._state_port.Eval(context))
-            return tau, anchors, mobility
+            return tau, anchors, self._SolveStep(context, self._scratch, tau, anchors)
 
         def NextAnchors(self, context) -> np.ndarray:
             """The anchors after the step from `context` (12): an airborne foot's follows it, a
@@ -288,13 +292,12 @@ def SoilContactForce_(T):
             writes into scratch arrays that are then copied in: a numpy view of the new state
             (`get_mutable_value`) costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
             sol = self._scratch
-            self._SolveKernel(context, sol, sol.tau, self._scratch_anchors)
+            mob = self._SolveStep(context, sol, sol.tau, self._scratch_anchors)
             ds = state.get_mutable_discrete_state()
+            if mob is not None:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
             ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
             ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
-            if self._stateful_mobility and round(context.get_time() / self._h) % self._refresh == 0:
-                ds.get_mutable_vector(self._mobility_index).SetFromVector(
-                    self.CalcMobility(self._state_port.Eval(context)))
 
         def _InitializeKernel(self, context, state):
             x = self._state_port.Eval(context)
@@ -325,7 +328,6 @@ def SoilContactForce_(T):
                 f = np.array([v for fi in sol.force for v in fi], dtype=object)
             output.SetFromVector(J.T.dot(f))
 
-        # ---- the per-step solve (the reference path) --------------------------------------------
         def _CalcSolution(self, context, abstract):
             sol = abstract.get_mutable_value()
             x_np = self._state_port.Eval(context)
@@ -353,7 +355,6 @@ def SoilContactForce_(T):
                 y += [-p[2], -u[2], *sol.force[i], *p]
             output.SetFromVector(y if self._float else np.array(y, dtype=object))
 
-        # ---- anchors and mobility ---------------------------------------------------------------
         def _InitializeAnchors(self, context, discrete_state):
             sol = self._solution.Eval(context)
             a = discrete_state.get_mutable_vector(self._anchor_index)

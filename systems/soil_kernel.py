@@ -125,8 +125,8 @@ def _solve(A, b):
 
 @njit(cache=True)
 def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, slipping, tau, anchors_out):
-    """One evaluation of the soil force at state x (see the module docstring). Returns nothing;
-    fills out, slipping, tau and anchors_out."""
+    """One evaluation of the soil force at state x (see the module docstring): fills out,
+    slipping, tau and anchors_out; returns how many feet in the soil the solve released."""
     R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
     KH, BH, mu = law[4], law[5], law[6]
     gh = -h * KH - BH
@@ -159,6 +159,17 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
             out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
     _generalized_force(x, nq, chain, qi, vi, R, out, tau)
     update_anchors(out, slipping, anchors, law[4], anchors_out)
+    return released_count(contact, active)
+
+
+@njit(cache=True)
+def released_count(contact, active):
+    """Feet in the soil that the implicit solve released (their force-free motion leaves it)."""
+    n = 0
+    for i in range(4):
+        if contact[i] and not active[i]:
+            n += 1
+    return n
 
 
 @njit(cache=True)

@@ -44,12 +44,12 @@ class SwingParams:
     kp: float = 4000.0  # N/m, the foot's position gain
     kd: float = 120.0  # N s/m
     foot_mass: float = 1.5  # kg, the feedforward's effective mass of a swinging foot
-    reach_speed: float = 0.1  # m/s, how fast a late foot keeps reaching down
+    reach_speed: float = 0.3  # m/s, how fast a late foot keeps reaching down
     touchdown_force: float = 20.0  # N, commanded downward force that, with a stopped foot, is contact
     touchdown_speed: float = 0.05  # m/s
     touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
     liftoff_height: float = 0.02  # m: a stance foot this far above the ground it expects has bounced off
-    arrive_fraction: float = 0.85  # the planned path reaches the foothold at this fraction of the swing
+    arrive_fraction: float = 0.8  # the planned path reaches the foothold at this fraction of the swing
     below_ground: float = None  # m, the path's end below the expected ground; None: the gait's
     # (BELOW_GROUND: a trot lands softly at the ground, 1 cm below bounced on gravel; a pace, whose
     # lateral pairs rock the trunk, needs the firmer landing of 1 cm below)

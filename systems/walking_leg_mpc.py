@@ -27,30 +27,75 @@ from locosoil.systems.leg_force_mpc import N_FEET, NX, LegForceMpc
 
 
 @dataclasses.dataclass
+class CommandSegment:
+    """One stretch of a route: a body-frame velocity held from `start_time` to `stop_time`, ramped
+    in and out over the route's `accel_time` (its area, in s at the full command, is
+    stop_time - start_time when that is at least accel_time)."""
+
+    speed: float = 0.0  # m/s, forward
+    lateral: float = 0.0  # m/s, to the left
+    yaw_rate: float = 0.0  # rad/s
+    start_time: float = 0.0  # s
+    stop_time: float = 0.0  # s
+
+
+@dataclasses.dataclass
 class WalkCommand:
-    """The commanded trunk velocity, in the heading frame (x forward), and its ramps."""
+    """The commanded trunk velocity, in the heading frame (x forward), and its ramps. With
+    `segments` (a route: turn, then walk, ...) the command is their sum and the fields speed,
+    lateral, yaw_rate are unused; stop_time is then the last segment's."""
 
     speed: float = 0.5  # m/s, forward
     lateral: float = 0.0  # m/s, to the left
     yaw_rate: float = 0.0  # rad/s
     accel_time: float = 1.0  # s, the ramp from standing to the command after the gait starts
     stop_time: float = math.inf  # s, the ramp back to zero starts here
+    segments: list = dataclasses.field(default_factory=list)  # CommandSegment, in time order
+
+
+def _trapezoid(t0: float, t1: float, accel_time: float, t: float) -> float:
+    """0..1: up over accel_time from t0, down over it from t1."""
+    if accel_time <= 0:
+        return float(t0 <= t < t1)
+    up = min(max((t - t0) / accel_time, 0.0), 1.0)
+    return min(up, 1.0 - min(max((t - t1) / accel_time, 0.0), 1.0))
 
 
 def command_scale(command: WalkCommand, start: float, t: float) -> float:
-    """0..1: the ramp of the command at time t (0 before the gait's start)."""
-    up = min(max((t - start) / command.accel_time, 0.0), 1.0) if command.accel_time > 0 else float(t >= start)
-    down = 1.0 - min(max((t - command.stop_time) / command.accel_time, 0.0), 1.0) if command.accel_time > 0 \
-        else float(t < command.stop_time)
-    return min(up, down)
+    """0..1: the ramp of the command at time t (0 before the gait's start); for a route, the
+    largest of its segments' ramps."""
+    if command.segments:
+        return max(_trapezoid(g.start_time, g.stop_time, command.accel_time, t) for g in command.segments)
+    return _trapezoid(start, command.stop_time, command.accel_time, t)
+
+
+def body_velocity(command: WalkCommand, start: float, t: float) -> np.ndarray:
+    """[v_x, v_y (m/s), yaw rate (rad/s)] commanded at t in the heading frame."""
+    if command.segments:
+        return sum(_trapezoid(g.start_time, g.stop_time, command.accel_time, t)
+                   * np.array([g.speed, g.lateral, g.yaw_rate]) for g in command.segments)
+    return command_scale(command, start, t) * np.array([command.speed, command.lateral, command.yaw_rate])
 
 
 def commanded_velocity(command: WalkCommand, start: float, t: float, yaw: float):
     """(v_W (2), yaw rate) commanded at t with the heading `yaw` (rad)."""
-    s = command_scale(command, start, t)
+    vx, vy, wz = body_velocity(command, start, t)
     c, n = math.cos(yaw), math.sin(yaw)
-    vx, vy = s * command.speed, s * command.lateral
-    return np.array([c * vx - n * vy, n * vx + c * vy]), s * command.yaw_rate
+    return np.array([c * vx - n * vy, n * vx + c * vy]), wz
+
+
+def reference_path(command: WalkCommand, start: float, period: float, t_end: float, yaw0: float = 0.0):
+    """(times, [x, y, yaw] per tick): the trunk reference WalkingLegMpc integrates from (0, 0,
+    yaw0), tick by tick at `period` (s), as it does (the heading of each tick's start)."""
+    n = int(math.floor(t_end / period + 1e-9)) + 1
+    out = np.zeros((n, 3))
+    out[0, 2] = yaw0
+    for k in range(1, n):
+        t = (k - 1) * period
+        v, wz = commanded_velocity(command, start, t, out[k - 1, 2]) if t >= start - 1e-12 else (np.zeros(2), 0.0)
+        out[k, 0:2] = out[k - 1, 0:2] + v * period
+        out[k, 2] = out[k - 1, 2] + wz * period
+    return np.arange(n) * period, out
 
 
 class WalkingLegMpc(LegForceMpc):

@@ -1,4 +1,7 @@
-"""Shared fixtures: the robot in a plant; the `--update-goldens` flag."""
+"""Shared fixtures: the robot in a plant; the `--update-goldens` flag; headless chromium."""
+
+import os
+import shutil
 
 import numpy as np
 import pytest
@@ -36,3 +39,15 @@ def robot_plant():
 @pytest.fixture()
 def rng():
     return np.random.default_rng(20261212)
+
+
+@pytest.fixture()
+def chromium():
+    """The path of a chromium binary; the test is skipped without one (failed where CI has
+    installed it: LOCOSOIL_REQUIRE_TOOLS)."""
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if shutil.which(name):
+            return shutil.which(name)
+    if os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
+        pytest.fail("chromium is not installed (.ci/run installs it)")
+    pytest.skip("chromium is not installed")

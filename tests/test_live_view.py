@@ -1,9 +1,7 @@
 """The live view: `locosoil stand --meshcat` prints Meshcat's URL and paces the run at real time;
 headless chromium loads that page from localhost while the run is going and draws the robot."""
 
-import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -13,17 +11,8 @@ import pytest
 pytestmark = pytest.mark.slow
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        if shutil.which(name):
-            return shutil.which(name)
-    if os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
-        pytest.fail("chromium is not installed (.ci/run installs it)")
-    pytest.skip("chromium is not installed")
-
-
-def test_meshcat_page_loads_from_localhost_during_a_run(tmp_path):
-    browser = _chromium()
+def test_meshcat_page_loads_from_localhost_during_a_run(tmp_path, chromium):
+    browser = chromium
     duration = 8.0  # s at real time: long enough for the browser to load the page mid-run
     run = subprocess.Popen([sys.executable, "-m", "locosoil.diagrams.cli", "stand", "--terrain", "sand",
                             "--duration", str(duration), "--meshcat", "--realtime-rate", "1.0"],

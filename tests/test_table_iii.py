@@ -159,21 +159,10 @@ def test_resume_skips_finished_cases_and_reruns_changed_ones(tmp_path):
     assert "[1/1] sand_1" in stream.getvalue() and rerun["duration"] == pytest.approx(0.2)
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        if shutil.which(name):
-            return shutil.which(name)
-    return None
-
-
-def test_replay_draws_the_robot_in_a_headless_browser(reproduction, tmp_path):
+def test_replay_draws_the_robot_in_a_headless_browser(reproduction, tmp_path, chromium):
     """Opens one replay offline in headless chromium and checks the screenshot shows the robot:
     the trunk's orange and the arm's blue (models.robot.COLOURS), not a blank page."""
-    browser = _chromium()
-    if browser is None:
-        if os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
-            pytest.fail("chromium is not installed (.ci/run installs it)")
-        pytest.skip("chromium is not installed")
+    browser = chromium
     out, _ = reproduction
     shot = tmp_path / "shot.png"
     cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",

@@ -3,8 +3,7 @@
 tolerance of each field and why. Rewritten only on purpose: pytest --update-goldens.
 
 Missing on purpose, because the gait does not hold there yet (measured; the walking issue's
-note): pace on gravel; walk on gravel (it holds, tilting 13 deg, past the 10 deg bar) and on
-sand (it falls after ~9 s).
+note): pace and walk on gravel (both fall within 2 s of a 5 m / 2 m walk).
 """
 
 import concurrent.futures
@@ -22,7 +21,8 @@ CASES = {  # name: (gait, terrain, forward speed m/s)
     "trot_gravel": ("trot", "gravel", 0.5), "trot_sand": ("trot", "sand", 0.5),
     "trot_compact_clay": ("trot", "compact_clay", 0.5), "trot_loose_clay": ("trot", "loose_clay", 0.5),
     "pace_sand": ("pace", "sand", 0.3), "pace_compact_clay": ("pace", "compact_clay", 0.3),
-    "pace_loose_clay": ("pace", "loose_clay", 0.3), "walk_compact_clay": ("walk", "compact_clay", 0.15),
+    "pace_loose_clay": ("pace", "loose_clay", 0.3), "walk_sand": ("walk", "sand", 0.15),
+    "walk_compact_clay": ("walk", "compact_clay", 0.15),
     "walk_loose_clay": ("walk", "loose_clay", 0.15),
 }
 DURATION = {"trot": 3.5, "pace": 3.5, "walk": 5.0}  # s: at least 3 gait periods of steady walking
