@@ -116,7 +116,7 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
         gh = -h * s - b
         G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * A * dsigma - b
         rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + b * ux, fy + b * uy, fz + b * uz
-    active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit)
+    active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, np.zeros(12))
     for i in range(4):
         if not contact[i]:
             continue

@@ -32,10 +32,14 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 
+BRANCH_SPEED = 1e-3  # m/s: a foot ending its step slower keeps the start's branch (<= B x 1 mm/s: 14 N on gravel)
+
+
 @njit(cache=True)
-def _normal(law, d, d_dot):
-    """(f_z, df/dd, df/dd_dot) of eq. 3 / eq. 4 for d > 0 (soil_law.normal_force and
-    normal_force_derivatives, in one)."""
+def _normal(law, d, d_dot, loading):
+    """(f_z, df/dd, df/dd_dot) of eq. 3 / eq. 4 for d > 0 on the branch `loading` (the damper
+    acts) or withdrawing (spring only) (soil_law.normal_force and normal_force_derivatives, in
+    one)."""
     K, damping, n, nonlinear = law[0], law[1], law[2], law[3] != 0.0
     dd = max(d, 1e-6)
     if n == 1.0:
@@ -44,7 +48,7 @@ def _normal(law, d, d_dot):
         dn, ddn = d**n, n * dd ** (n - 1.0)
     spring = K * dn
     k = K * ddn
-    if d_dot <= 0.0:
+    if not loading:
         return spring, k, 0.0
     if nonlinear:
         return spring + damping * dn * d_dot, k + damping * ddn * d_dot, damping * dn
@@ -133,20 +137,38 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
     F0 = np.zeros(12)
     G = np.zeros(12)
     rhs = np.zeros(12)
+    u_end = np.zeros(12)
     contact = np.zeros(4, np.bool_)
+    loading = np.zeros(4, np.bool_)
     for i in range(4):
-        out[i, 0] = out[i, 1] = out[i, 2] = 0.0
         slipping[i] = False
-        if out[i, 5] < 0.0:
-            contact[i] = True
-            px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
-            fz, k, b = _normal(law, -pz, -uz)
-            fx = -KH * (px - anchors[3 * i]) - BH * ux
-            fy = -KH * (py - anchors[3 * i + 1]) - BH * uy
-            F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
-            G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
-            rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
-    active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit)
+        contact[i] = out[i, 5] < 0.0
+        loading[i] = out[i, 8] < 0.0  # the start's branch: the damper acts while the foot goes in
+    # The implicit step evaluates the damper's branch where the step ends: a foot that the solve
+    # stops (or reverses) is re-solved on the other branch, at most twice (the law is monotone in
+    # d_dot, so its end-of-step equation has one solution, on one branch or at the kink). On the
+    # start's branch, a lightly loaded foot on a stiff, damped soil chattered at the Nyquist rate.
+    for _ in range(3):
+        for i in range(4):
+            out[i, 0] = out[i, 1] = out[i, 2] = 0.0
+            if contact[i]:
+                px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
+                fz, k, b = _normal(law, -pz, -uz, loading[i])
+                fx = -KH * (px - anchors[3 * i]) - BH * ux
+                fy = -KH * (py - anchors[3 * i + 1]) - BH * uy
+                F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
+                G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
+                rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
+        active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
+        if not implicit:
+            break
+        switched = False
+        for i in range(4):
+            if active[i] and abs(u_end[3 * i + 2]) > BRANCH_SPEED and (u_end[3 * i + 2] < 0.0) != loading[i]:
+                loading[i] = not loading[i]
+                switched = True
+        if not switched:
+            break
     for i in range(4):
         if active[i]:
             fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
@@ -173,12 +195,13 @@ def released_count(contact, active):
 
 
 @njit(cache=True)
-def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit):
+def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end):
     """The feet's forces of one step into out[:, 0:3], from each contact row's law value F0, its
     derivative G = h dF/dp + dF/du and rhs = F0 - (dF/du) u (12 each): the implicit step solves
     (I - h G W) f = rhs + G u_free+ over the feet in contact, releasing feet whose normal force
     comes out negative and re-solving; the explicit one takes F0. Returns the feet still in
-    contact (the friction cap is the caller's). mob: SoilContactForce's flat mobility terms."""
+    contact (the friction cap is the caller's) and, implicit, fills u_end (12) with the feet's
+    velocity at the end of the step, u_free+ + h W f. mob: SoilContactForce's flat mobility terms."""
     na = act.shape[0]
     oW, oB, o0 = 1, 1 + 144, 1 + 144 + 12 * na  # offsets of W, J M^-1 B and r0 in mob
     active = contact.copy()
@@ -216,6 +239,11 @@ def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit):
             if not released:
                 for a in range(m):
                     out[rows[a] // 3, rows[a] % 3] = f[a]
+                for r in range(12):
+                    acc = 0.0
+                    for c in range(m):
+                        acc += mob[oW + 12 * r + rows[c]] * f[c]
+                    u_end[r] = u_free[r] + h * acc
                 break
     else:
         for i in range(4):

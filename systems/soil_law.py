@@ -37,28 +37,30 @@ class SoilLaw:
         return SoilLaw(soil.K_N, damping, soil.n, nonlinear, soil.K_H, soil.B_H, soil.friction)
 
 
-def normal_force(law: SoilLaw, d: float, d_dot: float) -> float:
+def normal_force(law: SoilLaw, d: float, d_dot: float, loading=None) -> float:
     """f_z (N, up) at penetration d (m) and rate d_dot (m/s): eq. 3 / eq. 4 with the paper's
-    three conditions."""
+    three conditions. `loading` picks the branch (the damper acts, or spring only); None: by the
+    sign of d_dot (the implicit step picks the branch where the step ends)."""
     if d <= 0.0:
         return 0.0
     dn = d if law.n == 1.0 else d**law.n
     spring = law.K_N * dn
-    if d_dot <= 0.0:  # withdrawing: spring only
+    if not (d_dot > 0.0 if loading is None else loading):  # withdrawing: spring only
         return spring
     b = law.damping * dn if law.nonlinear else law.damping
     return spring + b * d_dot  # both terms >= 0 here
 
 
-def normal_force_derivatives(law: SoilLaw, d: float, d_dot: float) -> tuple:
-    """(df_z/dd, df_z/dd_dot) of `normal_force`, for d > 0. n < 1 is evaluated at d >= 1 um."""
+def normal_force_derivatives(law: SoilLaw, d: float, d_dot: float, loading=None) -> tuple:
+    """(df_z/dd, df_z/dd_dot) of `normal_force` (same `loading`), for d > 0. n < 1 is evaluated at
+    d >= 1 um."""
     dd = max(d, 1e-6)
     if law.n == 1.0:
         dn, ddn = d, 1.0
     else:
         dn, ddn = d**law.n, law.n * dd ** (law.n - 1.0)
     k = law.K_N * ddn
-    if d_dot <= 0.0:
+    if not (d_dot > 0.0 if loading is None else loading):
         return k, 0.0
     if law.nonlinear:
         return k + law.damping * ddn * d_dot, law.damping * dn

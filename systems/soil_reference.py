@@ -9,7 +9,8 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.tree import JacobianWrtVariable
 from scipy.linalg.lapack import dgesv, dposv
 
-from locosoil.systems.autodiff_linalg import solve_generic
+from locosoil.systems.autodiff_linalg import solve_generic, value_of
+from locosoil.systems.soil_kernel import BRANCH_SPEED
 from locosoil.systems.soil_law import cap_friction, normal_force, normal_force_derivatives
 
 
@@ -103,37 +104,42 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
     contact = [i for i in range(n) if P[i][2] < 0.0]
     if not contact:
         return force, slipping
-    # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
-    # the right side's F0 - G_u u, all flat over (foot, axis).
+    dtype = float if floating else object
     KH, BH, mu = law.K_H, law.B_H, law.mu
     gh = -h * KH - BH
-    F0, G, rhs = [], [], []
-    for i in contact:
-        p, u = P[i], U[i]
-        d, d_dot = -p[2], -u[2]
-        k, b = normal_force_derivatives(law, d, d_dot)
-        fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
-        fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
-        fz = normal_force(law, d, d_dot)
-        F0 += (fx, fy, fz)
-        G += (gh, gh, -h * k - b)
-        rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
-    dtype = float if floating else object
+    loading = {i: value_of(U[i][2]) < 0.0 for i in contact}  # the start's branch (the damper acts going in)
     if implicit:
         W_all, JMinvB, r0 = mobility()
         # The feet's velocity at the end of the step without soil forces, flat over feet.
         u_free = (np.array(U, dtype=dtype).ravel() + h * (JMinvB.dot(actuation()) + r0)).tolist()
+    for _ in range(3):  # the damper's branch where the step ends (soil_kernel.soil_step says why)
+        # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
+        # the right side's F0 - G_u u, all flat over (foot, axis).
+        F0, G, rhs = [], [], []
+        for i in contact:
+            p, u = P[i], U[i]
+            d, d_dot = -p[2], -u[2]
+            k, b = normal_force_derivatives(law, d, d_dot, loading[i])
+            fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
+            fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
+            fz = normal_force(law, d, d_dot, loading[i])
+            F0 += (fx, fy, fz)
+            G += (gh, gh, -h * k - b)
+            rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
+        force = [[0.0, 0.0, 0.0] for _ in range(n)]
+        if not implicit:
+            active = contact
+            for j, i in enumerate(contact):
+                force[i] = F0[3 * j:3 * j + 3]
+            break
         active = list(contact)
         while active:
             idx = [contact.index(i) for i in active]
             g = [G[3 * j + k] for j in idx for k in range(3)]
             b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
                               for j, i in zip(idx, active) for k in range(3)], dtype=dtype)
-            if len(active) == n:
-                W = W_all
-            else:
-                rows = [3 * i + k for i in active for k in range(3)]
-                W = W_all[np.ix_(rows, rows)]
+            rows = [3 * i + k for i in active for k in range(3)]
+            W = W_all if len(active) == n else W_all[np.ix_(rows, rows)]
             A = np.eye(len(g)) - h * np.array(g, dtype=dtype)[:, None] * W
             if floating:
                 lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
@@ -148,10 +154,17 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
                     force[i] = f[3 * j:3 * j + 3]
                 break
             active = [i for i in active if i not in released]
-    else:
-        active = contact
-        for j, i in enumerate(contact):
-            force[i] = F0[3 * j:3 * j + 3]
+        # The feet's end-of-step vertical velocity, u_free+ + h W f: a branch it contradicts flips.
+        flat = [v for i in active for v in force[i]]
+        rows = [3 * i + k for i in active for k in range(3)]
+        switched = False
+        for i in active:
+            uz = u_free[3 * i + 2] + h * sum(W_all[3 * i + 2, r] * fv for r, fv in zip(rows, flat))
+            if abs(value_of(uz)) > BRANCH_SPEED and (value_of(uz) < 0.0) != loading[i]:
+                loading[i] = not loading[i]
+                switched = True
+        if not switched:
+            break
     for i in active:
         fx, fy, fz = force[i]
         fz = max(fz, 0.0)

@@ -1,9 +1,5 @@
 """The loco-manipulation suite: its cases, its tables, its goldens (tests/goldens/loco.json,
-rewritten only on purpose: pytest --update-goldens) and results/index.html in headless chromium.
-
-The goldens hold what the suite does, failures included: gravel_fetch3 (a +84 deg turn in place,
-then 1.3 m) falls at 0.5 ms (a lightly loaded stance foot chatters on gravel, the stiffest soil;
-at 0.25 ms it succeeds); the issue's note has the measurement."""
+rewritten only on purpose: pytest --update-goldens) and results/index.html in headless chromium."""
 
 import csv
 import io

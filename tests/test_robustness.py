@@ -45,13 +45,13 @@ def test_state_noise_is_a_pure_function_of_time_and_seed():
 
 
 def test_a_small_push_is_held_and_a_large_one_is_a_failed_case(tmp_path):
-    held, _ = RunReach(DisturbedScenario("sand", "push", 20.0, duration=4.0))
+    held, _ = RunReach(DisturbedScenario("sand", "push_stance", 20.0, duration=4.0))
     assert Held(held) and held.success
     assert held.trunk_tilt_max_deg > 0.1  # the push did move the trunk (0.016 deg without it)
-    big = ReachCase("sand_push150", DisturbedScenario("sand", "push", 150.0, duration=4.0))
+    big = ReachCase("sand_push150", DisturbedScenario("sand", "push_stance", 150.0, duration=4.0))
     d = RunCase(big, tmp_path, replay=False)  # a failed case, not a crash
     assert d["success"] is False and "error" not in d
-    assert "trunk on the ground" in d["failure"] or max(d["error_abs"]) > 5e-3
+    assert "trunk on the ground" in (d["failure"] or "") or max(d["error_abs"]) > 5e-3
     stored = json.loads((tmp_path / "cases" / "sand_push150.json").read_text())
     assert stored["success"] is False
     assert (tmp_path / "figures" / "sand_push150_end_effector.png").is_file()  # figures of the partial log

@@ -83,7 +83,8 @@ def sand_linearization():
 def test_station_linearization_matches_finite_differences_over_one_step(sand_linearization):
     """Columns of A for the positions and all of B, against central differences of one step of
     the nonlinear station. (The velocity columns are left out: the damper acts only while a foot
-    penetrates, so at d_dot = 0 the law has one-sided derivatives there.)"""
+    penetrates, so at d_dot = 0 the law has one-sided derivatives there.) Tolerance 1e-4: the
+    linearization is exact, the differences' roundoff at 10 nm is ~1e-7 of a column."""
     scenario, eq, lin = sand_linearization
     station, _ = MakeAnalysisStation(scenario, eq)
     plant = station.GetSubsystemByName("plant")
@@ -97,10 +98,13 @@ def test_station_linearization_matches_finite_differences_over_one_step(sand_lin
         return OneStep(station, ctx)
 
     assert lin.equilibrium_residual < 1e-6
+    # dx = 10 nm: the soil's damper branch is taken where the step ends, and a foot that ends it
+    # slower than BRANCH_SPEED (1 mm/s) keeps the start's; 1 um on a stiff soil moves a foot's
+    # end-of-step speed past it (one-sided differences, as for the velocity columns).
     for i in range(4, 25):  # trunk position and joint angles (the quaternion stays unit)
         dx = np.zeros(49)
-        dx[i] = 1e-6
-        fd = (step(eq.x + dx, eq.u) - step(eq.x - dx, eq.u)) / 2e-6
+        dx[i] = 1e-8
+        fd = (step(eq.x + dx, eq.u) - step(eq.x - dx, eq.u)) / 2e-8
         np.testing.assert_allclose(fd, lin.A[:, i], rtol=1e-4, atol=1e-6 * max(1.0, np.abs(lin.A[:, i]).max()),
                                    err_msg=lin.state_names[i])
     for j in range(18):

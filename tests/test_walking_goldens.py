@@ -1,9 +1,9 @@
-"""Walking goldens: one short walk per gait per soft soil where the gait holds (stand 0.5 s, a
+"""Walking goldens: one short walk per gait per soft soil (stand 0.5 s, a
 1 s ramp, then 1.5 s steady for trot and pace, 3 s for the slower walk), their outcomes against tests/goldens/walking.json with the
 tolerance of each field and why. Rewritten only on purpose: pytest --update-goldens.
 
-Missing on purpose, because the gait does not hold there yet (measured; the walking issue's
-note): pace and walk on gravel (both fall within 2 s of a 5 m / 2 m walk).
+Every gait on every soft soil is here (pace and walk on gravel, missing until the soil's damper
+branch was taken where the step ends, hold since).
 """
 
 import concurrent.futures
@@ -20,8 +20,9 @@ GOLDENS = Path(__file__).parent / "goldens" / "walking.json"
 CASES = {  # name: (gait, terrain, forward speed m/s)
     "trot_gravel": ("trot", "gravel", 0.5), "trot_sand": ("trot", "sand", 0.5),
     "trot_compact_clay": ("trot", "compact_clay", 0.5), "trot_loose_clay": ("trot", "loose_clay", 0.5),
-    "pace_sand": ("pace", "sand", 0.3), "pace_compact_clay": ("pace", "compact_clay", 0.3),
-    "pace_loose_clay": ("pace", "loose_clay", 0.3), "walk_sand": ("walk", "sand", 0.15),
+    "pace_gravel": ("pace", "gravel", 0.3), "pace_sand": ("pace", "sand", 0.3), "pace_compact_clay": ("pace", "compact_clay", 0.3),
+    "pace_loose_clay": ("pace", "loose_clay", 0.3), "walk_gravel": ("walk", "gravel", 0.15),
+    "walk_sand": ("walk", "sand", 0.15),
     "walk_compact_clay": ("walk", "compact_clay", 0.15),
     "walk_loose_clay": ("walk", "loose_clay", 0.15),
 }
