@@ -88,4 +88,6 @@ def end_effector_deviation(plant, state, frame: str = "world", mask=None):
     d, angles = end_effector_deviation_series(plant, state, frame)
     mask = np.ones(len(d), bool) if mask is None else np.asarray(mask, bool)
     d, angles = d[mask], angles[mask]
+    if len(d) == 0:  # no sample in the mask (a run that ended before it)
+        return float("nan"), float("nan"), float("nan")
     return float(d.max()), float(np.sqrt(np.mean(d * d))), float(angles.max())

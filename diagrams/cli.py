@@ -2,8 +2,11 @@
 `locosoil.diagrams.commands`, which builds a Scenario and calls the diagrams.
 
 Subcommands: `terrains` (Table I), `stand` (the PD standing baseline), `reach` (one arm-reach case
-with the whole-body MPC), `reproduce` (the paper's Table III, in parallel), `sweep` (Monte Carlo, resumable, process pool or Dask), `margins` (disturbance limits), `stability` (linearization and modes), `bench` (speed and memory figures), `demo` (the main job on
-its built-in default: `reproduce` into results/). Bad input prints one
+with the whole-body MPC), `walk` (a gait on the soil), `fetch` (walk to a stance, reach a world
+target), `push` (push recovery by stepping), `reproduce` (the paper's Table III and the
+loco-manipulation suite, in parallel), `sweep` (Monte Carlo, resumable, process pool or Dask),
+`margins` (disturbance limits), `stability` (linearization and modes), `bench` (speed and memory
+figures), `demo` (the main job on its built-in default: `reproduce --suite all` into results/). Bad input prints one
 line naming the field and its allowed range, and exits with code 2.
 """
 
@@ -48,6 +51,16 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
                    help="live Meshcat view: prints its URL and paces the run (scenario: visualize)")
     p.add_argument("--realtime-rate", type=float, default=None,
                    help="target real-time rate of the live view (scenario: realtime_rate; default 1.0; 0: as fast as it goes)")
+    _realism_args(p)
+
+
+def _realism_args(p: argparse.ArgumentParser, seed: bool = True):
+    p.add_argument("--realism", default=None,
+                   help="ideal (default: exact state, model = plant) or realistic (sensors, estimator, actuators, "
+                        "model error, camera; scenario: realism.preset)")
+    if seed:
+        p.add_argument("--seed", type=int, default=None,
+                       help="seed of the run's random draws: sensor noise, model error (scenario: random_seed)")
 
 
 def BuildParser() -> argparse.ArgumentParser:
@@ -86,6 +99,7 @@ def BuildParser() -> argparse.ArgumentParser:
                                                               "or in world (it should not move while the base walks)")),
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
+    _realism_args(p)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
     p = sub.add_parser("fetch", help="walk to a stance from which a world target is in reach, stop, reach it")
     _scenario_args(p, duration=0.0)
@@ -94,12 +108,34 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, help="directory for the fetch's figure (path, end-effector error)")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
     p.set_defaults(func=L.cmd_fetch)
+    p = sub.add_parser("push", help="push the standing robot (scenario: push); it steps when standing cannot hold it")
+    _scenario_args(p, duration=1.0 + 3.5)
+    p.add_argument("--impulse", type=float, default=None, help="the push (N s; scenario: push.impulse; default 50)")
+    p.add_argument("--direction", type=float, default=None,
+                   help="its horizontal direction (deg, 0 = forward, 90 = left; default 180, backwards)")
+    p.add_argument("--stand-only", action="store_true", help="no steps: the stance controller alone, to compare")
+    p.set_defaults(func=L.cmd_push)
+    p = sub.add_parser("walk-matrix", help="the walking benchmark: every gait on every soft soil, turning, "
+                                           "side-stepping, 1 m/s, a 10x softer soil; figures against the targets")
+    p.add_argument("--cases", nargs="+", default=None, help="a subset of the case names (default: all)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
+    p.add_argument("--out", default="results/walking", help="output directory (default results/walking)")
+    p.set_defaults(func=L.cmd_walk_matrix)
+    p = sub.add_parser("realism", help="the realistic robot's reports: Table III over seeds, the error budget, "
+                                       "the estimator's drift")
+    p.add_argument("--parts", nargs="+", default=["table3", "budget", "drift"], help="table3, budget, drift (default: all)")
+    p.add_argument("--seeds", type=int, default=10, help="seeds per case (default 10)")
+    p.add_argument("--budget-case", default="compact_clay_1", help="the Table III case of the error budget")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
+    p.add_argument("--out", default="results/realism", help="output directory (default results/realism)")
+    p.set_defaults(func=L.cmd_realism)
     p = sub.add_parser("reproduce", help="the paper's Table III (and random targets) and the loco-manipulation suite")
     p.add_argument("--suite", default="table3", choices=("table3", "loco", "all"),
                    help="table3 (default): the paper's Table III; loco: fetch, hold and carry per soft soil; all: both")
     p.add_argument("--out", default="results", help="output directory (default results/)")
     p.add_argument("--random-targets", type=int, default=0, help="random targets per terrain, beyond the paper's 3")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random targets")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random targets and of the realism's draws")
+    _realism_args(p, seed=False)
     p.add_argument("--workers", type=int, default=None, help="parallel processes (default: one per core)")
     p.add_argument("--duration", type=float, default=None, help="simulated seconds per case (default 5)")
     p.add_argument("--cases", nargs="+", default=None, help="run only these cases (e.g. sand_1 gravel_2)")
@@ -109,7 +145,8 @@ def BuildParser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="Monte Carlo: random targets x terrains x disturbances, resumable")
     p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS), help="default: the four soft terrains")
     p.add_argument("--random-targets", type=int, default=10, help="random targets per terrain")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random targets and push directions")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random targets, push directions and realism draws")
+    _realism_args(p, seed=False)
     p.add_argument("--push", type=float, nargs="+", default=None, metavar="N_S",
                    help="push impulses (N s) at 2.5 s, random horizontal direction per target")
     p.add_argument("--payload", type=float, nargs="+", default=None, metavar="KG", help="unknown payloads (kg)")
@@ -125,9 +162,10 @@ def BuildParser() -> argparse.ArgumentParser:
     p.set_defaults(func=C.cmd_sweep)
     p = sub.add_parser("margins", help="largest push, payload, noise, stiffness error held, per terrain")
     p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS), help="default: the four soft terrains")
-    p.add_argument("--kinds", nargs="+", default=["push", "push_back", "payload", "noise", "stiffness_low",
-                                                  "stiffness_high"],
-                   help="searches: push, push_back, payload, noise, stiffness_low, stiffness_high (default: all)")
+    p.add_argument("--kinds", nargs="+", default=["push", "push_stance", "push_stance_back", "payload", "noise",
+                                                  "stiffness_low", "stiffness_high"],
+                   help="searches: push (recovery by stepping, 8 directions), push_stance, push_stance_back "
+                        "(standing alone, +y and -x), payload, noise, stiffness_low, stiffness_high (default: all)")
     p.add_argument("--iterations", type=int, default=5, help="bisection steps per search")
     p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per trial run")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")

@@ -17,6 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from locosoil.analysis import metrics
 from locosoil.diagrams.scenario import Scenario
+from locosoil.diagrams.realism import AddRealism, ControllerGeometry
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation, StationInfo
 from locosoil.models.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.terrains import ParameterError, terrain
@@ -114,7 +115,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     builder = DiagramBuilder()
     station, info = MakeStation(scenario, meshcat=meshcat)
     builder.AddSystem(station)
-    plant = MakeControllerPlant()
+    plant = MakeControllerPlant(ControllerGeometry(scenario))
     model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
     leg = builder.AddSystem(LegForceMpc(plant, ControllerLegParams(config.leg, info), model_soil, ref_depth))
@@ -136,13 +137,26 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
         sensor.set_name("state_noise")
         builder.Connect(state, sensor.GetInputPort("state"))
         measured = sensor.GetOutputPort("noisy_state")
+    real = None
+    if not scenario.realism.is_ideal():
+        if measured is not state:
+            raise ParameterError("state_noise and a realism other than ideal are alternatives: allowed one of them")
+        real = AddRealism(builder, station, info, scenario, plant)
+    if real is not None:
+        measured = real.measured
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), cmd.GetInputPort("state")):
         builder.Connect(measured, port)
-    builder.ExportInput(arm.GetInputPort("target"), "target")
+    if real is not None and real.arm_target is not None:  # the camera closes the arm's loop
+        builder.ExportInput(real.target_inputs[0], "target")
+        for port in real.target_inputs[1:]:
+            builder.ConnectInput("target", port)
+        builder.Connect(real.arm_target, arm.GetInputPort("target"))
+    else:
+        builder.ExportInput(arm.GetInputPort("target"), "target")
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
     builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
-    builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
     for name, port in (("robot_state", state), ("end_effector_position", ee.get_output_port()),
                        ("contact_state", station.GetOutputPort("contact_state")),
                        ("leg_mpc_status", leg.GetOutputPort("status")), ("arm_mpc_status", arm.GetOutputPort("status")),
@@ -153,7 +167,8 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     loggers = AddLoggers(
         builder,
         {"state": state, "end_effector_position": ee.get_output_port(),
-         "contact_state": station.GetOutputPort("contact_state"), "actuation": cmd.GetOutputPort("actuation")},
+         "contact_state": station.GetOutputPort("contact_state"), "actuation": cmd.GetOutputPort("actuation"),
+         **({"estimated_state": real.estimated} if real is not None and real.estimated is not None else {})},
         LOG_PERIOD,
         {"leg_status": leg.GetOutputPort("status"), "arm_status": arm.GetOutputPort("status"),
          "foot_forces": leg.GetOutputPort("foot_forces"), "ee_force": arm.GetOutputPort("ee_force"),
@@ -227,6 +242,7 @@ class ReachLogs:
     foot_forces: np.ndarray
     saturation_count: float
     controller_period: float = 0.02  # s, the MPCs' tick
+    estimated_state: Optional[np.ndarray] = None  # what the controllers read (a realism's estimator), or None
 
 
 @dataclasses.dataclass
@@ -304,6 +320,7 @@ def SimulateReach(scenario: Scenario, meshcat=None):
         arm_status=log["arm_status"].data(), foot_forces=log["foot_forces"].data(),
         saturation_count=float(log["saturation_count"].data()[0, -1]) if log["saturation_count"].num_samples() else 0.0,
         controller_period=scenario.controller.leg.horizon.period,
+        estimated_state=log["estimated_state"].data() if "estimated_state" in log else None,
     )
     return logs, info, wall, failure, diagram
 

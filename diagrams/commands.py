@@ -34,8 +34,25 @@ def _scenario(args, defaults=None):
         s.visualize = True
     if getattr(args, "target", None) is not None:
         s.target = list(args.target)
+    ApplyRealismFlags(args, s)
     ValidateScenario(s)
     return s
+
+
+def ApplyRealismFlags(args, s) -> None:
+    """--realism NAME (the preset; the scenario's other realism fields kept) and --seed."""
+    from locosoil.diagrams.realism import PRESETS
+
+    name = getattr(args, "realism", None)
+    if name is not None:
+        if name not in PRESETS:
+            raise ParameterError(f"--realism {name!r} is unknown: allowed {', '.join(PRESETS)}")
+        s.realism.preset = name
+    seed = getattr(args, "seed", None)
+    if seed is not None:
+        if seed < 0:
+            raise ParameterError(f"--seed = {seed} is out of range: allowed an integer >= 0")
+        s.random_seed = int(seed)
 
 
 def _live_meshcat(scenario):
@@ -101,6 +118,8 @@ def cmd_stand(args):
     from locosoil.diagrams.stand import RunStand
 
     s = _scenario(args, Scenario(duration=STAND_DURATION))
+    if not s.realism.is_ideal():
+        raise ParameterError(f"--realism {s.realism.preset!r}: stand is the PD baseline on the exact state: allowed ideal")
     r = RunStand(s, meshcat=_live_meshcat(s))
     print(f"standing baseline on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
           f"({r.scheme} soil), real-time factor {r.realtime_factor:.2f}")
@@ -222,6 +241,8 @@ def cmd_reproduce(args):
     cases = []
     if suite != "loco":
         defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
+        if getattr(args, "realism", None) not in (None, "ideal"):
+            ApplyRealismFlags(args, defaults)  # the realism and its seed (--seed)
         ValidateScenario(defaults)
         cases = TableIIICases(defaults)
         if args.duration is not None:
@@ -286,7 +307,7 @@ def cmd_sweep(args):
     if not (np.isfinite(args.duration) and 0 < args.duration <= 60):
         raise ParameterError(f"--duration = {args.duration} is out of range: allowed (0, 60] s")
     cases = SweepCases(args.terrains, args.random_targets, args.seed, args.push or (), args.payload or (),
-                       args.noise or (), args.duration)
+                       args.noise or (), args.duration, realism=args.realism or "ideal")
     where = args.scheduler or (f"a local {args.executor} pool" if args.executor == "process" else "a LocalCluster")
     print(f"sweep: {len(cases)} cases on {where} of {args.workers} worker(s), into {args.out}/", flush=True)
     try:

@@ -1,5 +1,5 @@
-"""The loco-manipulation subcommands: `fetch` (walk to a stance, then reach a world target) and
-the loco-manipulation suite of `reproduce --suite loco|all`. Like `commands`, each builds a
+"""The loco-manipulation subcommands: `fetch` (walk to a stance, then reach a world target), `push`
+(push recovery by stepping) and the loco-manipulation suite of `reproduce --suite loco|all`. Like `commands`, each builds a
 Scenario, calls the diagrams and prints or writes the outcome.
 """
 
@@ -61,6 +61,55 @@ def cmd_fetch(args):
     return 0 if r.success else 1
 
 
+def cmd_push(args):
+    import math
+
+    from locosoil.diagrams.push_recovery import PUSH_TIME, RUN_AFTER_PUSH, PushRecoveryRun, PushScenario
+
+    s = _scenario(args, PushScenario("sand", 50.0, 180.0))
+    if args.impulse is not None:
+        if not (math.isfinite(args.impulse) and args.impulse >= 0.0):
+            raise ParameterError(f"--impulse = {args.impulse!r} is out of range: allowed a finite value >= 0 (N s)")
+        s.push.impulse = float(args.impulse)
+    if args.direction is not None:
+        if not math.isfinite(args.direction):
+            raise ParameterError(f"--direction = {args.direction!r} is out of range: allowed a finite angle (deg)")
+        a = math.radians(args.direction)
+        s.push.direction = [math.cos(a), math.sin(a), 0.0]
+    if args.duration is None:
+        s.duration = s.push.time + RUN_AFTER_PUSH
+    direction = math.degrees(math.atan2(s.push.direction[1], s.push.direction[0])) % 360.0
+    r, _ = PushRecoveryRun(s.terrain, s.push.impulse, direction, stepping=not args.stand_only, scenario=s)
+    how = "standing alone" if args.stand_only else "stepping when standing alone cannot hold it"
+    print(f"push on {r.terrain}: {r.impulse:g} N s towards {r.direction_deg:g} deg at {s.push.time:g} s, {how}; "
+          f"real-time factor {r.realtime_factor:.2f}")
+    start = "no step" if r.step_start is None else f"steps from {1e3 * r.step_start:.0f} ms after the push"
+    rest = "not at rest by the end" if r.rest_time is None else f"at rest {r.rest_time:.2f} s after the push"
+    print(f"  {start}, {r.steps} lift-offs, {rest}; trunk moved {r.displacement:.3f} m (speed max "
+          f"{r.trunk_speed_max:.2f} m/s), tilt max {r.trunk_tilt_max_deg:.2f} deg; gripper in the trunk frame "
+          f"{1e3 * r.ee_deviation_max:.1f} mm max; leg MPC p99 {r.mpc_solve_ms_p99:.1f} ms")
+    print(f"  held: {r.held}" + (f" ({r.failure})" if r.failure else ""))
+    _write_json(args.json, r.to_json())
+    return 0 if r.held else 1
+
+
+def cmd_walk_matrix(args):
+    from locosoil.diagrams.walk_matrix import RunWalkMatrix, WalkCases, WalkMatrixTable
+
+    cases = WalkCases()
+    names = [c.name for c in cases]
+    for n in args.cases or ():
+        if n not in names:
+            raise ParameterError(f"--cases {n!r} is unknown: allowed {', '.join(names)}")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    chosen = [c for c in cases if not args.cases or c.name in args.cases]
+    rows = RunWalkMatrix(chosen, args.workers, args.out)
+    print(WalkMatrixTable(rows))
+    print(f"wrote {args.out}/walk_matrix.json and walk_matrix.md")
+    return 0 if all(r.get("meets_targets") for r in rows) else 1
+
+
 def ReportLoco(rows, out) -> list:
     """Writes table_loco.csv/.md, prints the suite's lines; returns the written paths."""
     from locosoil.diagrams.loco_suite import WriteLocoReport
@@ -96,7 +145,31 @@ def WriteIndex(out) -> Path:
         ("Table III figures", rel([p for p in figures if p not in loco])),
         ("Replays (Meshcat, offline)", rel((out / "replays").glob("*.html"))),
         ("Diagram", rel([p for p in (out / "closed_loop.svg", out / "closed_loop.dot") if p.exists()])),
+        ("Benchmarks and reports run into this directory (walk-matrix, margins, realism)",
+         rel([p for p in (out / "walking" / "walk_matrix.md", out / "margins" / "margins.md",
+                          out / "realism" / "realism.md") if p.exists()])),
     ]
     path = out / "index.html"
     AtomicWrite(path, IndexHtml("locosoil results", sections))
     return path
+
+
+def cmd_realism(args):
+    from locosoil.diagrams.realism_report import PARTS, RealismMarkdown, RunRealismReport, Tasks
+    from locosoil.diagrams.table_iii import TableIIICaseNames
+
+    for p in args.parts:
+        if p not in PARTS:
+            raise ParameterError(f"--parts {p!r} is unknown: allowed {', '.join(PARTS)}")
+    if not 1 <= args.seeds <= 100:
+        raise ParameterError(f"--seeds = {args.seeds} is out of range: allowed 1 to 100")
+    if args.budget_case not in TableIIICaseNames():
+        raise ParameterError(f"--budget-case {args.budget_case!r} is unknown: allowed {', '.join(TableIIICaseNames())}")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    tasks = Tasks(args.parts, range(args.seeds), args.budget_case)
+    print(f"realism report: {len(tasks)} runs, {args.workers} worker(s), into {args.out}/", flush=True)
+    rows = RunRealismReport(tasks, args.workers, args.out)
+    print(RealismMarkdown(rows))
+    print(f"wrote {args.out}/realism.json and realism.md")
+    return 0

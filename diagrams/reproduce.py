@@ -141,6 +141,17 @@ class SingleThreadedChildren:
         return False
 
 
+def PoolResults(fn, items, workers: int):
+    """fn(item) for every item on a pool of `workers` spawned processes (one BLAS thread each),
+    yielded as they finish (the benchmarks' and reports' runner: walk-matrix, margins, realism)."""
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx) as pool:
+        with SingleThreadedChildren():
+            futures = [pool.submit(fn, *(item if isinstance(item, tuple) else (item,))) for item in items]
+        for f in concurrent.futures.as_completed(futures):
+            yield f.result()
+
+
 def _progress_line(done: int, total: int, d: dict, stream):
     if d.get("error"):
         msg = f"ERROR {d['error']}"

@@ -26,6 +26,7 @@ from locosoil.models.terrains import (
     terrain,
 )
 from locosoil.diagrams.soils import ResolveSoil, SoilOverrides, load_terrain_file  # noqa: F401 (re-exported)
+from locosoil.diagrams.realism import Realism, ValidateRealism
 from locosoil.diagrams.yaml_files import check_yaml_fields, read_yaml_file, yaml_error
 from locosoil.systems.arm_motion_mpc import ArmMotionMpcParams
 from locosoil.systems.leg_force_mpc import LegForceMpcParams
@@ -102,6 +103,9 @@ class Scenario:
     state_noise: StateNoise = dataclasses.field(default_factory=StateNoise)
     controller_model: ControllerModel = dataclasses.field(default_factory=ControllerModel)
     faults: Faults = dataclasses.field(default_factory=Faults)
+    # The robot: ideal (the paper's protocol: exact state, model = plant) or realistic (sensors, an
+    # estimator, actuators, model error, a camera; diagrams.realism).
+    realism: Realism = dataclasses.field(default_factory=Realism)
 
 
 def _bad(field: str, value, allowed: str):
@@ -159,6 +163,7 @@ def ValidateScenario(s: Scenario) -> None:
         _bad("visualize", s.visualize, "true or false")
     _check_range("realtime_rate", s.realtime_rate, 0.0, 100.0, "(0: as fast as it goes)")
     ValidateController(s.controller)
+    ValidateRealism(s.realism)
     w = s.faults.mpc_failure
     if w is not None:
         _vector("faults.mpc_failure", w, 2, "s")

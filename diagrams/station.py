@@ -9,7 +9,8 @@ Ports of the returned Diagram:
   unconnected and unfixed, it adds nothing. The soil's forces reach the plant as generalized
   forces (`applied_generalized_force`);
 - the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
-- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`, and on a
+- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`,
+  `body_spatial_velocities`, `body_spatial_accelerations` (for an IMU), and on a
   Bekker soil `footprints` (BekkerSoilForce's).
 On a Bekker soil the soil system is BekkerSoilForce, and a robot left at its default pose is put
 down at its static sinkage (`PutDownAtStaticSinkage`: each pad at the closed-form sinkage of its
@@ -174,6 +175,9 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     builder.ExportOutput(plant.get_state_output_port(), "state")
     builder.ExportOutput(soil.GetOutputPort("contact_state"), "contact_state")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    # For the IMU (realism): Drake's Accelerometer and Gyroscope read these (evaluated only then).
+    builder.ExportOutput(plant.get_body_spatial_velocities_output_port(), "body_spatial_velocities")
+    builder.ExportOutput(plant.get_body_spatial_accelerations_output_port(), "body_spatial_accelerations")
     if bekker:
         builder.ExportOutput(soil.GetOutputPort("footprints"), "footprints")
     if meshcat is not None:

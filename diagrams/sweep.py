@@ -23,6 +23,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from locosoil.diagrams.scenario import Push, Scenario, StateNoise
+from locosoil.diagrams.realism import RealismPreset
 from locosoil.diagrams.table_iii import CASE_DURATION, RandomTargets, ReachCase
 from locosoil.models.terrains import TERRAIN_NAMES, ParameterError, SOFT_TERRAINS
 
@@ -38,10 +39,12 @@ def SweepCases(
     payloads: Sequence[float] = (),
     noises: Sequence[float] = (),
     duration: float = CASE_DURATION,
+    realism: str = "ideal",
 ) -> list:
     """The cases of a sweep: every terrain x every random target x every combination of the
     disturbance values given (an empty list: that disturbance is off). A push acts at 2.5 s in a
-    horizontal direction drawn per target from `seed`; a noise value is the sigma of both the
+    horizontal direction drawn per target from `seed`; `realism` the robot's preset (its draws seeded
+per case); a noise value is the sigma of both the
     position (m, rad) and velocity (m/s, rad/s) noise. Names: `<terrain>_t<k>[_push<v>]...`."""
     for t in terrains:
         if t not in TERRAIN_NAMES:
@@ -58,7 +61,8 @@ def SweepCases(
     for t in terrains:
         for k, (p, a) in enumerate(zip(targets, angles), start=1):
             for push, payload, noise in itertools.product(pushes or [None], payloads or [None], noises or [None]):
-                s = Scenario(terrain=t, target=p.tolist(), duration=duration, random_seed=seed * 100003 + k)
+                s = Scenario(terrain=t, target=p.tolist(), duration=duration, random_seed=seed * 100003 + k,
+                             realism=RealismPreset(realism))
                 name = f"{t}_t{k:0{width}d}"
                 if push is not None:
                     s.push = Push(impulse=float(push), direction=[math.cos(a), math.sin(a), 0.0], time=PUSH_TIME)

@@ -19,6 +19,7 @@ from pydrake.systems.primitives import Adder
 from locosoil.analysis import metrics
 from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
                                           MakeControllerPlant)
+from locosoil.diagrams.realism import AddRealism, ControllerGeometry
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robot import END_EFFECTOR, RobotGeometry
@@ -26,6 +27,7 @@ from locosoil.systems.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.gait_schedule import GaitParams, GaitSchedule
 from locosoil.systems.linear_mpc import MpcHorizon
+from locosoil.systems.step_trigger import StepTrigger, StepTriggerParams
 from locosoil.systems.swing_leg_controller import SwingLegController, SwingParams
 from locosoil.systems.trunk_frame_target import TrunkFrameTarget
 from locosoil.systems.walking_leg_mpc import WalkCommand, WalkingLegMpc
@@ -50,6 +52,9 @@ class WalkSettings:
     # The gripper held (carry or hold, until a fetch's reach) also by an operational-space
     # impedance at 500 Hz under the arm MPC (systems.arm_impedance); None: the MPC alone.
     impedance: Optional[ArmImpedanceParams] = dataclasses.field(default_factory=ArmImpedanceParams)
+    # Push recovery: a StepTrigger starts and stops the gait's clock (the gait's own start_time and
+    # stop_time unused) when the capture point leaves the trunk; None: the gait's own clock.
+    step_trigger: Optional[StepTriggerParams] = None
 
 
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
@@ -58,7 +63,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     builder = DiagramBuilder()
     station, info = MakeStation(scenario)
     builder.AddSystem(station)
-    plant = MakeControllerPlant()
+    plant = MakeControllerPlant(ControllerGeometry(scenario))
     schedule = GaitSchedule(walk.gait)
     model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
@@ -84,35 +89,50 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
                                                 frozen=walk.hold == "world", then=walk.reach))
     target.set_name("arm_target")
     cmd = AddWholeBodyCommand(builder, plant, config.command)
-    state = station.GetOutputPort("state")
+    state = station.GetOutputPort("state")  # the true state (logged)
+    real = None
+    if not scenario.realism.is_ideal():  # the controllers read the sensors' state (camera: reach runs only)
+        real = AddRealism(builder, station, info, scenario, plant, contact=swing.GetOutputPort("contact"), camera=False)
+    measured = real.measured if real is not None else state
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
                  cmd.GetInputPort("state"), target.GetInputPort("state")):
-        builder.Connect(state, port)
+        builder.Connect(measured, port)
     builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
     builder.Connect(target.GetOutputPort("target_velocity"), arm.GetInputPort("target_velocity"))
     builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
     builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
+    logged = {}
+    if walk.step_trigger is not None:
+        trigger = builder.AddSystem(StepTrigger(plant.num_positions(), plant.num_velocities(), schedule.period,
+                                                walk.step_trigger))
+        trigger.set_name("step_trigger")
+        builder.Connect(measured, trigger.GetInputPort("state"))
+        for port in (leg.GetInputPort("gait_clock"), swing.GetInputPort("gait_clock")):
+            builder.Connect(trigger.GetOutputPort("gait_clock"), port)
+        logged["gait_clock"] = trigger.GetOutputPort("gait_clock")
     arm_torque = arm.GetOutputPort("arm_torque")
     if walk.impedance is not None and walk.reach is None:
         imp = builder.AddSystem(ArmImpedance(plant, walk.impedance))
         imp.set_name("arm_impedance")
         add = builder.AddSystem(Adder(2, arm_torque.size()))
         add.set_name("arm_torque_sum")
-        builder.Connect(state, imp.GetInputPort("state"))
+        builder.Connect(measured, imp.GetInputPort("state"))
         builder.Connect(target.GetOutputPort("target"), imp.GetInputPort("target"))
         builder.Connect(target.GetOutputPort("target_velocity"), imp.GetInputPort("target_velocity"))
         builder.Connect(arm_torque, add.get_input_port(0))
         builder.Connect(imp.GetOutputPort("arm_torque"), add.get_input_port(1))
         arm_torque = add.get_output_port()
     builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
-    builder.Connect(cmd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.ExportOutput(state, "robot_state")
     builder.ExportOutput(station.GetOutputPort("contact_state"), "contact_state")
     builder.ExportOutput(swing.GetOutputPort("contact"), "contact")
+    if real is not None and real.estimated is not None:
+        logged["estimated_state"] = real.estimated
     loggers = AddLoggers(builder, {"state": state, "contact_state": station.GetOutputPort("contact_state"),
-                                   "contact": swing.GetOutputPort("contact")}, LOG_PERIOD,
+                                   "contact": swing.GetOutputPort("contact"), **logged}, LOG_PERIOD,
                          {"leg_status": leg.GetOutputPort("status")}, h.period)
     diagram = builder.Build()
     diagram.set_name("walking_loop")
@@ -156,17 +176,16 @@ class WalkResult:
         return dataclasses.asdict(self)
 
 
-def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
-    """Simulates scenario.duration s of the walk; returns (WalkResult, logs dict)."""
-    from locosoil.analysis import walking_metrics as wm
-
-    diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
+def SimulateWalk(diagram, loggers, duration: float):
+    """Advances a walking loop `duration` s in 0.25 s pieces, stopping at a fall (trunk below
+    FALL_HEIGHT or tilted past FALL_TILT_DEG) or a simulation error. Returns (plant, root
+    context, logs {name: VectorLog}, failure (None or one line), wall-clock s)."""
     sim = Simulator(diagram)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure, t = None, 0.0
     wall0 = time.perf_counter()
-    while t < scenario.duration - 1e-12 and failure is None:
-        t = min(t + 0.25, scenario.duration)
+    while t < duration - 1e-12 and failure is None:
+        t = min(t + 0.25, duration)
         try:
             sim.AdvanceTo(t)
         except RuntimeError as e:
@@ -178,7 +197,15 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
             failure = f"fell at t = {t:.2f} s (trunk height {x[6]:.3f} m, tilt {tilt:.1f} deg)"
     wall = time.perf_counter() - wall0
     root = sim.get_context()
-    logs = {k: v.FindLog(root) for k, v in loggers.items()}
+    return plant, root, {k: v.FindLog(root) for k, v in loggers.items()}, failure, wall
+
+
+def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
+    """Simulates scenario.duration s of the walk; returns (WalkResult, logs dict)."""
+    from locosoil.analysis import walking_metrics as wm
+
+    diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
+    plant, root, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration)
     times, state = logs["state"].sample_times(), logs["state"].data()
     contact, cs = logs["contact"].data(), logs["contact_state"].data()
     cmd = walk.command
@@ -220,6 +247,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
+                    "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
                     "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None)}
 
 

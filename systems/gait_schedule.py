@@ -12,7 +12,8 @@ the duty factor):
 
 Transitions are part of the schedule: every foot is in stance before `start_time`; the gait's
 clock starts there (each foot first lifts at its own offset); after `stop_time` a foot that is in
-swing finishes its step and every foot then stays in stance.
+swing finishes its step and every foot then stays in stance. The two times may come from the
+Context instead (`with_clock`: a StepTrigger starts and stops the clock on a push).
 
 A swing runs from lift-off to touchdown: horizontally a minimum-jerk path from the lift-off point
 to the planned foothold, vertically the same path plus a bump of height `swing_height` (zero
@@ -65,6 +66,15 @@ class GaitSchedule:
         self.offsets = dict(offsets)
         if not (0.0 < self.duty <= 1.0 and self.period > 0.0):
             raise ValueError(f"duty = {self.duty!r}, period = {self.period!r}: allowed 0 < duty <= 1, period > 0")
+
+    def with_clock(self, start_time: float, stop_time: float) -> "GaitSchedule":
+        """The same gait with its clock started and stopped at other times (a StepTrigger's
+        `gait_clock`); self when they are this schedule's."""
+        p = self.params
+        if start_time == p.start_time and stop_time == p.stop_time:
+            return self
+        return GaitSchedule(dataclasses.replace(p, period=self.period, duty=self.duty, start_time=float(start_time),
+                                                stop_time=float(stop_time)))
 
     def _cycle(self, leg: str, t: float):
         """(cycle index, phase in [0, 1)) of `leg` at t: u = (t - start) / period + offset."""

@@ -18,7 +18,8 @@ state and the leg MPC's torques and, per foot:
 - in stance: the MPC's torques; a stance foot found `liftoff_height` above the ground it expects
   (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down.
 
-Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12); outputs `leg_torque` (12, N m), `contact`
+Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12), optional `gait_clock` (2: the gait's
+[start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own); outputs `leg_torque` (12, N m), `contact`
 (4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
 window], the held torques and contact flags.
 """
@@ -70,6 +71,7 @@ class SwingLegController(LeafSystem):
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
+        self._clock = self.DeclareVectorInputPort("gait_clock", 2)
         self._feet = self.DeclareDiscreteState(PER_FOOT * N_FEET)
         self._tau = self.DeclareDiscreteState(3 * N_FEET)
         self._contact = self.DeclareDiscreteState(np.ones(N_FEET))
@@ -77,8 +79,16 @@ class SwingLegController(LeafSystem):
         self.DeclareStateOutputPort("leg_torque", self._tau)
         self.DeclareStateOutputPort("contact", self._contact)
 
+    def _Schedule(self, context) -> GaitSchedule:
+        """The schedule with the clock of the `gait_clock` input, where it is connected."""
+        if not self._clock.HasValue(context):
+            return self._schedule
+        start, stop = self._clock.Eval(context)
+        return self._schedule.with_clock(start, stop)
+
     def _Update(self, context, discrete_state):
         p, t = self._p, context.get_time()
+        schedule = self._Schedule(context)
         x = self._state.Eval(context)
         tau = self._mpc.Eval(context).copy()
         feet = context.get_discrete_state(self._feet).CopyToVector()
@@ -87,11 +97,11 @@ class SwingLegController(LeafSystem):
         R_WB = rotation_from_quaternion(x[0:4])
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
-        stance_time = self._schedule.stance_duration()
-        ground = -self._schedule.params.touchdown_depth
+        stance_time = schedule.stance_duration()
+        ground = -schedule.params.touchdown_depth
         for i, leg in enumerate(LEG_NAMES):
             s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
-            window = self._schedule.swing_window(leg, t)
+            window = schedule.swing_window(leg, t)
             stance = window is None or (s[5] == 1.0 and abs(s[1] - window[0]) < 1e-9)
             if window is None:
                 s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
@@ -106,15 +116,15 @@ class SwingLegController(LeafSystem):
             if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
                 s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
             # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
-            v_cmd, _ = commanded_velocity(self._command, self._schedule.params.start_time, t1, yaw)
+            v_cmd, _ = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)
             c = self._chains[i]
             p_hip = np.asarray(x[4:7]) + R_WB @ np.asarray(c.p_BH)
             p_hip_td = p_hip + np.r_[v_cmd, 0.0] * max(t1 - t, 0.0)
             xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
-                                  self._schedule.params.max_step)
-            p1 = (xy[0], xy[1], -self._schedule.params.touchdown_depth - p.below_ground)
+                                  schedule.params.max_step)
+            p1 = (xy[0], xy[1], -schedule.params.touchdown_depth - p.below_ground)
             t_arrive = t0 + p.arrive_fraction * (t1 - t0)
-            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, self._schedule.params.swing_height)
+            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, schedule.params.swing_height)
             p_d, v_d, a_d = traj.at(t)
             if t > t_arrive:  # late: keep reaching down
                 p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])

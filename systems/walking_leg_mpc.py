@@ -12,7 +12,15 @@ On top of LegForceMpc (same model, observer, constraints, torques by eq. 12):
   `stop_time`), at the height and with the roll and pitch of the first tick; the output
   reference over the horizon previews it.
 
-Ports: as LegForceMpc, plus input `contact` (4, 1 = stance, LEG_NAMES order).
+With the optional input `gait_clock` (a StepTrigger's [start_time, stop_time], push recovery) the
+schedule's clock is the Context's, and while the steps last (start <= t < stop + one period) the
+reference's horizontal position is the trunk's own (no pull back to where it was pushed from:
+the MPC only brakes, through its velocity term, while the steps land at the capture point); from
+then on it holds where the steps left it. (A reference at the capture point p_xy + v_xy / omega,
+updated every tick, runs away: it leads the trunk by v / omega and the MPC chases it.)
+
+Ports: as LegForceMpc, plus inputs `contact` (4, 1 = stance, LEG_NAMES order) and `gait_clock`
+(optional, 2).
 """
 
 import dataclasses
@@ -105,16 +113,23 @@ class WalkingLegMpc(LegForceMpc):
         super().__init__(plant, params, soil, reference_depth)
         self._schedule, self._command = schedule, command
         self._contact_port = self.DeclareVectorInputPort("contact", N_FEET)
+        self._clock = self.DeclareVectorInputPort("gait_clock", 2)
         self._lo = np.tile(self._mpc.u_min, (self._mpc.Nc, 1))
         self._hi = np.tile(self._mpc.u_max, (self._mpc.Nc, 1))
 
     def _Stance(self, context) -> np.ndarray:
         return self._contact_port.Eval(context) > 0.5
 
+    def _Schedule(self, context) -> GaitSchedule:
+        if not self._clock.HasValue(context):
+            return self._schedule
+        start, stop = self._clock.Eval(context)
+        return self._schedule.with_clock(start, stop)
+
     def _MoveBounds(self, context, stance):
         t, T = context.get_time(), self._T
         lo, hi = self._lo.copy(), self._hi.copy()
-        plan = self._schedule.contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
+        plan = self._Schedule(context).contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
         plan[0] = stance  # move 0: what the feet are doing now
         for k, planned in enumerate(plan):
             for i in range(N_FEET):
@@ -122,13 +137,23 @@ class WalkingLegMpc(LegForceMpc):
                     lo[k, 3 * i:3 * i + 3] = hi[k, 3 * i:3 * i + 3] = 0.0
         return lo, hi
 
+    def _Recovering(self, context) -> bool:
+        """Stepping on a StepTrigger's push: from its start to one gait period after its stop."""
+        if not self._clock.HasValue(context):
+            return False
+        start, stop = self._clock.Eval(context)
+        return start <= context.get_time() < stop + self._schedule.period
+
     def _Reference(self, context, xd, started):
         S, T, t = self._slices, self._T, context.get_time()
         q = xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])
         rpy = RollPitchYaw(RotationMatrix(Quaternion(q)))
         yaw = rpy.yaw_angle()
-        if started:  # advance the reference by the command over the tick
-            v, wz = commanded_velocity(self._command, self._schedule.params.start_time, t, yaw)
+        start = self._Schedule(context).params.start_time
+        if started and self._Recovering(context):  # stepping on a push: no pull back, only braking
+            xd[S["p_ref"]][0:2] = self._state_port.Eval(context)[4:6]
+        elif started:  # advance the reference by the command over the tick
+            v, wz = commanded_velocity(self._command, start, t, yaw)
             xd[S["p_ref"]][0:2] += v * T
             yaw += wz * T
             xd[S["q_ref"]] = RotationMatrix(RollPitchYaw(rpy.roll_angle(), rpy.pitch_angle(), yaw)).ToQuaternion().wxyz()
@@ -137,7 +162,7 @@ class WalkingLegMpc(LegForceMpc):
         r = np.zeros((self._mpc.N, NX))
         for k in range(self._mpc.N):
             tk = t + (k + 1) * T
-            v, wz = commanded_velocity(self._command, self._schedule.params.start_time, tk, yaw)
+            v, wz = commanded_velocity(self._command, start, tk, yaw)
             r[k, 0:2] = v * (k + 1) * T
             r[k, 5] = wz * (k + 1) * T
             r[k, 8] = wz
