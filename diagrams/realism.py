@@ -103,7 +103,12 @@ def ValidateRealism(r: Realism) -> None:
               ("actuator.viscous", r.actuator.viscous, 0, 50), ("model.mass", r.model.mass, 0, 0.5),
               ("model.com", r.model.com, 0, 0.05), ("model.length", r.model.length, 0, 0.1),
               ("camera_params.noise", r.camera_params.noise, 0, 0.1), ("camera_params.latency", r.camera_params.latency, 0, 0.2),
-              ("camera_params.rate", r.camera_params.rate, 1, 1000), ("camera_gain", r.camera_gain, 1e-3, 1)]
+              ("camera_params.rate", r.camera_params.rate, 1, 1000), ("camera_gain", r.camera_gain, 1e-3, 1),
+              ("imu.period", r.imu.period, 1e-4, 0.02), ("ekf.foot_noise", r.ekf.foot_noise, 0, 1),
+              ("ekf.kinematic_noise", r.ekf.kinematic_noise, 1e-6, 0.1),
+              ("ekf.foot_velocity_noise", r.ekf.foot_velocity_noise, 1e-6, 10),
+              ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
+              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1)]
     for field, v, lo, hi in checks:
         if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):
             bad(field, v, f"[{lo:g}, {hi:g}]")
@@ -139,7 +144,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
 
     from locosoil.models.robot import TRUNK, effort_limits
     from locosoil.systems.actuator_model import ActuatorModel
-    from locosoil.systems.gripper_camera import GripperCamera
+    from locosoil.systems.gripper_camera import GripperCamera, latency_frames
     from locosoil.systems.imu_noise import ImuNoise
     from locosoil.systems.joint_encoders import JointEncoders
     from locosoil.systems.trunk_state_estimator import TrunkStateEstimator
@@ -154,6 +159,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     targets, arm_target = [], None
     if r.on("encoders") or r.on("estimator"):
         enc_p = r.encoder if r.on("encoders") else EncoderParams(bits=0, noise=0.0, velocity_noise=0.0)
+        enc_p = dataclasses.replace(enc_p, period=info.time_step)  # every plant step
         enc = builder.AddNamedSystem("joint_encoders", JointEncoders(nq, nv, enc_p, seed))
         builder.Connect(state, enc.GetInputPort("state"))
         if r.on("estimator"):
@@ -168,11 +174,13 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             builder.Connect(station.GetOutputPort("body_spatial_accelerations"),
                             acc.GetInputPort("body_spatial_accelerations"))
             # The IMU's output (the mean over its period) is emitted one plant step before the
-            # estimator's tick, as the encoders' samples are.
+            # estimator's tick, as the encoders' samples (every plant step) are.
             imu = builder.AddNamedSystem("imu_noise", ImuNoise(r.imu, seed, info.time_step))
             builder.Connect(acc.get_output_port(), imu.GetInputPort("acceleration"))
             builder.Connect(gyro.get_output_port(), imu.GetInputPort("angular_velocity"))
-            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf))
+            # The estimator integrates each IMU output over its period: it ticks with the IMU.
+            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, dataclasses.replace(
+                r.ekf, period=r.imu.period)))
             builder.Connect(imu.GetOutputPort("measured_acceleration"), ekf.GetInputPort("measured_acceleration"))
             builder.Connect(imu.GetOutputPort("measured_angular_velocity"),
                             ekf.GetInputPort("measured_angular_velocity"))
@@ -198,7 +206,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         cam = builder.AddNamedSystem("gripper_camera", GripperCamera(true_plant, r.camera_params, seed))
         builder.Connect(state, cam.GetInputPort("state"))
         servo = builder.AddNamedSystem("visual_servo", VisualServoTarget(controller_plant, r.camera_params.rate,
-                                                                         r.camera_gain))
+                                                                         r.camera_gain, latency_frames(r.camera_params)))
         builder.Connect(measured, servo.GetInputPort("state"))
         builder.Connect(cam.GetOutputPort("measured_offset"), servo.GetInputPort("measured_offset"))
         targets, arm_target = [servo.GetInputPort("target"), cam.GetInputPort("target")], servo.GetOutputPort("target")

@@ -153,14 +153,14 @@ def RealismMarkdown(rows) -> str:
     if drift:
         out += ["## Estimator drift (realistic preset)", "",
                 "| soil | mode | distance (m) | position drift (mm) | % of distance | height drift (mm) | yaw drift (deg) | "
-                "yaw drift (deg/m) |", "|---|---|---|---|---|---|---|---|"]
+                "yaw drift (deg/m) | fell |", "|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(drift, key=lambda r: (r["task"][1], r["task"][2])):
             if "error" in r:
-                out.append(f"| {r['task'][1]} | {r['task'][2]} | ERROR {r['error']} | | | | | |")
+                out.append(f"| {r['task'][1]} | {r['task'][2]} | ERROR {r['error']} | | | | | | |")
                 continue
             pc = "-" if r["drift_percent"] is None else f"{r['drift_percent']:.2f}"
             ypm = "-" if r["yaw_drift_deg_per_m"] is None else f"{r['yaw_drift_deg_per_m']:+.3f}"
             out.append(f"| {r['task'][1]} | {r['task'][2]} | {r['distance']:.2f} | {1e3 * r['position_drift']:.1f} | {pc} | "
-                       f"{1e3 * r['height_drift']:+.1f} | {r['yaw_drift_deg']:+.3f} | {ypm} |")
+                       f"{1e3 * r['height_drift']:+.1f} | {r['yaw_drift_deg']:+.3f} | {ypm} | {'yes' if r['fell'] else 'no'} |")
         out.append("")
     return "\n".join(out) + "\n"

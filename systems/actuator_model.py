@@ -8,7 +8,8 @@ Every plant step h (the update is the plant's own rate):
   (0: no lag);
 - friction: the joint loses tau_f = coulomb tanh(q_dot / v_s) + viscous q_dot (v_s =
   `stribeck_speed`, a smooth sign), from the plant's true joint rates;
-- the result is clipped to the effort limits, as the whole-body command's is.
+- the motor's torque is clipped to the effort limits (as the whole-body command's is), and the
+  joint's friction acts beside it.
 
 Ports: inputs `actuation` (na, N m, the command), `state` (the plant's [q; v]); output
 `actuation` (na, N m, applied). State (discrete): [the ring of n commands, tau_m].
@@ -68,4 +69,4 @@ class ActuatorModel(LeafSystem):
     def _Output(self, context, output):
         tau_m = context.get_discrete_state(self._x).value()[self._na * self._n:]
         qdot = self._state.Eval(context)[self._nq + 6:]
-        output.SetFromVector(np.clip(tau_m - self.friction(qdot), -self._limit, self._limit))
+        output.SetFromVector(np.clip(tau_m, -self._limit, self._limit) - self.friction(qdot))

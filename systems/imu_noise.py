@@ -23,6 +23,8 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from locosoil.models.terrains import ParameterError
+
 
 @dataclasses.dataclass
 class ImuParams:
@@ -51,8 +53,8 @@ class ImuNoise(LeafSystem):
                              params.gyro_bias_initial * rng.standard_normal(3)])
         self._n = int(round(params.period / sample_step))
         if self._n < 1 or abs(self._n * sample_step - params.period) > 1e-12:
-            raise ValueError(f"imu.period = {params.period!r} is out of range: allowed a whole multiple of the "
-                             f"plant step {sample_step!r} s")
+            raise ParameterError(f"realism.imu.period = {params.period!r} is out of range: allowed a whole multiple "
+                                 f"of the plant step {sample_step!r} s")
         self._h_s = float(sample_step)
         # No reading before the first full period (NaN: a consumer waits for it).
         self._x = self.DeclareDiscreteState(np.concatenate([np.full(6, np.nan), b0, np.zeros(7)]))

@@ -7,19 +7,20 @@ biases b_a, b_w. Error state (27): [dp, dv, dtheta (body frame: R = R_hat Exp(dt
 db_a, db_w].
 - predict, every `period` h, from the IMU: w = w_m - b_w, a = a_m - b_a,
   p += v h + (R a + g) h^2 / 2, v += (R a + g) h, R = R Exp(w h); the feet stay. Process noise:
-  the IMU's densities on dv and dtheta, the biases' random walks, and on each stance foot
-  `foot_noise` (m/sqrt(s)): on soil a stance foot is not fixed, it sinks and slips (measured: up
-  to 2 mm sinkage and 2-15 mm of slip per stance on the Table I soils), so the filter lets it
-  move by that much instead of trusting it as a fixed point;
+  the IMU's densities on dv and dtheta, the biases' random walks, and on each foot `foot_noise`
+  (m/sqrt(s); a foot not measured is reset anyway, below): on soil a stance foot is not fixed,
+  it sinks and slips (measured: up to 2 mm of sinkage and 2-15 mm of slip per stance on the
+  Table I soils), so the filter lets it move by that much instead of trusting a fixed point;
 - update, every period, per stance foot i, from the encoders through the controllers' leg
   kinematics: the foot in the trunk frame s_i = R^T (f_i - p) (noise `kinematic_noise`, m), and
   the foot's velocity zero: v + R (w x s_i + J_i q_dot) = 0 (noise `foot_velocity_noise`, m/s:
   the soil's sinkage and slip rates);
 - flat ground (`ground_noise`): each still foot's height is measured as the ground's at the
   start, so the height does not drift with the soil's unobserved sinkage and rebound;
-- a foot in swing (stance flag 0) is not measured: its position is reset each update to where
-  the kinematics put it, with `swing_reset` (m) of uncertainty and no correlation, so it lands
-  as a fresh point.
+- a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
+  position is reset each update to where the kinematics put it, with `swing_reset` (m) of
+  uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
+  residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping).
 Horizontal position and yaw are not observable (they drift); height (with the flat-ground
 measurement), roll, pitch, velocity and the biases are.
 The world frame is the robot's start: at initialization the filter takes the plant's initial
@@ -157,6 +158,7 @@ class TrunkStateEstimator(LeafSystem):
         discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
         discrete_state.get_mutable_vector(self._P).SetFromVector(np.diag(P0).ravel())
         discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3]))])
+        discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
 
     def _Stance(self, context) -> np.ndarray:
         if not self._contact.HasValue(context):

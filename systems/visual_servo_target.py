@@ -3,9 +3,9 @@ error in the arm's kinematics (or the estimator's drift) does not become a stead
 
 The arm MPC drives the gripper of its model to the target it is given. Every camera frame
 (`rate`), this system compares the camera's gripper-to-target offset Delta_meas (trunk frame,
-taken at t_c) with the offset the controllers' model saw at t_c, Delta_model = R_hat^T (p_WT -
-p_hat) - p_BE_model(q_encoders) (kept in a ring of the last frames' values, so the latency is
-matched). Their difference e = Delta_meas - Delta_model is the model's error: where the
+taken at t_c; the camera delivers frame k at its tick k + n, and this system, ticking with it,
+reads it at tick k + n + 1) with the offset the controllers' model saw at t_c, Delta_model = R_hat^T (p_WT -
+p_hat) - p_BE_model(q_encoders) (kept in a ring of the last n + 2 frames' values, so the latency is matched). Their difference e = Delta_meas - Delta_model is the model's error: where the
 gripper truly is against where the model puts it; it is nearly constant while the arm moves.
 It is filtered, c += gain (e - c), and the MPC is given p_WT + R_hat c: its model's gripper then
 settles at c from the target, which puts the true gripper on it.
@@ -21,14 +21,13 @@ from pydrake.systems.framework import LeafSystem
 from locosoil.models.robot import END_EFFECTOR
 from locosoil.systems.leg_kinematics import rotation_from_quaternion
 
-RING = 8  # frames of Delta_model kept (latencies up to 7 frames)
 
 
 class VisualServoTarget(LeafSystem):
     """Args: plant (the controllers' model, finalized), rate (Hz, the camera's), gain (0..1 per
-    frame)."""
+    frame), latency_frames n (the camera's)."""
 
-    def __init__(self, plant, rate: float, gain: float = 0.3):
+    def __init__(self, plant, rate: float, gain: float = 0.3, latency_frames: int = 1):
         super().__init__()
         if not 0.0 < gain <= 1.0:
             raise ValueError(f"gain = {gain!r} is out of range: allowed 0 < gain <= 1")
@@ -39,7 +38,8 @@ class VisualServoTarget(LeafSystem):
         self._target = self.DeclareVectorInputPort("target", 3)
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._meas = self.DeclareVectorInputPort("measured_offset", 4)
-        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(3), np.tile([-1.0, 0.0, 0.0, 0.0], RING)]))
+        self._ring = int(latency_frames) + 2  # frame k is read at tick k + n + 1: n + 2 entries hold it
+        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(3), np.tile([-1.0, 0.0, 0.0, 0.0], self._ring)]))
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate, 0.0, self._Update)
         self.DeclareVectorOutputPort("target", 3, self._Output,
                                      {self.xd_ticket(), self._target.ticket(), self._state.ticket()})
@@ -55,7 +55,7 @@ class VisualServoTarget(LeafSystem):
 
     def _Update(self, context, discrete_state):
         xs = context.get_discrete_state(self._x).value()
-        c, ring = xs[0:3].copy(), xs[3:].reshape(RING, 4)
+        c, ring = xs[0:3].copy(), xs[3:].reshape(self._ring, 4)
         x = self._state.Eval(context)
         ring = np.vstack([ring[1:], np.concatenate([[context.get_time()], self.model_offset(x, self._target.Eval(context))])])
         meas = self._meas.Eval(context)

@@ -238,3 +238,21 @@ def test_presets_flags_and_bad_fields():
             LoadScenario(scenario_text=text)
     with pytest.raises(ParameterError, match="--realism"):
         RealismPreset("perfect")
+
+
+def test_report_tasks_and_tables():
+    from locosoil.diagrams.realism_report import RealismMarkdown, Tasks
+
+    tasks = Tasks(seeds=range(10))
+    assert sum(t[0] == "reach" and t[2] == "realistic" for t in tasks) == 12 * 10
+    assert sorted({t[3] for t in tasks if t[2] == "ideal"}) == sorted(FACTORS)
+    assert sum(t[0] == "drift" for t in tasks) == 8
+    rows = [{"task": ["reach", "sand_1", "realistic", None, s], "error_abs": [1e-4 * (s + 1), 2e-4, 3e-4], "failure": None}
+            for s in range(2)]
+    rows.append({"task": ["drift", "sand", "walk", 0], "distance": 5.0, "position_drift": 0.02, "position_drift_max": 0.03,
+                 "height_drift": 0.0, "yaw_drift_deg": -0.2, "drift_percent": 0.4, "yaw_drift_deg_per_m": -0.04,
+                 "fell": False})
+    md = RealismMarkdown(rows)
+    assert "| sand_1 | 2 | 0 | 0.150 / 0.200 / 0.300 | 0.200 / 0.200 / 0.300 | 0.300 |" in md
+    assert "Worst per-axis error over every case and seed: 0.300 mm" in md
+    assert "| sand | walk | 5.00 | 20.0 | 0.40 | +0.0 | -0.200 | -0.040 | no |" in md
