@@ -134,11 +134,13 @@ class RealismPorts:
     estimated: object = None  # OutputPort: the sensors' state (logged), or None
 
 
-def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True) -> RealismPorts:
+def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
+               camera_start: float = 0.0) -> RealismPorts:
     """Adds the scenario's realism between the station and the controllers. `contact` (an
     OutputPort of stance flags) feeds the estimator; None: all feet in stance (standing).
     `camera` False leaves the camera out whatever the realism says (a loop without a reach
-    target: walking)."""
+    target: walking); `camera_start` (s): the servo uses the frames taken from then on (a
+    fetch's reach)."""
     from pydrake.math import RigidTransform
     from pydrake.systems.sensors import Accelerometer, Gyroscope
 
@@ -206,7 +208,8 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         cam = builder.AddNamedSystem("gripper_camera", GripperCamera(true_plant, r.camera_params, seed))
         builder.Connect(state, cam.GetInputPort("state"))
         servo = builder.AddNamedSystem("visual_servo", VisualServoTarget(controller_plant, r.camera_params.rate,
-                                                                         r.camera_gain, latency_frames(r.camera_params)))
+                                                                         r.camera_gain, latency_frames(r.camera_params),
+                                                                         camera_start))
         builder.Connect(measured, servo.GetInputPort("state"))
         builder.Connect(cam.GetOutputPort("measured_offset"), servo.GetInputPort("measured_offset"))
         targets, arm_target = [servo.GetInputPort("target"), cam.GetInputPort("target")], servo.GetOutputPort("target")

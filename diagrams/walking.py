@@ -91,13 +91,23 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     cmd = AddWholeBodyCommand(builder, plant, config.command)
     state = station.GetOutputPort("state")  # the true state (logged)
     real = None
-    if not scenario.realism.is_ideal():  # the controllers read the sensors' state (camera: reach runs only)
-        real = AddRealism(builder, station, info, scenario, plant, contact=swing.GetOutputPort("contact"), camera=False)
+    if not scenario.realism.is_ideal():  # the controllers read the sensors' state; the camera serves a reach
+        real = AddRealism(builder, station, info, scenario, plant, contact=swing.GetOutputPort("contact"),
+                          camera=walk.reach is not None, camera_start=walk.reach[0] if walk.reach else 0.0)
     measured = real.measured if real is not None else state
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
                  cmd.GetInputPort("state"), target.GetInputPort("state")):
         builder.Connect(measured, port)
-    builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
+    if real is not None and real.arm_target is not None:  # a fetch's reach, closed by the camera
+        from pydrake.systems.primitives import ConstantVectorSource
+
+        seen = builder.AddNamedSystem("fetch_target", ConstantVectorSource(np.asarray(walk.reach[1], float)))
+        builder.Connect(target.GetOutputPort("target"), real.target_inputs[0])
+        for port in real.target_inputs[1:]:
+            builder.Connect(seen.get_output_port(), port)
+        builder.Connect(real.arm_target, arm.GetInputPort("target"))
+    else:
+        builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
     builder.Connect(target.GetOutputPort("target_velocity"), arm.GetInputPort("target_velocity"))
     builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))

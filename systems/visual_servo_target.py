@@ -25,13 +25,15 @@ from locosoil.systems.leg_kinematics import rotation_from_quaternion
 
 class VisualServoTarget(LeafSystem):
     """Args: plant (the controllers' model, finalized), rate (Hz, the camera's), gain (0..1 per
-    frame), latency_frames n (the camera's)."""
+    frame), latency_frames n (the camera's), start_time (s): frames taken before it are not used
+    (before it the task's target is not the one the camera sees: a fetch carries the gripper
+    until its reach starts)."""
 
-    def __init__(self, plant, rate: float, gain: float = 0.3, latency_frames: int = 1):
+    def __init__(self, plant, rate: float, gain: float = 0.3, latency_frames: int = 1, start_time: float = 0.0):
         super().__init__()
         if not 0.0 < gain <= 1.0:
             raise ValueError(f"gain = {gain!r} is out of range: allowed 0 < gain <= 1")
-        self._plant, self._gain = plant, float(gain)
+        self._plant, self._gain, self._start = plant, float(gain), float(start_time)
         self._ctx = plant.CreateDefaultContext()
         self._ee = plant.GetFrameByName(END_EFFECTOR)
         self._nq = plant.num_positions()
@@ -59,7 +61,7 @@ class VisualServoTarget(LeafSystem):
         x = self._state.Eval(context)
         ring = np.vstack([ring[1:], np.concatenate([[context.get_time()], self.model_offset(x, self._target.Eval(context))])])
         meas = self._meas.Eval(context)
-        if meas[3] >= 0.0:
+        if meas[3] >= max(self._start, 0.0):
             k = int(np.argmin(np.abs(ring[:, 0] - meas[3])))
             if abs(ring[k, 0] - meas[3]) < 1e-6:
                 c += self._gain * ((meas[0:3] - ring[k, 1:4]) - c)

@@ -256,3 +256,32 @@ def test_report_tasks_and_tables():
     assert "| sand_1 | 2 | 0 | 0.150 / 0.200 / 0.300 | 0.200 / 0.200 / 0.300 | 0.300 |" in md
     assert "Worst per-axis error over every case and seed: 0.300 mm" in md
     assert "| sand | walk | 5.00 | 20.0 | 0.40 | +0.0 | -0.200 | -0.040 | no |" in md
+
+
+@pytest.mark.slow
+def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_two_percent():
+    # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF):
+    # measured 1.7 mm of horizontal drift (0.1 %) and 0.0 mm of height; the bar is 2 % of
+    # the distance; the height, held by the flat-ground measurement, within 5 mm.
+    from locosoil.diagrams.walking import RunWalk, WalkPlan
+
+    walk, total = WalkPlan("trot", 0.5, distance=1.5)
+    r, logs = RunWalk(Scenario(terrain="sand", duration=total, realism=RealismPreset("realistic")), walk)
+    assert not r.fell and r.trunk_tilt_max_deg < 3.0, r.failure
+    x, xe = logs["state"], logs["estimated_state"]
+    drift = float(np.hypot(*(xe[4:6, -1] - x[4:6, -1])))
+    assert drift < 0.02 * r.distance_travelled and r.distance_travelled > 1.4
+    assert abs(xe[6, -1] - x[6, -1]) < 5e-3
+
+
+@pytest.mark.slow
+def test_realistic_fetch_closes_its_reach_on_the_camera():
+    # Walk 1.6 m (turning 14 deg) to a stance with every realism factor, then reach: measured
+    # 0.19 / 0.53 / 0.61 mm with the camera's loop (seed 1); without it the estimator's drift and
+    # the model's link lengths left 9.6 / 13.2 / 1.3 mm. Asserted: every axis under 1 mm.
+    from locosoil.diagrams.fetch import PlanFetch, RunFetch
+
+    plan = PlanFetch([2.0, 0.5, 1.1])
+    s = Scenario(terrain="sand", duration=plan.duration, realism=RealismPreset("realistic"), random_seed=1)
+    r, _ = RunFetch(s, plan)
+    assert r.failure is None and max(r.error_abs) < 1e-3, r.error_abs
