@@ -167,7 +167,8 @@ def BuildParser() -> argparse.ArgumentParser:
                    help="searches: push (recovery by stepping, 8 directions), push_stance, push_stance_back "
                         "(standing alone, +y and -x), payload, noise, stiffness_low, stiffness_high (default: all)")
     p.add_argument("--iterations", type=int, default=5, help="bisection steps per search")
-    p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per trial run")
+    p.add_argument("--duration", type=float, default=5.0,
+                   help="simulated seconds per trial run of the reach searches (push: always 3.5 s after the push)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
     p.add_argument("--out", default="results/margins", help="output directory (default results/margins)")
     p.set_defaults(func=C.cmd_margins)

@@ -37,8 +37,8 @@ FALL_HEIGHT = 0.2  # m: a trunk centre below this is on the ground (standing: 0.
 
 
 def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry()):
-    """The controllers' own model of the robot: a finalized continuous MultibodyPlant of the
-    nominal robot. It has the simulated plant's state layout but none of the scenario's
+    """The controllers' own model of the robot: a finalized continuous MultibodyPlant of
+    `geometry` (the nominal robot, or a model error's). It has the simulated plant's state layout but none of the scenario's
     disturbances (no payload), which is what makes them unknown to the controllers."""
     from pydrake.multibody.plant import MultibodyPlant
 
@@ -115,9 +115,10 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     builder = DiagramBuilder()
     station, info = MakeStation(scenario, meshcat=meshcat)
     builder.AddSystem(station)
-    plant = MakeControllerPlant(ControllerGeometry(scenario))
+    geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
+    plant = MakeControllerPlant(geometry)
     model_soil = ControllerSoil(scenario)
-    ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
+    ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
     leg = builder.AddSystem(LegForceMpc(plant, ControllerLegParams(config.leg, info), model_soil, ref_depth))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))

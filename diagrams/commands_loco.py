@@ -78,6 +78,11 @@ def cmd_push(args):
         s.push.direction = [math.cos(a), math.sin(a), 0.0]
     if args.duration is None:
         s.duration = s.push.time + RUN_AFTER_PUSH
+    if args.meshcat:
+        raise ParameterError("--meshcat: push has no live view: allowed without it (write --json and look at it)")
+    from locosoil.diagrams.scenario import ValidateScenario
+
+    ValidateScenario(s)  # the push's fields against their ranges, as set by the flags
     direction = math.degrees(math.atan2(s.push.direction[1], s.push.direction[0])) % 360.0
     r, _ = PushRecoveryRun(s.terrain, s.push.impulse, direction, stepping=not args.stand_only, scenario=s)
     how = "standing alone" if args.stand_only else "stepping when standing alone cannot hold it"

@@ -108,7 +108,8 @@ def ValidateRealism(r: Realism) -> None:
               ("ekf.kinematic_noise", r.ekf.kinematic_noise, 1e-6, 0.1),
               ("ekf.foot_velocity_noise", r.ekf.foot_velocity_noise, 1e-6, 10),
               ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
-              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1)]
+              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1),
+              ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10)]
     for field, v, lo, hi in checks:
         if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):
             bad(field, v, f"[{lo:g}, {hi:g}]")
@@ -161,8 +162,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     targets, arm_target = [], None
     if r.on("encoders") or r.on("estimator"):
         enc_p = r.encoder if r.on("encoders") else EncoderParams(bits=0, noise=0.0, velocity_noise=0.0)
-        enc_p = dataclasses.replace(enc_p, period=info.time_step)  # every plant step
-        enc = builder.AddNamedSystem("joint_encoders", JointEncoders(nq, nv, enc_p, seed))
+        enc = builder.AddNamedSystem("joint_encoders", JointEncoders(nq, nv, enc_p, seed, info.time_step))
         builder.Connect(state, enc.GetInputPort("state"))
         if r.on("estimator"):
             trunk = true_plant.GetBodyByName(TRUNK)
@@ -181,8 +181,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             builder.Connect(acc.get_output_port(), imu.GetInputPort("acceleration"))
             builder.Connect(gyro.get_output_port(), imu.GetInputPort("angular_velocity"))
             # The estimator integrates each IMU output over its period: it ticks with the IMU.
-            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, dataclasses.replace(
-                r.ekf, period=r.imu.period)))
+            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf, r.imu.period))
             builder.Connect(imu.GetOutputPort("measured_acceleration"), ekf.GetInputPort("measured_acceleration"))
             builder.Connect(imu.GetOutputPort("measured_angular_velocity"),
                             ekf.GetInputPort("measured_angular_velocity"))

@@ -22,7 +22,7 @@ from locosoil.diagrams.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, Cont
 from locosoil.diagrams.realism import AddRealism, ControllerGeometry
 from locosoil.diagrams.scenario import Scenario
 from locosoil.diagrams.station import GRAVITY, AddLoggers, MakeStation
-from locosoil.models.robot import END_EFFECTOR, RobotGeometry
+from locosoil.models.robot import END_EFFECTOR
 from locosoil.systems.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.gait_schedule import GaitParams, GaitSchedule
@@ -63,10 +63,11 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     builder = DiagramBuilder()
     station, info = MakeStation(scenario)
     builder.AddSystem(station)
-    plant = MakeControllerPlant(ControllerGeometry(scenario))
+    geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
+    plant = MakeControllerPlant(geometry)
     schedule = GaitSchedule(walk.gait)
     model_soil = ControllerSoil(scenario)
-    ref_depth = model_soil.static_sinkage(RobotGeometry().total_mass * GRAVITY / 4)
+    ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
     h = config.leg.horizon
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
     leg_params = dataclasses.replace(ControllerLegParams(config.leg, info), horizon=MpcHorizon(h.period, h.prediction, nc),

@@ -9,7 +9,7 @@ estimator integrating them drifted by ~5 mm of height per metre walked) with its
 white noise of density sigma (the datasheet's, per sqrt(Hz)): n ~ N(0, sigma^2 / h) per output;
 biases that drift as random walks, b <- b + N(0, sigma_b^2 h) per output (sigma_b per sqrt(s)),
 from a turn-on bias drawn once, N(0, b0^2). Each output's draw comes from a generator seeded by
-(seed, k), so the readings are a pure function of the Context. Output k averages the samples
+(seed, salt, k), so the readings are a pure function of the Context. Output k averages the samples
 taken at (k - 1) h, ..., k h - sample_step and is emitted at the last of them, so a consumer
 ticking at k h reads the mean over the period it is about to integrate up to.
 
@@ -75,7 +75,7 @@ class ImuNoise(LeafSystem):
         j = int(round(context.get_time() / self._h_s))
         if (j + 1) % self._n == 0:  # the period's last sample: emit the mean with the errors
             k = (j + 1) // self._n
-            n = np.random.default_rng([self._seed, k]).standard_normal(12)
+            n = np.random.default_rng([self._seed, 0x1A1, k]).standard_normal(12)
             b = x[6:12]
             x[0:3] = x[12:15] / x[18] + b[0:3] + p.accel_noise / np.sqrt(h) * n[0:3]
             x[3:6] = x[15:18] / x[18] + b[3:6] + p.gyro_noise / np.sqrt(h) * n[3:6]

@@ -19,7 +19,6 @@ from pydrake.systems.framework import LeafSystem
 
 @dataclasses.dataclass
 class EncoderParams:
-    period: float = 0.0005  # s, read every plant step
     bits: int = 14  # per turn; 0: no quantization (14 bits: 0.38 mrad)
     noise: float = 1e-4  # rad, 1 sigma
     velocity_noise: float = 0.01  # rad/s, 1 sigma (a differentiated, filtered encoder)
@@ -34,15 +33,16 @@ def quantize(q, bits: int):
 
 
 class JointEncoders(LeafSystem):
-    """Args: nq, nv (the plant's; the floating base first: 7 and 6), params, seed."""
+    """Args: nq, nv (the plant's; the floating base first: 7 and 6), params, seed, period (s: the
+    plant's step, read every step)."""
 
-    def __init__(self, nq: int, nv: int, params: EncoderParams, seed: int):
+    def __init__(self, nq: int, nv: int, params: EncoderParams, seed: int, period: float = 0.0005):
         super().__init__()
-        self._p, self._seed, self._nq = params, int(seed), nq
+        self._p, self._seed, self._nq, self._period = params, int(seed), nq, float(period)
         self._nj = nq - 7
         self._state = self.DeclareVectorInputPort("state", nq + nv)
         self._x = self.DeclareDiscreteState(2 * self._nj)
-        self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Update)
         n = self._nj
         self.DeclareVectorOutputPort("joint_positions", n,
                                      lambda c, o: o.SetFromVector(c.get_discrete_state(self._x).value()[:n]),
@@ -57,7 +57,7 @@ class JointEncoders(LeafSystem):
     def _Update(self, context, discrete_state):
         p = self._p
         x = self._state.Eval(context)
-        k = int(np.floor(context.get_time() / p.period + 1e-9))
+        k = int(np.floor(context.get_time() / self._period + 1e-9))
         rng = np.random.default_rng([self._seed, 0xE4C, k])
         q = quantize(x[7:self._nq], p.bits) + p.noise * rng.standard_normal(self._nj)
         v = x[self._nq + 6:] + p.velocity_noise * rng.standard_normal(self._nj)

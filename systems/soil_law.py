@@ -48,7 +48,7 @@ def normal_force(law: SoilLaw, d: float, d_dot: float, loading=None) -> float:
     if not (d_dot > 0.0 if loading is None else loading):  # withdrawing: spring only
         return spring
     b = law.damping * dn if law.nonlinear else law.damping
-    return spring + b * d_dot  # both terms >= 0 here
+    return spring + b * d_dot  # >= 0 on the loading branch by d_dot; a forced branch may have d_dot < 0
 
 
 def normal_force_derivatives(law: SoilLaw, d: float, d_dot: float, loading=None) -> tuple:

@@ -6,8 +6,8 @@ over were a foot put there now. Its offset from the trunk, |v_xy| / omega (m), d
 - standing, offset > `trigger_distance`: the gait's clock starts now (start = t, stop = inf):
   the gait (a trot by default) steps in place, the swing feet land by Raibert's rule with its
   capture-point term (`raibert_foothold`), so each step goes where the trunk is heading, and the
-  leg MPC's reference follows the capture point (WalkingLegMpc), so the trunk is brought to rest
-  where the steps catch it rather than dragged back to where it was pushed from;
+  leg MPC's reference is the trunk's own position while the steps last (WalkingLegMpc: it brakes
+  rather than dragging the trunk back to where it was pushed from);
 - stepping for at least `min_cycles` periods and the offset under `settle_distance` (or
   `max_cycles` periods stepped): stop = t: a foot in swing finishes its step, then all stand;
 - one gait period after the stop it is armed again (a second push steps again).
@@ -42,6 +42,24 @@ class StepTriggerParams:
 def capture_offset(v_xy, trunk_height: float, gravity: float = 9.81) -> np.ndarray:
     """xi - p (m, 2): the capture point's offset from the trunk, v_xy / omega."""
     return np.asarray(v_xy, float)[:2] / math.sqrt(gravity / trunk_height)
+
+
+def clocked_schedule(schedule, clock_port, context):
+    """`schedule` (a GaitSchedule) with the clock of `clock_port` (a `gait_clock` input) where it
+    is connected, else itself."""
+    if not clock_port.HasValue(context):
+        return schedule
+    start, stop = clock_port.Eval(context)
+    return schedule.with_clock(start, stop)
+
+
+def recovering(schedule, clock_port, context) -> bool:
+    """Stepping on a push: from the clock's start to one gait period after its stop (the
+    trigger's `stepping` span)."""
+    if not clock_port.HasValue(context):
+        return False
+    start, stop = clock_port.Eval(context)
+    return start <= context.get_time() < stop + schedule.period
 
 
 class StepTrigger(LeafSystem):

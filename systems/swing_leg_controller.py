@@ -32,6 +32,7 @@ from pydrake.systems.framework import LeafSystem
 from locosoil.models.robot import LEG_NAMES
 from locosoil.systems.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
 from locosoil.systems.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world, rotation_from_quaternion
+from locosoil.systems.step_trigger import clocked_schedule
 from locosoil.systems.walking_leg_mpc import WalkCommand, commanded_velocity
 
 N_FEET = len(LEG_NAMES)
@@ -79,16 +80,9 @@ class SwingLegController(LeafSystem):
         self.DeclareStateOutputPort("leg_torque", self._tau)
         self.DeclareStateOutputPort("contact", self._contact)
 
-    def _Schedule(self, context) -> GaitSchedule:
-        """The schedule with the clock of the `gait_clock` input, where it is connected."""
-        if not self._clock.HasValue(context):
-            return self._schedule
-        start, stop = self._clock.Eval(context)
-        return self._schedule.with_clock(start, stop)
-
     def _Update(self, context, discrete_state):
         p, t = self._p, context.get_time()
-        schedule = self._Schedule(context)
+        schedule = clocked_schedule(self._schedule, self._clock, context)
         x = self._state.Eval(context)
         tau = self._mpc.Eval(context).copy()
         feet = context.get_discrete_state(self._feet).CopyToVector()

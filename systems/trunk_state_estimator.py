@@ -5,7 +5,7 @@ Filter state: trunk position p (m, world), velocity v (m/s, world), orientation 
 quaternion), the four feet's positions f_i (m, world), the accelerometer's and gyroscope's
 biases b_a, b_w. Error state (27): [dp, dv, dtheta (body frame: R = R_hat Exp(dtheta)), df_1..4,
 db_a, db_w].
-- predict, every `period` h, from the IMU: w = w_m - b_w, a = a_m - b_a,
+- predict, every period h (the IMU's), from the IMU: w = w_m - b_w, a = a_m - b_a,
   p += v h + (R a + g) h^2 / 2, v += (R a + g) h, R = R Exp(w h); the feet stay. Process noise:
   the IMU's densities on dv and dtheta, the biases' random walks, and on each foot `foot_noise`
   (m/sqrt(s); a foot not measured is reset anyway, below): on soil a stance foot is not fixed,
@@ -36,6 +36,7 @@ joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w] and P (27 x 27).
 import dataclasses
 
 import numpy as np
+from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robot import LEG_NAMES
@@ -48,7 +49,6 @@ GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
 @dataclasses.dataclass
 class EstimatorParams:
-    period: float = 0.002  # s, 500 Hz (the IMU's)
     # The process noise of the IMU's readings, above the datasheet's densities (ImuParams: 1.5e-3,
     # 2.5e-4) to cover the one-sample lag of the reading and the unmodelled vibration: with the
     # datasheet's, a 20 mm/s velocity error took seconds to be corrected.
@@ -89,32 +89,18 @@ def exp_so3(phi) -> np.ndarray:
 
 
 def quaternion_from_rotation(R) -> np.ndarray:
-    """The unit quaternion (w, x, y, z) of R (Shepperd's method: the largest of the four
-    candidates' pivots), normalized, w >= 0."""
-    t = np.trace(R)
-    d = np.array([t, R[0, 0], R[1, 1], R[2, 2]])
-    k = int(np.argmax(d))
-    if k == 0:
-        w = 0.5 * np.sqrt(1.0 + t)
-        q = np.array([w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)])
-    else:
-        i, j, m = k - 1, k % 3, (k + 1) % 3
-        r = 0.5 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
-        q = np.zeros(4)
-        q[0] = (R[m, j] - R[j, m]) / (4 * r)
-        q[1 + i] = r
-        q[1 + j] = (R[j, i] + R[i, j]) / (4 * r)
-        q[1 + m] = (R[m, i] + R[i, m]) / (4 * r)
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0.0 else -q
+    """The unit quaternion (w, x, y, z) of the rotation matrix R (Drake's)."""
+    return RotationMatrix(R).ToQuaternion().wxyz()
 
 
 class TrunkStateEstimator(LeafSystem):
-    """Args: plant (the controllers' model, finalized: its leg chains), params."""
+    """Args: plant (the controllers' model, finalized: its leg chains), params, period (s: the
+    IMU's output period, which each prediction integrates over)."""
 
-    def __init__(self, plant, params: EstimatorParams = None):
+    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002):
         super().__init__()
         self._p = params or EstimatorParams()
+        self._h = float(period)
         self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         nj = self._nq - 7
@@ -130,7 +116,16 @@ class TrunkStateEstimator(LeafSystem):
         self._ground = self.DeclareDiscreteState(1)  # m, the ground's height (the feet's at the start)
         self._P = self.DeclareDiscreteState(NE * NE)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
+        p, h = self._p, self._h
+        q = np.zeros(NE)  # the process noise over one period (constant)
+        q[0:3] = 1e-10 * h
+        q[3:6] = p.accel_noise ** 2 * h
+        q[6:9] = p.gyro_noise ** 2 * h
+        q[9:21] = p.foot_noise ** 2 * h
+        q[21:24] = p.accel_bias_walk ** 2 * h
+        q[24:27] = p.gyro_bias_walk ** 2 * h
+        self._Q = np.diag(q)
         self.DeclareVectorOutputPort("estimated_state", self._nq + self._nv, self._Output,
                                      {self.xd_ticket(), self._qj.ticket(), self._vj.ticket(), self._w.ticket()})
 
@@ -166,7 +161,7 @@ class TrunkStateEstimator(LeafSystem):
         return self._contact.Eval(context) > 0.5
 
     def _Update(self, context, discrete_state):
-        prm, h = self._p, self._p.period
+        prm, h = self._p, self._h
         xe = context.get_discrete_state(self._x).value().copy()
         P = context.get_discrete_state(self._P).value().reshape(NE, NE).copy()
         p, v, R = xe[0:3], xe[3:6], rotation_from_quaternion(xe[6:10])
@@ -180,7 +175,7 @@ class TrunkStateEstimator(LeafSystem):
         prev = context.get_discrete_state(self._since).value()
         since = np.where(flags, np.where(np.isnan(prev), t, prev), np.nan)  # NaN: in swing
         discrete_state.get_mutable_vector(self._since).SetFromVector(since)
-        stance = flags & ~np.isnan(since)
+        stance = flags.copy()  # since is NaN exactly where the flag is down
         stance[stance] = t - since[stance] >= prm.stance_settle - 1e-9
         # ---- predict ----
         aW = R @ a + GRAVITY_W
@@ -196,15 +191,7 @@ class TrunkStateEstimator(LeafSystem):
         F[3:6, 21:24] = -R * h
         F[6:9, 6:9] = dR.T
         F[6:9, 24:27] = -np.eye(3) * h
-        q = np.zeros(NE)
-        q[0:3] = 1e-10 * h
-        q[3:6] = prm.accel_noise ** 2 * h
-        q[6:9] = prm.gyro_noise ** 2 * h
-        for i in range(N_FEET):
-            q[9 + 3 * i:12 + 3 * i] = prm.foot_noise ** 2 * h
-        q[21:24] = prm.accel_bias_walk ** 2 * h
-        q[24:27] = prm.gyro_bias_walk ** 2 * h
-        P = F @ P @ F.T + np.diag(q)
+        P = F @ P @ F.T + self._Q
         R = R_new
         # ---- swing feet: reset to the kinematics ----
         s, Jqd = self._feet_in_trunk(self._qj.Eval(context), self._vj.Eval(context))

@@ -32,6 +32,7 @@ from pydrake.math import RotationMatrix, RollPitchYaw
 
 from locosoil.systems.gait_schedule import GaitSchedule
 from locosoil.systems.leg_force_mpc import N_FEET, NX, LegForceMpc
+from locosoil.systems.step_trigger import clocked_schedule, recovering
 
 
 @dataclasses.dataclass
@@ -120,16 +121,10 @@ class WalkingLegMpc(LegForceMpc):
     def _Stance(self, context) -> np.ndarray:
         return self._contact_port.Eval(context) > 0.5
 
-    def _Schedule(self, context) -> GaitSchedule:
-        if not self._clock.HasValue(context):
-            return self._schedule
-        start, stop = self._clock.Eval(context)
-        return self._schedule.with_clock(start, stop)
-
     def _MoveBounds(self, context, stance):
         t, T = context.get_time(), self._T
         lo, hi = self._lo.copy(), self._hi.copy()
-        plan = self._Schedule(context).contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
+        plan = clocked_schedule(self._schedule, self._clock, context).contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
         plan[0] = stance  # move 0: what the feet are doing now
         for k, planned in enumerate(plan):
             for i in range(N_FEET):
@@ -137,20 +132,13 @@ class WalkingLegMpc(LegForceMpc):
                     lo[k, 3 * i:3 * i + 3] = hi[k, 3 * i:3 * i + 3] = 0.0
         return lo, hi
 
-    def _Recovering(self, context) -> bool:
-        """Stepping on a StepTrigger's push: from its start to one gait period after its stop."""
-        if not self._clock.HasValue(context):
-            return False
-        start, stop = self._clock.Eval(context)
-        return start <= context.get_time() < stop + self._schedule.period
-
     def _Reference(self, context, xd, started):
         S, T, t = self._slices, self._T, context.get_time()
         q = xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])
         rpy = RollPitchYaw(RotationMatrix(Quaternion(q)))
         yaw = rpy.yaw_angle()
-        start = self._Schedule(context).params.start_time
-        if started and self._Recovering(context):  # stepping on a push: no pull back, only braking
+        start = clocked_schedule(self._schedule, self._clock, context).params.start_time
+        if started and recovering(self._schedule, self._clock, context):  # stepping on a push: no pull back, only braking
             xd[S["p_ref"]][0:2] = self._state_port.Eval(context)[4:6]
         elif started:  # advance the reference by the command over the tick
             v, wz = commanded_velocity(self._command, start, t, yaw)

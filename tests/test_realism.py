@@ -18,7 +18,7 @@ from locosoil.systems.actuator_model import ActuatorModel, ActuatorParams
 from locosoil.systems.gripper_camera import CameraParams, GripperCamera, latency_frames
 from locosoil.systems.imu_noise import ImuNoise, ImuParams
 from locosoil.systems.joint_encoders import EncoderParams, JointEncoders, quantize
-from locosoil.systems.trunk_state_estimator import TrunkStateEstimator, exp_so3, quaternion_from_rotation
+from locosoil.systems.trunk_state_estimator import TrunkStateEstimator, exp_so3
 
 NQ, NV, NA = 25, 24, 18
 
@@ -50,8 +50,8 @@ def test_encoders_hold_a_quantized_noisy_sample_and_merge_it_into_the_state():
 
 
 def test_imu_output_is_the_mean_of_its_periods_samples():
-    # a = t (a ramp): output k is the mean of the samples at (k - 1) h + j h/4, j = 0..3, emitted
-    # at the last of them: (k - 1) h + 3 h / 8.
+    # a = t (a ramp): output k is the mean of the samples at (k - 1) h + j h/4, j = 0..3, which
+    # is (k - 1) h + 3 h / 8; it is emitted at the last of them, (k - 1) h + 3 h / 4.
     from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
     class Ramp(LeafSystem):
@@ -131,19 +131,18 @@ def test_perturbed_geometry_is_seeded_bounded_and_zero_when_off():
     assert g == PerturbedGeometry(7, 0.05, 0.005, 0.005) and g != PerturbedGeometry(8, 0.05, 0.005, 0.005)
     assert abs(g.trunk_mass / g0.trunk_mass - 1) <= 0.05 and max(abs(c) for c in g.trunk_com) <= 0.005
     assert abs(g.arm_link_size[2] / g0.arm_link_size[2] - 1) <= 0.005
-    assert 'value="' in MakeRobotUrdf(g) and "np.float64" not in MakeRobotUrdf(g)
+    assert "np.float64" not in MakeRobotUrdf(g)  # plain floats in the URDF (numpy's repr broke the parser)
 
 
-def test_quaternion_from_rotation_and_exp_map_round_trip():
+def test_exp_map_is_drakes_angle_axis():
+    from pydrake.common.eigen_geometry import AngleAxis
+
     rng = np.random.default_rng(0)
     for _ in range(200):
         phi = rng.normal(size=3)
-        R = exp_so3(phi)
-        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
-        q = quaternion_from_rotation(R)
-        from locosoil.systems.leg_kinematics import rotation_from_quaternion
-
-        np.testing.assert_allclose(rotation_from_quaternion(q), R, atol=1e-12)
+        a = np.linalg.norm(phi)
+        np.testing.assert_allclose(exp_so3(phi), AngleAxis(a, phi / a).rotation(), atol=1e-12)
+    np.testing.assert_allclose(exp_so3([1e-12, 0.0, 0.0]), np.eye(3), atol=1e-11)
 
 
 def test_estimator_of_a_still_robot_stays_put_and_learns_the_gyro_bias():
