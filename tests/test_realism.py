@@ -211,9 +211,9 @@ def test_the_camera_loop_removes_a_calibration_error():
 
 @pytest.mark.slow
 def test_realistic_reach_meets_the_target_and_the_estimator_tracks_the_truth():
-    # The realistic preset on sand's case-1 target: measured 0.47 / 0.49 / 0.12 mm with seed 0;
+    # The realistic preset on sand's case-1 target: measured 0.57 / 0.10 / 0.41 mm with seed 0;
     # the target is 5 mm per axis, its goal 1 mm: asserted at the goal. The estimator's
-    # trunk position stays within 2 mm of the truth over the 5 s (measured 0.3 mm).
+    # trunk position stays within 2 mm of the truth over the 5 s (measured 0.48 mm).
     s = Scenario(terrain="sand", target=CaseOneTarget("sand"), duration=5.0, realism=RealismPreset("realistic"))
     r, logs = RunReach(s)
     assert r.failure is None and max(r.error_abs) < 1e-3, r.error_abs
@@ -260,7 +260,7 @@ def test_report_tasks_and_tables():
 @pytest.mark.slow
 def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_two_percent():
     # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF):
-    # measured 1.7 mm of horizontal drift (0.1 %) and 0.0 mm of height; the bar is 2 % of
+    # measured 1.9 mm of horizontal drift (0.13 %) and 0.02 mm of height; the bar is 2 % of
     # the distance; the height, held by the flat-ground measurement, within 5 mm.
     from locosoil.diagrams.walking import RunWalk, WalkPlan
 
@@ -276,8 +276,8 @@ def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_two_percent(
 @pytest.mark.slow
 def test_realistic_fetch_closes_its_reach_on_the_camera():
     # Walk 1.6 m (turning 14 deg) to a stance with every realism factor, then reach: measured
-    # 0.19 / 0.53 / 0.61 mm with the camera's loop (seed 1); without it the estimator's drift and
-    # the model's link lengths left 9.6 / 13.2 / 1.3 mm. Asserted: every axis under 1 mm.
+    # 0.03 / 0.55 / 0.17 mm with the camera's loop (seed 1); without it the estimator's drift and
+    # the model's link lengths left 9.8 / 13.8 / 1.0 mm. Asserted: every axis under 1 mm.
     from locosoil.diagrams.fetch import PlanFetch, RunFetch
 
     plan = PlanFetch([2.0, 0.5, 1.1])
