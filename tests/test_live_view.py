@@ -27,9 +27,12 @@ def test_meshcat_page_loads_from_localhost_during_a_run(tmp_path, chromium):
             assert time.time() - t_start < 60, "no Meshcat URL printed"
         assert url is not None
         shot = tmp_path / "live.png"
+        # --timeout (5 s of real time, then the screenshot), not --virtual-time-budget: the live
+        # page streams over its websocket without end, and with a virtual-time budget chromium
+        # hung past 60 s in 1 of 3 runs (measured; 0 of 10 with --timeout).
         cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
-               f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=4000", "--window-size=800,600",
+               f"--user-data-dir={tmp_path / 'profile'}", "--timeout=5000", "--window-size=800,600",
                f"--screenshot={shot}", url]
         subprocess.run(cmd, capture_output=True, timeout=60, check=False)
         assert run.poll() is None, "the run ended before the page was loaded: not a live view"
