@@ -73,13 +73,8 @@ class GaitSchedule:
         p = self.params
         if start_time == p.start_time and stop_time == p.stop_time:
             return self
-        key = (float(start_time), float(stop_time))
-        cached = getattr(self, "_clocked", None)  # a memo of the last clock (pure: the schedule is immutable)
-        if cached is None or cached[0] != key:
-            cached = (key, GaitSchedule(dataclasses.replace(p, period=self.period, duty=self.duty, start_time=key[0],
-                                                            stop_time=key[1])))
-            self._clocked = cached
-        return cached[1]
+        return GaitSchedule(dataclasses.replace(p, period=self.period, duty=self.duty, start_time=float(start_time),
+                                                stop_time=float(stop_time)))
 
     def _cycle(self, leg: str, t: float):
         """(cycle index, phase in [0, 1)) of `leg` at t: u = (t - start) / period + offset."""

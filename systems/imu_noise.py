@@ -15,7 +15,7 @@ ticking at k h reads the mean over the period it is about to integrate up to.
 
 Ports: inputs `acceleration` (3), `angular_velocity` (3) (the ideal sensors'); outputs
 `measured_acceleration`, `measured_angular_velocity` (3 each, held; NaN until the first full
-period). State (discrete): [a_m, w_m, b_a, b_w, the running sums (6), the samples summed].
+period). State (discrete): [a_m, w_m, b_a, b_w, the period's running sums (6)].
 """
 
 import dataclasses
@@ -57,7 +57,7 @@ class ImuNoise(LeafSystem):
                                  f"of the plant step {sample_step!r} s")
         self._h_s = float(sample_step)
         # No reading before the first full period (NaN: a consumer waits for it).
-        self._x = self.DeclareDiscreteState(np.concatenate([np.full(6, np.nan), b0, np.zeros(7)]))
+        self._x = self.DeclareDiscreteState(np.concatenate([np.full(6, np.nan), b0, np.zeros(6)]))
         self.DeclarePeriodicDiscreteUpdateEvent(sample_step, 0.0, self._Update)
         self.DeclareVectorOutputPort("measured_acceleration", 3,
                                      lambda c, o: o.SetFromVector(c.get_discrete_state(self._x).value()[0:3]),
@@ -71,15 +71,14 @@ class ImuNoise(LeafSystem):
         x = context.get_discrete_state(self._x).value().copy()
         x[12:15] += self._a.Eval(context)
         x[15:18] += self._w.Eval(context)
-        x[18] += 1.0
         j = int(round(context.get_time() / self._h_s))
         if (j + 1) % self._n == 0:  # the period's last sample: emit the mean with the errors
             k = (j + 1) // self._n
             n = np.random.default_rng([self._seed, 0x1A1, k]).standard_normal(12)
             b = x[6:12]
-            x[0:3] = x[12:15] / x[18] + b[0:3] + p.accel_noise / np.sqrt(h) * n[0:3]
-            x[3:6] = x[15:18] / x[18] + b[3:6] + p.gyro_noise / np.sqrt(h) * n[3:6]
+            x[0:3] = x[12:15] / self._n + b[0:3] + p.accel_noise / np.sqrt(h) * n[0:3]
+            x[3:6] = x[15:18] / self._n + b[3:6] + p.gyro_noise / np.sqrt(h) * n[3:6]
             b[0:3] += p.accel_bias_walk * np.sqrt(h) * n[6:9]
             b[3:6] += p.gyro_bias_walk * np.sqrt(h) * n[9:12]
-            x[12:19] = 0.0
+            x[12:18] = 0.0
         discrete_state.get_mutable_vector(self._x).SetFromVector(x)
