@@ -8,7 +8,7 @@ import pytest
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
-from locosoil.models.robot import AddRobot
+from locosoil.models.robots.robot import AddRobot
 
 
 def pytest_addoption(parser):

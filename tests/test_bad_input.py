@@ -4,8 +4,8 @@ real subprocesses."""
 
 import pytest
 
-from locosoil.diagrams.cli import main
-from locosoil.diagrams.scenario import SCENARIOS_DIR
+from locosoil.diagrams.cli.main import main
+from locosoil.diagrams.scenario.schema import SCENARIOS_DIR
 
 
 def _soil(text):

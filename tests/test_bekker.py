@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.stand import RunStand
-from locosoil.diagrams.station import MakeStation, ResolveStation
-from locosoil.models.bekker import BEKKER_NAMES, bekker_terrain
-from locosoil.models.terrains import ParameterError
-from locosoil.systems import bekker_kernel as K
-from locosoil.systems import bekker_law as L
-from locosoil.systems.contact_state import contact_field
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.stand import RunStand
+from locosoil.diagrams.builders.station import MakeStation, ResolveStation
+from locosoil.models.soils.bekker import BEKKER_NAMES, bekker_terrain
+from locosoil.models.errors import ParameterError
+from locosoil.systems.soil import bekker_kernel as K
+from locosoil.systems.soil import bekker_law as L
+from locosoil.systems.soil.contact_state import contact_field
 
 H = 5e-4  # s, the paper's step
 
@@ -54,13 +54,44 @@ def test_static_sinkage_of_a_pad_is_the_closed_form(name):
 
 
 @pytest.mark.parametrize("name", [n for n in BEKKER_NAMES if n != "snow"])
-def test_standing_robot_sinks_to_the_closed_form_of_its_own_loads(name):
-    # 1 % per foot, the load being each foot's measured mean f_z at the simulation's equilibrium.
-    r = RunStand(Scenario(terrain=name, duration=1.5))
-    assert r.success and r.soil_model == "bekker" and r.foot_radius == 0.05
-    for leg, z in r.sinkage.items():
-        assert z == pytest.approx(r.sinkage_analytic[leg], rel=0.01), leg
-    assert sum(r.foot_load.values()) == pytest.approx(75.0 * 9.81, rel=0.01)
+def test_a_dropped_robot_settles_on_the_closed_form_of_its_drop(name):
+    """The robot falls 1 cm onto the soil (not put down at the closed form) and settles under
+    the PD. The pads' history then has a closed form: the drop pressed each pad to its peak
+    pressure sigma_peak along the virgin curve, z_peak = (sigma_peak / k)^(1/n), leaving the
+    plastic depth z_p = z_peak - sigma_peak / K_e; at rest each pad stands on that elastic line
+    at its own pressure, z = z_p + sigma / K_e (sigma = f_z / A); and the four loads carry the
+    weight (75 kg, the plant's mass)."""
+    from pydrake.systems.analysis import Simulator
+
+    from locosoil.diagrams.builders.stand import BuildStandingLoop
+    from locosoil.models.robots.robot import LEG_NAMES, RobotGeometry
+
+    z0 = RobotGeometry().stand_height + 0.01
+    diagram, info, loggers = BuildStandingLoop(Scenario(terrain=name, duration=2.0, initial_trunk_xyz=[0, 0, z0]))
+    sim = Simulator(diagram)
+    sim.AdvanceTo(2.0)
+    root = sim.get_context()
+    soil = diagram.GetSubsystemByName("station").GetSubsystemByName("soil")
+    soil_context = soil.GetMyContextFromRoot(root)
+    prints, feet = soil.Footprints(soil_context), soil.FeetMemory(soil_context)
+    cs = loggers["contact_state"].FindLog(root)
+    last = cs.sample_times() >= cs.sample_times()[-1] - 0.2
+    lw = info.law
+    loads = []
+    for i, leg in enumerate(LEG_NAMES):
+        z = float(contact_field(cs.data(), leg, "d")[last].mean())
+        f = float(contact_field(cs.data(), leg, "f_z")[last].mean())
+        loads.append(f)
+        z_p, sigma_peak = prints[int(feet[i, 0]), 2], prints[int(feet[i, 0]), 3]
+        z_peak = (sigma_peak / lw.k) ** (1.0 / lw.n)
+        # Measured: z_p within 1e-9 m of the closed form (the kernel's own arithmetic).
+        assert z_p == pytest.approx(z_peak - sigma_peak / lw.K_e, abs=1e-9), leg
+        assert sigma_peak > f / lw.area  # the drop pressed harder than standing does
+        # Measured: within 0.05 % on every workable soil; 0.5 % (was 1 % against the put-down).
+        assert z == pytest.approx(z_p + f / lw.area / lw.K_e, rel=5e-3), leg
+        assert z >= L.static_sinkage(lw, f) * (1 - 1e-9)  # deeper than a gentle put-down would be
+    # Measured: the loads sum to the weight within 0.01 %; 0.1 %.
+    assert sum(loads) == pytest.approx(75.0 * 9.81, rel=1e-3)
 
 
 def test_snow_is_a_failure_that_names_the_sinkage():
@@ -204,7 +235,7 @@ def test_footprints_are_found_again_and_rings_wrap():
     prints[0] = 3
     assert K.find_footprint(prints, 0.31, 0.02, 0.05) == 1
     assert K.find_footprint(prints, 0.45, 0.0, 0.05) == -1
-    from locosoil.systems.bekker_soil_force import footprint_rows
+    from locosoil.systems.soil.bekker_soil_force import footprint_rows
 
     prints[0] = 5  # two overwritten: the oldest first
     rows = footprint_rows(prints)
@@ -215,7 +246,7 @@ def test_a_trot_leaves_footprints_where_it_stepped():
     # 3 s of trot at 0.5 m/s on dry sand, 1 m: the four standing prints stay (deepened by the
     # trot's two-foot loads), new ones are made ahead, every one is a plastic hole (z_p > 0), and
     # each records when it was made.
-    from locosoil.diagrams.walking import RunWalk, WalkPlan
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     walk, _ = WalkPlan("trot", 0.5, duration=3.0)
     r, logs = RunWalk(Scenario(terrain="dry_sand", duration=3.0), walk)
@@ -239,7 +270,7 @@ def test_a_trot_leaves_footprints_where_it_stepped():
     ("{soil: {model: clay}}", "soil.model = 'clay' is unknown: allowed spring_damper, bekker"),
 ])
 def test_bad_bekker_fields_are_one_line(text, message, capsys):
-    from locosoil.diagrams.cli import main
+    from locosoil.diagrams.cli.main import main
 
     assert main(["stand", "--terrain", "dry_sand", "--duration", "0.1", "--scenario-text", text]) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
@@ -247,7 +278,7 @@ def test_bad_bekker_fields_are_one_line(text, message, capsys):
 
 
 def test_a_custom_bekker_soil_needs_its_five_fields(tmp_path, capsys):
-    from locosoil.diagrams.cli import main
+    from locosoil.diagrams.cli.main import main
 
     f = tmp_path / "my_soil.yaml"
     f.write_text("model: bekker\nn: 1.0\nk_c: 0\nk_phi: 8.0e5\nc: 500\n")
@@ -255,7 +286,7 @@ def test_a_custom_bekker_soil_needs_its_five_fields(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert f"terrain file {f}: soil.phi is missing" in err
     f.write_text("model: bekker\nn: 1.0\nk_c: 0\nk_phi: 8.0e5\nc: 500\nphi: 25\n")
-    from locosoil.diagrams.soils import ResolveSoil
+    from locosoil.diagrams.scenario.soils import ResolveSoil
 
     soil = ResolveSoil(Scenario(terrain=str(f)))
     assert soil.name == "my_soil" and soil.k_phi == 8.0e5 and soil.K_e == 2e8
@@ -264,7 +295,7 @@ def test_a_custom_bekker_soil_needs_its_five_fields(tmp_path, capsys):
 def test_terrains_json_lists_both_catalogues(tmp_path):
     import json
 
-    from locosoil.diagrams.cli import main
+    from locosoil.diagrams.cli.main import main
 
     out = tmp_path / "t.json"
     assert main(["terrains", "--json", str(out)]) == 0

@@ -1,11 +1,16 @@
-"""`locosoil bench`: it runs briefly and its JSON has the fields. No timing is asserted: the
-figures are the benchmark's output, not a test's pass condition."""
+"""`locosoil bench`: it runs briefly, its JSON has the fields, and its figures agree with what
+they must be whatever the machine (a closed loop does more than the plant alone, two workers do
+at most twice one's work, percentiles are ordered). No speed target is asserted: the figures are
+the benchmark's output, not a test's pass condition."""
 
+import importlib.util
 import json
 import math
 import os
 
-from locosoil.diagrams.cli import main
+import pytest
+
+from locosoil.diagrams.cli.main import main
 
 
 def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
@@ -25,6 +30,21 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
         assert key in r
     for key in ("p50", "p99", "max"):
         assert math.isfinite(r["leg_mpc_ms"][key]) and r["leg_mpc_ms"][key] > 0
+    # Figures against independent expectations (not only their presence):
+    # - the closed loop does the floor's plant work and more (soil, two MPCs): measured at 0.26-0.33
+    #   of the floor; at or above it, something is not being run;
+    assert r["closed_loop_realtime_factor"] < b["floor_realtime_factor"]
+    assert r["closed_loop_over_floor"] == pytest.approx(r["closed_loop_realtime_factor"] / b["floor_realtime_factor"])
+    # - a percentile is ordered;
+    for key in ("leg_mpc_ms", "arm_mpc_ms"):
+        assert 0 < r[key]["p50"] <= r[key]["p99"] <= r[key]["max"]
+    # - two workers cannot do more than twice the cases of one (measured speed-up 1.6-1.9);
+    s = b["sweep_cases_per_minute"]
+    assert 0.5 < s["speedup"] <= 2.2 and s["speedup"] == pytest.approx(s["2"] / s["1"])
+    # - the compiled soil kernel beats its plain-Python reference (the reason it exists; measured
+    #   ~30x with numba, the `fast` extra CI installs).
+    if importlib.util.find_spec("numba"):
+        assert r["soil_step_reference_us"]["per_step_us"] > 3.0 * r["soil_step_us"]["per_step_us"]
     assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}
     assert r["soil_step_us"]["per_step_us"] > 0 and b["case_peak_memory_mb"] > 50
     assert r["soil_step_reference_us"]["per_step_us"] > 0

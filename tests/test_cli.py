@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from locosoil.diagrams.cli import main
+from locosoil.diagrams.cli.main import main
 
 
 def test_terrains_prints_table_I(capsys):
@@ -62,8 +62,8 @@ def test_the_scenario_sets_the_duration_and_flags_override_only_when_passed(tmp_
 
 
 def test_controller_settings_come_from_the_scenario():
-    from locosoil.diagrams.closed_loop import MakeClosedLoop
-    from locosoil.diagrams.scenario import LoadScenario
+    from locosoil.diagrams.builders.closed_loop import MakeClosedLoop
+    from locosoil.diagrams.scenario.schema import LoadScenario
 
     s = LoadScenario(scenario_text="{controller: {leg: {horizon: {prediction: 15}}, arm: {f_max: 40.0}}}")
     assert s.controller.leg.horizon.prediction == 15 and s.controller.arm.f_max == 40.0
@@ -77,7 +77,7 @@ def test_controller_settings_come_from_the_scenario():
 def test_every_flag_has_help_text():
     import argparse
 
-    from locosoil.diagrams.cli import BuildParser
+    from locosoil.diagrams.cli.main import BuildParser
 
     missing = []
     sub = next(a for a in BuildParser()._actions if isinstance(a, argparse._SubParsersAction))
@@ -104,13 +104,36 @@ def test_reach_takes_a_terrain_file_and_inline_soil(tmp_path):
     assert 2e-5 < data["sinkage_max"] < 1e-4
 
 
-def test_reproduce_one_case(tmp_path, capsys):
+def test_reproduce_one_case(tmp_path, capsys, robot_plant):
+    import numpy as np
+
+    from locosoil.analysis.outcome.metrics import end_effector_positions, window_mean
+    from locosoil.diagrams.builders.closed_loop import STEADY_WINDOW
+    from locosoil.diagrams.experiments.provenance import code_version
+    from locosoil.models.soils.terrains import terrain
+
     out = tmp_path / "results"
     code = main(["reproduce", "--out", str(out), "--cases", "sand_1", "--duration", "2", "--no-replay"])
     printed = capsys.readouterr().out
     assert code == 0, printed
     assert "sand_1" in printed and "13.2 / 8.1 / 6.6" in printed  # the paper's row beside ours
-    assert (out / "cases" / "sand_1.json").is_file() and (out / "table_III.csv").is_file()
+    d = json.loads((out / "cases" / "sand_1.json").read_text())
+    assert d["code_version"] == code_version()
+    # The reported end effector against the logged state's own forward kinematics in a fresh
+    # plant (not the loop's end-effector logger), averaged over the same final window, to 1e-9 m;
+    # its error against the target is the JSON's per-axis error (measured 0.076 / 0.026 /
+    # 0.071 mm at 2 s).
+    logs = np.load(out / "cases" / "sand_1.npz")
+    p_WE = window_mean(logs["times"], end_effector_positions(robot_plant, logs["state"]), STEADY_WINDOW)
+    np.testing.assert_allclose(d["ee_final"], p_WE, atol=1e-9)
+    np.testing.assert_allclose(d["error_abs"], np.abs(p_WE - np.array(d["target"])), atol=1e-9)
+    assert max(d["error_abs"]) < 2e-4
+    # The deepest foot against the closed form of a quarter of the weight on sand, m g / (4 K_N)
+    # = 20.2 um: measured 21.7 um (the arm's reach loads the front feet); within 0-20 % above it.
+    quarter = 75.0 * 9.81 / 4.0 / terrain("sand").K_N
+    assert quarter <= d["sinkage_max"] <= 1.2 * quarter
+    table = (out / "table_III.csv").read_text().splitlines()
+    assert len(table) == 2 and table[1].startswith("sand_1,")
 
 
 @pytest.mark.parametrize(

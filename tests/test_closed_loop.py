@@ -7,11 +7,11 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import InitializeParams, Simulator
 
-from locosoil.diagrams.closed_loop import DEFAULT_TARGET, FixScenarioInputs, MakeClosedLoop, RunReach
-from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.stand import RunStand
-from locosoil.models.robot import LEG_NAMES, TRUNK
-from locosoil.systems.contact_state import CONTACT_STATE_SIZE, foot_force, penetration
+from locosoil.diagrams.builders.closed_loop import DEFAULT_TARGET, FixScenarioInputs, MakeClosedLoop, RunReach
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.stand import RunStand
+from locosoil.models.robots.robot import LEG_NAMES, TRUNK
+from locosoil.systems.soil.contact_state import CONTACT_STATE_SIZE, foot_force, penetration
 
 TARGET_B = [1.1207, -0.2631, 1.2325]  # m, the paper's gravel target 2 (Table III), 0.48 m from sand target 1
 

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from locosoil.diagrams.fetch import (ACCEL_TIME, FETCH_ELEVATION_DEG, STANCE_REACH, TURN_TOLERANCE_DEG, PlanFetch,
+from locosoil.diagrams.builders.fetch import (ACCEL_TIME, FETCH_ELEVATION_DEG, STANCE_REACH, TURN_TOLERANCE_DEG, PlanFetch,
                                      _segment)
-from locosoil.models.robot import RobotGeometry
-from locosoil.models.terrains import ParameterError
-from locosoil.systems.walking_leg_mpc import (CommandSegment, WalkCommand, _trapezoid, body_velocity,
+from locosoil.models.robots.robot import RobotGeometry
+from locosoil.models.errors import ParameterError
+from locosoil.systems.locomotion.walking_leg_mpc import (CommandSegment, WalkCommand, _trapezoid, body_velocity,
                                               reference_path)
 
 SHOULDER = RobotGeometry().shoulder_position_standing()
@@ -59,7 +59,7 @@ def test_route_command_is_the_sum_of_its_segments():
 
 
 def test_trunk_frame_target_switches_to_the_world_point():
-    from locosoil.systems.trunk_frame_target import TrunkFrameTarget
+    from locosoil.systems.locomotion.trunk_frame_target import TrunkFrameTarget
 
     sys_ = TrunkFrameTarget([0.5, 0.0, 0.2], 7, 6, then=(1.0, [2.0, 1.0, 1.1]))
     ctx = sys_.CreateDefaultContext()
@@ -92,14 +92,15 @@ def test_fetch_on_sand_reaches_within_a_millimetre():
     """A target 2.6 m ahead and 0.6 m left on sand: the robot turns 13 deg in place, trots
     1.5 m, stops and reaches. The issue's target is 1 mm per axis (bar 5 mm); the arm MPC is
     offset-free and the model exact, so the residual is what the legs' settling leaves."""
-    from locosoil.diagrams.fetch import RunFetch
-    from locosoil.diagrams.scenario import Scenario
+    from locosoil.diagrams.builders.fetch import RunFetch
+    from locosoil.diagrams.scenario.schema import Scenario
 
     plan = PlanFetch([2.6, 0.6, 1.1])
     assert plan.turn != 0.0
     r, logs = RunFetch(Scenario(terrain="sand"), plan)
     assert not r.fell and r.success, r.failure
-    assert max(r.error_abs) < 1e-3
+    # Measured: 5.9e-7 / 1.4e-7 / 3.3e-7 m; 2e-6 m bounds it (3.4x; the issue's target is 1 mm).
+    assert max(r.error_abs) < 2e-6
     assert r.time_to_target is not None and r.time_to_target < plan.duration
     assert r.distance_walked == pytest.approx(abs(plan.walk_distance), rel=0.15)
     assert np.hypot(r.stance_pose["actual"][0] - r.stance_pose["planned"][0],

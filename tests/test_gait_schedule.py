@@ -5,8 +5,8 @@ foot's force at zero over the whole horizon."""
 import numpy as np
 import pytest
 
-from locosoil.models.robot import LEG_NAMES
-from locosoil.systems.gait_schedule import GAIT_TABLE, GaitParams, GaitSchedule, SwingTrajectory, raibert_foothold
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.locomotion.gait_schedule import GAIT_TABLE, GaitParams, GaitSchedule, SwingTrajectory, raibert_foothold
 
 DT = 1e-3
 
@@ -104,8 +104,8 @@ def test_unknown_gait_is_refused():
 def test_swing_feet_carry_no_force_over_the_mpc_horizon():
     """The leg MPC's QP with per-move input bounds from the contact plan: a foot planned in swing
     at a move has its force bounded to zero there, and the solution respects it at every move."""
-    from locosoil.systems.leg_force_mpc import NX, LegModel
-    from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon
+    from locosoil.systems.control.leg_force_mpc import NX, LegModel
+    from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 
     # A rigid trunk (75 kg, inertia diag(2, 5, 6) kg m^2) on feet at (+-0.3, +-0.2, -0.7) m from
     # its centre: w_dot = I^-1 sum r_i x f_i, v_dot = sum f_i / m.
@@ -148,9 +148,9 @@ def _swing_controller(foot_lift: float, foot_speed: float, t: float):
     with the trunk raised by foot_lift (m) and moving down at foot_speed (m/s)."""
     from pydrake.multibody.plant import MultibodyPlant
 
-    from locosoil.models.robot import AddRobot
-    from locosoil.systems.swing_leg_controller import SwingLegController, SwingParams
-    from locosoil.systems.walking_leg_mpc import WalkCommand
+    from locosoil.models.robots.robot import AddRobot
+    from locosoil.systems.locomotion.swing_leg_controller import SwingLegController, SwingParams
+    from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand
 
     plant = MultibodyPlant(0.0)
     AddRobot(plant)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from locosoil.systems.linear_mpc import (
+from locosoil.systems.control.linear_mpc import (
     STATUS_FALLBACK, STATUS_OPTIMAL, LinearMpc, MpcHorizon, zoh_discretize)
 
 T = 0.02

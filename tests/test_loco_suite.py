@@ -11,16 +11,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from locosoil.analysis.loco_report import IndexHtml, LocoCsv, LocoMarkdown
-from locosoil.diagrams.loco_suite import (FETCH_DISTANCE, FETCH_HEIGHT, FETCH_SECTORS_DEG, TARGETS, FetchTargets,
+from locosoil.analysis.reports.loco_report import IndexHtml, LocoCsv, LocoMarkdown
+from locosoil.diagrams.experiments.loco_suite import (FETCH_DISTANCE, FETCH_HEIGHT, FETCH_SECTORS_DEG, TARGETS, FetchTargets,
                                           LocoCases)
-from locosoil.models.robot import RobotGeometry
-from locosoil.models.terrains import SOFT_TERRAINS
+from locosoil.models.robots.robot import RobotGeometry
+from locosoil.models.soils.terrains import SOFT_TERRAINS
 
 GOLDENS = Path(__file__).parent / "goldens" / "loco.json"
 TOLERANCES = {  # field: (abs, rel, why)
-    "score": (2e-4, 0.2, "m; a fetch's worst axis (~1e-6 m: 0.2 mm is far above it and far below its "
-                         "1 mm target) or a hold's, a carry's largest deviation (mm, the trot's bounce)"),
+    "score": (3e-4, 0.0, "m; a hold's, a carry's largest gripper deviation: 3.07-3.64 mm measured, the "
+                         "trot's bounce; 0.3 mm is a tenth of it"),
+    "fetch_score": (1e-6, 0.0, "m; a fetch's worst axis: 4.8e-7 to 6.5e-7 m measured over the 12 fetches; "
+                               "1e-6 lets it reach 1.65e-6 m, 2.5x the worst (was 2e-4 + 20 %: 300x)"),
     "time_to_target": (0.1, 0.0, "s; the reach's approach is 1.5 s of minimum jerk after a planned time"),
     "distance": (0.03, 0.0, "m walked; the route is planned, the trunk's sway adds centimetres"),
     "ee_deviation_rms": (3e-4, 0.2, "m; hold and carry only"),
@@ -88,9 +90,9 @@ def suite(tmp_path_factory):
     """The whole suite (20 cases, 2 workers, figures, no replays), its tables and index."""
     import contextlib
 
-    from locosoil.diagrams import commands_loco
-    from locosoil.diagrams.loco_suite import RunLocoCase
-    from locosoil.diagrams.reproduce import RunCases
+    from locosoil.diagrams.cli import commands_loco
+    from locosoil.diagrams.experiments.loco_suite import RunLocoCase
+    from locosoil.diagrams.experiments.reproduce import RunCases
 
     out = tmp_path_factory.mktemp("loco")
     with contextlib.redirect_stdout(io.StringIO()):
@@ -101,7 +103,9 @@ def suite(tmp_path_factory):
 
 
 def _fields(r):
-    return {"score": r["score"], "time_to_target": r.get("time_to_target"),
+    fetch = r["kind"] == "fetch"
+    return {"score": None if fetch else r["score"], "fetch_score": r["score"] if fetch else None,
+            "time_to_target": r.get("time_to_target"),
             "distance": r.get("distance_walked", r.get("distance_travelled")),
             "ee_deviation_rms": r.get("ee_deviation_rms"), "trunk_tilt_max_deg": r["trunk_tilt_max_deg"],
             "fell": r["fell"], "success": r["success"]}

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from locosoil.models.robot import END_EFFECTOR
-from locosoil.systems.operational_space import TASK_FRAMES, CalcOperationalSpaceModel
+from locosoil.models.robots.robot import END_EFFECTOR
+from locosoil.systems.multibody.operational_space import TASK_FRAMES, CalcOperationalSpaceModel
 
 
 def _random_state(plant, rng):

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from locosoil.diagrams.margins import MarginTasks, PushTable
-from locosoil.diagrams.push_recovery import DIRECTIONS_DEG, PushRecoveryRun, PushScenario
-from locosoil.systems.gait_schedule import GaitParams, GaitSchedule
-from locosoil.systems.step_trigger import StepTrigger, StepTriggerParams, capture_offset, next_clock
-from locosoil.models.robot import LEG_NAMES
+from locosoil.diagrams.experiments.margins import MarginTasks, PushTable
+from locosoil.diagrams.builders.push_recovery import DIRECTIONS_DEG, PushRecoveryRun, PushScenario
+from locosoil.systems.locomotion.gait_schedule import GaitParams, GaitSchedule
+from locosoil.systems.locomotion.step_trigger import StepTrigger, StepTriggerParams, capture_offset, next_clock
+from locosoil.models.robots.robot import LEG_NAMES
 
 NQ, NV = 25, 24
 

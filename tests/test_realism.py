@@ -8,17 +8,17 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from locosoil.diagrams.closed_loop import MakeControllerPlant, RunReach
-from locosoil.diagrams.realism import FACTORS, Realism, RealismPreset
-from locosoil.diagrams.scenario import LoadScenario, Scenario
-from locosoil.diagrams.table_iii import CaseOneTarget
-from locosoil.models.robot import MakeRobotUrdf, PerturbedGeometry, RobotGeometry
-from locosoil.models.terrains import ParameterError
-from locosoil.systems.actuator_model import ActuatorModel, ActuatorParams
-from locosoil.systems.gripper_camera import CameraParams, GripperCamera, latency_frames
-from locosoil.systems.imu_noise import ImuNoise, ImuParams
-from locosoil.systems.joint_encoders import EncoderParams, JointEncoders, quantize
-from locosoil.systems.trunk_state_estimator import TrunkStateEstimator, exp_so3
+from locosoil.diagrams.builders.closed_loop import MakeControllerPlant, RunReach
+from locosoil.diagrams.scenario.realism import FACTORS, Realism, RealismPreset
+from locosoil.diagrams.scenario.schema import LoadScenario, Scenario
+from locosoil.diagrams.experiments.table_iii import CaseOneTarget
+from locosoil.models.robots.robot import MakeRobotUrdf, PerturbedGeometry, RobotGeometry
+from locosoil.models.errors import ParameterError
+from locosoil.systems.sensing.actuator_model import ActuatorModel, ActuatorParams
+from locosoil.systems.sensing.gripper_camera import CameraParams, GripperCamera, latency_frames
+from locosoil.systems.sensing.imu_noise import ImuNoise, ImuParams
+from locosoil.systems.sensing.joint_encoders import EncoderParams, JointEncoders, quantize
+from locosoil.systems.sensing.trunk_state_estimator import TrunkStateEstimator, exp_so3
 
 NQ, NV, NA = 25, 24, 18
 
@@ -164,7 +164,7 @@ def test_estimator_of_a_still_robot_stays_put_and_learns_the_gyro_bias():
     assert np.max(np.abs(out[4:7] - x[4:7])) < 1e-3
     learned = ctx.get_discrete_state(0).value()[25:28]
     np.testing.assert_allclose(learned[:2], bias[:2], rtol=0.1)  # roll and pitch rates: observable
-    from locosoil.analysis.walking_metrics import heading
+    from locosoil.analysis.outcome.walking_metrics import heading
 
     yaw = float(heading(out[0:4, None])[0])
     assert yaw == pytest.approx((bias[2] - learned[2]) * 10.0, rel=0.02, abs=2e-4)
@@ -172,7 +172,7 @@ def test_estimator_of_a_still_robot_stays_put_and_learns_the_gyro_bias():
 
 
 def test_camera_delivers_the_true_offset_whole_frames_later():
-    from locosoil.diagrams.station import MakeStation
+    from locosoil.diagrams.builders.station import MakeStation
 
     station, _ = MakeStation(Scenario())
     plant = station.GetSubsystemByName("plant")
@@ -240,7 +240,7 @@ def test_presets_flags_and_bad_fields():
 
 
 def test_report_tasks_and_tables():
-    from locosoil.diagrams.realism_report import RealismMarkdown, Tasks
+    from locosoil.diagrams.experiments.realism_report import RealismMarkdown, Tasks
 
     tasks = Tasks(seeds=range(10))
     assert sum(t[0] == "reach" and t[2] == "realistic" for t in tasks) == 12 * 10
@@ -258,19 +258,23 @@ def test_report_tasks_and_tables():
 
 
 @pytest.mark.slow
-def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_two_percent():
-    # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF):
-    # measured 1.9 mm of horizontal drift (0.13 %) and 0.02 mm of height; the bar is 2 % of
-    # the distance; the height, held by the flat-ground measurement, within 5 mm.
-    from locosoil.diagrams.walking import RunWalk, WalkPlan
+@pytest.mark.parametrize("seed", [0, 1])
+def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_half_a_percent(seed):
+    # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF).
+    # Measured, seeds 0 / 1 / 2: horizontal drift 1.9 / 2.7 / 3.2 mm (0.13 / 0.18 / 0.21 % of the
+    # distance), height 0.021 / 0.020 / -0.017 mm, tilt 0.95 / 0.80 / 1.0 deg. Bounds: 0.5 % of the
+    # distance (2.4x the worst seed; the bar is 2 %), 0.1 mm of height (5x; held by the
+    # flat-ground measurement), tilt 3 deg.
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
-    r, logs = RunWalk(Scenario(terrain="sand", duration=total, realism=RealismPreset("realistic")), walk)
+    s = Scenario(terrain="sand", duration=total, realism=RealismPreset("realistic"), random_seed=seed)
+    r, logs = RunWalk(s, walk)
     assert not r.fell and r.trunk_tilt_max_deg < 3.0, r.failure
     x, xe = logs["state"], logs["estimated_state"]
     drift = float(np.hypot(*(xe[4:6, -1] - x[4:6, -1])))
-    assert drift < 0.02 * r.distance_travelled and r.distance_travelled > 1.4
-    assert abs(xe[6, -1] - x[6, -1]) < 5e-3
+    assert drift < 0.005 * r.distance_travelled and r.distance_travelled > 1.4
+    assert abs(xe[6, -1] - x[6, -1]) < 1e-4
 
 
 @pytest.mark.slow
@@ -278,7 +282,7 @@ def test_realistic_fetch_closes_its_reach_on_the_camera():
     # Walk 1.6 m (turning 14 deg) to a stance with every realism factor, then reach: measured
     # 0.03 / 0.55 / 0.17 mm with the camera's loop (seed 1); without it the estimator's drift and
     # the model's link lengths left 9.8 / 13.8 / 1.0 mm. Asserted: every axis under 1 mm.
-    from locosoil.diagrams.fetch import PlanFetch, RunFetch
+    from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
 
     plan = PlanFetch([2.0, 0.5, 1.1])
     s = Scenario(terrain="sand", duration=plan.duration, realism=RealismPreset("realistic"), random_seed=1)

@@ -1,10 +1,10 @@
-"""The URDF against Table II and the choices written in locosoil.models.robot."""
+"""The URDF against Table II and the choices written in locosoil.models.robots.robot."""
 
 import numpy as np
 import pytest
 
-from locosoil.models import robot
-from locosoil.models.robot import (
+from locosoil.models.robots import robot
+from locosoil.models.robots.robot import (
     ACTUATED_JOINTS,
     END_EFFECTOR,
     LEG_NAMES,
@@ -13,7 +13,7 @@ from locosoil.models.robot import (
     box_inertia,
     foot_frame_name,
 )
-from locosoil.models.terrains import PaperTableIII
+from locosoil.models.soils.terrains import PaperTableIII
 
 G = RobotGeometry()
 

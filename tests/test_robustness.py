@@ -6,13 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from locosoil.diagrams.closed_loop import MakeControllerPlant, RunReach
-from locosoil.diagrams.margins import DisturbedScenario, Held
-from locosoil.diagrams.reproduce import RunCase
-from locosoil.diagrams.scenario import LoadScenario
-from locosoil.diagrams.station import MakeStation
-from locosoil.diagrams.table_iii import ReachCase
-from locosoil.systems.state_noise import StateNoise
+from locosoil.diagrams.builders.closed_loop import MakeControllerPlant, RunReach
+from locosoil.diagrams.experiments.margins import DisturbedScenario, Held
+from locosoil.diagrams.experiments.reproduce import RunCase
+from locosoil.diagrams.scenario.schema import LoadScenario
+from locosoil.diagrams.builders.station import MakeStation
+from locosoil.diagrams.experiments.table_iii import ReachCase
+from locosoil.systems.sensing.state_noise import StateNoise
 
 pytestmark = pytest.mark.slow
 

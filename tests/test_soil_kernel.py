@@ -7,12 +7,12 @@ import os
 import numpy as np
 import pytest
 
-from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.station import MakeStation
-from locosoil.models.robot import LEG_NAMES
-from locosoil.systems import soil_kernel
-from locosoil.systems.contact_state import foot_force, foot_position, penetration
-from locosoil.systems.joint_pd_controller import StaticBalance
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.station import MakeStation
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.soil import soil_kernel
+from locosoil.systems.soil.contact_state import foot_force, foot_position, penetration
+from locosoil.systems.control.joint_pd_controller import StaticBalance
 
 CASES = [("sand", "implicit", "{}"), ("loose_clay", "implicit", "{soil: {law: nonlinear, n: 1.3}}"),
          ("gravel", "explicit", "{time_step: 5.0e-5}"), ("concrete", "implicit", "{}")]
@@ -27,7 +27,7 @@ def test_numba_compiles_the_kernel_where_the_fast_extra_is_installed():
 
 
 def _stations(terrain, scheme, text):
-    from locosoil.diagrams.scenario import LoadScenario
+    from locosoil.diagrams.scenario.schema import LoadScenario
 
     s = LoadScenario(scenario_text=text, defaults=Scenario(terrain=terrain, soil_scheme=scheme))
     out = []
@@ -88,8 +88,8 @@ def test_kernel_generalized_force_is_drakes_jacobian_transpose(rng):
     station, context = kern
     plant = station.GetSubsystemByName("plant")
     soil = station.GetSubsystemByName("soil")
-    from locosoil.models.robot import foot_frame_name
-    from locosoil.systems.soil_reference import feet_jacobian
+    from locosoil.models.robots.robot import foot_frame_name
+    from locosoil.systems.soil.soil_reference import feet_jacobian
 
     feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
     u0 = StaticBalance(plant, plant.CreateDefaultContext())[0]

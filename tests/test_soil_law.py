@@ -4,8 +4,10 @@ import math
 
 import pytest
 
-from locosoil.models.terrains import ParameterError, SoilParameters, terrain, TERRAIN_NAMES
-from locosoil.systems.soil_law import (
+from locosoil.models.errors import ParameterError
+
+from locosoil.models.soils.terrains import SoilParameters, terrain, TERRAIN_NAMES
+from locosoil.systems.soil.soil_law import (
     SoilLaw,
     explicit_step_bound,
     horizontal_force,

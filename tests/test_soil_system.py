@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.station import MakeStation, ResolveStation
-from locosoil.models.robot import LEG_NAMES
-from locosoil.models.terrains import ParameterError
-from locosoil.systems.contact_state import contact_field, foot_force, foot_position
-from locosoil.systems.soil_law import normal_force
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.station import MakeStation, ResolveStation
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.models.errors import ParameterError
+from locosoil.systems.soil.contact_state import contact_field, foot_force, foot_position
+from locosoil.systems.soil.soil_law import normal_force
 
 
 def _station(terrain="sand", **kw):
@@ -117,7 +117,7 @@ def test_plain_float_foot_kinematics_match_drake(rng):
     """foot_kinematics (the hot path's own leg chain) against Drake's, at random states."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from locosoil.systems.leg_kinematics import foot_kinematics
+    from locosoil.systems.multibody.leg_kinematics import foot_kinematics
 
     station, info, context, plant, soil = _station()
     pc = plant.CreateDefaultContext()
@@ -143,7 +143,7 @@ def test_plain_float_foot_kinematics_match_drake(rng):
 def test_contact_state_accessors_name_the_layout():
     """The accessors read the documented layout, on a sample (32) and on a log (32 x N) alike,
     and refuse unknown legs or fields."""
-    from locosoil.systems.contact_state import CONTACT_STATE_SIZE, contact_state_names, penetration
+    from locosoil.systems.soil.contact_state import CONTACT_STATE_SIZE, contact_state_names, penetration
 
     log = np.arange(CONTACT_STATE_SIZE * 3, dtype=float).reshape(CONTACT_STATE_SIZE, 3)
     names = contact_state_names()

@@ -10,12 +10,12 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import Linearize
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from locosoil.analysis import stability
-from locosoil.analysis.linearization import OneStep
-from locosoil.diagrams.linearization import LinearizeStation, MakeAnalysisStation, StandingEquilibrium
-from locosoil.diagrams.scenario import Push, Scenario
-from locosoil.models.terrains import terrain
-from locosoil.systems.soil_law import SoilLaw, normal_force
+from locosoil.analysis.dynamics import stability
+from locosoil.analysis.dynamics.linearization import OneStep
+from locosoil.diagrams.builders.linearization import LinearizeStation, MakeAnalysisStation, StandingEquilibrium
+from locosoil.diagrams.scenario.schema import Push, Scenario
+from locosoil.models.soils.terrains import terrain
+from locosoil.systems.soil.soil_law import SoilLaw, normal_force
 
 pytestmark = pytest.mark.slow
 
@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 @TemplateSystem.define("_PointSoil_", T_list=[float, AutoDiffXd])
 def _PointSoil_(T):
     class Impl(LeafSystem_[T]):
-        """The soil's normal law (systems.soil_law.normal_force) under one point mass
+        """The soil's normal law (systems.soil.soil_law.normal_force) under one point mass
         on a vertical prismatic joint: generalized force f(d, d_dot), d = -z."""
 
         def _construct(self, law, converter=None):
@@ -116,8 +116,8 @@ def test_station_linearization_matches_finite_differences_over_one_step(sand_lin
 
 
 def test_closed_loop_spectral_radius_predicts_a_perturbations_decay():
-    from locosoil.diagrams.closed_loop import RunReach
-    from locosoil.diagrams.stability import ControllerModelsAt
+    from locosoil.diagrams.builders.closed_loop import RunReach
+    from locosoil.diagrams.experiments.stability import ControllerModelsAt
 
     m = ControllerModelsAt(Scenario(terrain="sand"))
     leg = stability.LegClosedLoop(stability.MpcFeedback(m.leg_mpc), m.leg_A, m.leg_B, m.leg_Bw, m.leg_Psi,
@@ -141,7 +141,7 @@ def test_closed_loop_spectral_radius_predicts_a_perturbations_decay():
 
 def test_mpc_feedback_gains_reproduce_the_solvers_first_move(rng):
     """MpcFeedback's linear law is the MPC itself when no constraint binds (to 1e-9)."""
-    from locosoil.systems.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+    from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
 
     A_c = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-2.0, -1.0, -0.5]])
     A, B = zoh_discretize(A_c, np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), 0.02)
@@ -162,7 +162,7 @@ def test_full_closed_loop_tick_map_has_the_observer_as_its_slowest_mode():
     observer's 1 - 0.03 that the MPC-model analysis predicts (measured 0.9701), the 12 anchor
     coordinates are neutral (eigenvalue 1), and the flip mode sits inside the unit circle
     (measured -0.760)."""
-    from locosoil.diagrams.stability import FullLoopMap
+    from locosoil.diagrams.experiments.stability import FullLoopMap
 
     m = FullLoopMap(Scenario(terrain="sand", target=[1.0506, 0.2062, 1.2662]), settle=2.0)
     ev = np.linalg.eigvals(m.Jacobian())

@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from locosoil.diagrams.reproduce import CRASH_ONCE_ENV, RunCases
-from locosoil.diagrams.sweep import RunSweep, SweepCases
+from locosoil.diagrams.experiments.reproduce import CRASH_ONCE_ENV, RunCases
+from locosoil.diagrams.experiments.sweep import RunSweep, SweepCases
 
 pytestmark = pytest.mark.slow
 
@@ -34,7 +34,7 @@ def test_sweep_cases_cover_the_product_and_are_seeded():
 
 
 def _sweep_cmd(out):
-    return [sys.executable, "-m", "locosoil.diagrams.cli", "sweep", "--terrains", "sand", "--random-targets", "6",
+    return [sys.executable, "-m", "locosoil.diagrams.cli.main", "sweep", "--terrains", "sand", "--random-targets", "6",
             "--duration", "0.8", "--workers", "1", "--seed", "3", "--out", str(out)]
 
 

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from locosoil.diagrams.closed_loop import check_reachable
-from locosoil.diagrams.reproduce import LoadFinished, RunCases, WriteDiagramSvg, WriteReport
-from locosoil.diagrams.table_iii import (
+from locosoil.diagrams.builders.closed_loop import check_reachable
+from locosoil.diagrams.experiments.reproduce import LoadFinished, RunCases, WriteDiagramSvg, WriteReport
+from locosoil.diagrams.experiments.table_iii import (
     TARGET_AZIMUTH_DEG,
     TARGET_DISTANCE,
     TARGET_ELEVATION_DEG,
@@ -25,8 +25,8 @@ from locosoil.diagrams.table_iii import (
     RandomTargets,
     TableIIICases,
 )
-from locosoil.models.robot import RobotGeometry
-from locosoil.models.terrains import SOFT_TERRAINS, PaperTableIII
+from locosoil.models.robots.robot import RobotGeometry
+from locosoil.models.soils.terrains import SOFT_TERRAINS, PaperTableIII
 
 GOLDENS = Path(__file__).parent / "goldens" / "table_III.json"
 GOLDEN_FIELDS = ("error_abs", "ee_final", "settle_time", "trunk_tilt_max_deg", "trunk_height_change",
@@ -161,7 +161,7 @@ def test_resume_skips_finished_cases_and_reruns_changed_ones(tmp_path):
 
 def test_replay_draws_the_robot_in_a_headless_browser(reproduction, tmp_path, chromium):
     """Opens one replay offline in headless chromium and checks the screenshot shows the robot:
-    the trunk's orange and the arm's blue (models.robot.COLOURS), not a blank page."""
+    the trunk's orange and the arm's blue (models.robots.robot.COLOURS), not a blank page."""
     browser = chromium
     out, _ = reproduction
     shot = tmp_path / "shot.png"
@@ -181,3 +181,53 @@ def test_replay_draws_the_robot_in_a_headless_browser(reproduction, tmp_path, ch
     # Measured: ~0.7 % of the pixels are trunk orange and ~0.6 % arm blue at 800 x 600.
     assert orange.sum() > 0.002 * n, f"no trunk in the screenshot ({orange.sum()} orange pixels)"
     assert blue.sum() > 0.001 * n, f"no arm in the screenshot ({blue.sum()} blue pixels)"
+
+
+def test_a_case_made_by_other_code_is_rerun_and_one_made_by_this_code_is_kept(tmp_path):
+    """Results are never stale: each outcome JSON carries the code_version that made it; on
+    resume a case whose recorded code_version differs is rerun (and the run says so), one whose
+    code_version matches is kept."""
+    import dataclasses
+    import io
+
+    from locosoil.diagrams.experiments.provenance import code_version
+    from locosoil.diagrams.experiments.reproduce import CaseJsonPath, FinishedOutcome
+
+    by_name = {c.name: c for c in TableIIICases()}
+    cases = [dataclasses.replace(by_name[n], scenario=dataclasses.replace(by_name[n].scenario, duration=0.1))
+             for n in ("sand_1", "gravel_1")]
+    first = RunCases(cases, tmp_path, replay=False, figures=False, stream=io.StringIO())
+    assert {r["code_version"] for r in first} == {code_version()}
+    assert code_version().startswith("0.1.0+src.") and len(code_version().split(".")[-1]) == 12
+    # Make gravel_1's outcome look as if other code had made it; sand_1 stays as it is.
+    path = CaseJsonPath(tmp_path, "gravel_1")
+    stale = json.loads(path.read_text())
+    stale["code_version"] = "0.1.0+src.000000000000"
+    path.write_text(json.dumps(stale))
+    assert FinishedOutcome(tmp_path, cases[1]) == (None, "code")
+    assert FinishedOutcome(tmp_path, cases[0])[1] is None
+    stream = io.StringIO()
+    again = RunCases(cases, tmp_path, replay=False, figures=False, stream=stream)
+    log = stream.getvalue()
+    assert "resuming: 1 of 2" in log and "rerunning 1 case(s) made by other code" in log
+    assert "] gravel_1" in log and "] sand_1" not in log  # only the stale case ran again
+    assert again[0] == first[0]  # kept: the same dict, wall time included
+    assert json.loads(path.read_text())["code_version"] == code_version()
+
+
+def test_the_code_version_sees_a_change_of_source(tmp_path):
+    """The source hash changes with a file's contents and its name, and not otherwise."""
+    from locosoil.diagrams.experiments.provenance import source_hash
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "m.py").write_text("x = 1\n")
+    (tmp_path / "a" / "notes.txt").write_text("not source\n")
+    h = source_hash({"systems": tmp_path / "a"})
+    assert source_hash({"systems": tmp_path / "a"}) == h
+    (tmp_path / "a" / "notes.txt").write_text("still not source\n")
+    assert source_hash({"systems": tmp_path / "a"}) == h
+    (tmp_path / "a" / "m.py").write_text("x = 2\n")
+    assert source_hash({"systems": tmp_path / "a"}) != h
+    (tmp_path / "a" / "m.py").write_text("x = 1\n")
+    (tmp_path / "a" / "m.py").rename(tmp_path / "a" / "n.py")
+    assert source_hash({"systems": tmp_path / "a"}) != h

@@ -1,7 +1,7 @@
 """The walking benchmark's cases are the locomotion issue's, and its table reports each figure."""
 
-from locosoil.diagrams.walk_matrix import SOFTER, WalkCases, WalkMatrixTable
-from locosoil.models.terrains import SOFT_TERRAINS
+from locosoil.diagrams.experiments.walk_matrix import SOFTER, WalkCases, WalkMatrixTable
+from locosoil.models.soils.terrains import SOFT_TERRAINS
 
 
 def test_the_cases_are_the_issues():

@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-from locosoil.diagrams.cli import main
-from locosoil.diagrams.scenario import Scenario
-from locosoil.diagrams.walking import RunWalk, WalkPlan
+from locosoil.diagrams.cli.main import main
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
 pytestmark = pytest.mark.slow
 
@@ -15,9 +15,13 @@ pytestmark = pytest.mark.slow
 def test_a_3_s_trot_on_sand_travels_within_10_percent_of_the_command():
     walk, _ = WalkPlan("trot", 0.5, duration=3.0)
     r, logs = RunWalk(Scenario(terrain="sand", duration=3.0), walk)
-    # Measured: mean speed 0.4996 m/s over 2.0-3.0 s (-0.1 %), tilt 0.6 deg, no fall.
+    # Measured: mean speed 0.5003 m/s over 2.5-3.0 s (+0.06 %), tilt 0.63 deg, no fall.
     assert not r.fell and r.failure is None
     assert abs(r.speed_error) <= 0.10
+    # Independent of the integrated reference the MPC tracks: the trunk's achieved horizontal
+    # velocity, sample by sample, against the command; measured 0.094 m/s rms (the trot's step
+    # sway, 19 % of the command). A walk 20 % slow would read 0.14 m/s.
+    assert r.speed_window == "steady" and r.velocity_rms_error <= 0.12
     assert r.trunk_tilt_max_deg <= 3.0
     assert abs(r.heading_error_deg) <= 2.0
     assert r.success
@@ -28,7 +32,8 @@ def test_walk_cli_walks_a_distance_and_stops(tmp_path):
     assert main(["walk", "--terrain", "sand", "--gait", "trot", "--speed", "0.5", "--distance", "1.5",
                  "--json", str(out)]) == 0
     d = json.loads(out.read_text())
-    for key in ("terrain", "gait", "command", "distance_travelled", "mean_speed", "speed_error", "heading_error_deg",
+    for key in ("terrain", "gait", "command", "distance_travelled", "mean_speed", "speed_error",
+                "velocity_rms_error", "speed_window", "code_version", "git_commit", "heading_error_deg",
                 "trunk_height_rms_error", "trunk_tilt_max_deg", "foot_slip_max", "sinkage_max",
                 "touchdown_timing_error_ms", "fell", "mpc_solve_ms_p50", "mpc_solve_ms_p99", "realtime_factor",
                 "sim_step", "duration", "success", "failure"):
@@ -54,12 +59,15 @@ def test_bad_walk_input_is_one_line_exit_2(args, field, capsys):
 def test_the_gripper_is_held_while_the_base_walks():
     """The standard hold test: the base trots 0.3 m, the gripper holds its world position; and
     the carry: the gripper held in the trunk frame over a 1.5 m trot (the arm MPC told the
-    target's velocity). Measured: hold 8.5 mm max / 2.3 mm rms; carry 12.7 / 4.0 mm."""
+    target's velocity). Measured on sand: hold 3.32 mm max / 0.93 mm rms (gravel 3.40 / 0.92);
+    carry 3.28 / 1.08 mm. Bounds about 2x: a regression to the old 8.5 mm hold fails.
+    The 0.3 m hold is too short for a steady speed: it is judged over the whole walk (its
+    distance against the command's, measured +0.008 %), and succeeds."""
     walk, total = WalkPlan("trot", 0.15, distance=0.3, hold="world")
     r, _ = RunWalk(Scenario(terrain="sand", duration=total), walk)
     assert not r.fell and r.distance_travelled == pytest.approx(0.3, rel=0.05)
-    assert r.ee_frame == "world" and r.ee_deviation_max <= 0.010  # the issue's bar (target 3.5 mm)
-    assert r.ee_deviation_rms <= 0.0035
+    assert r.speed_window == "whole" and abs(r.speed_error) <= 0.01 and r.success and r.failure is None
+    assert r.ee_frame == "world" and r.ee_deviation_max <= 0.007 and r.ee_deviation_rms <= 0.002
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
     r, _ = RunWalk(Scenario(terrain="sand", duration=total), walk)
-    assert r.ee_frame == "trunk" and r.ee_deviation_rms <= 0.005 and r.ee_deviation_max <= 0.02
+    assert r.ee_frame == "trunk" and r.ee_deviation_max <= 0.007 and r.ee_deviation_rms <= 0.0025

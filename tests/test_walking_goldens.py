@@ -30,6 +30,9 @@ DURATION = {"trot": 3.5, "pace": 3.5, "walk": 5.0}  # s: at least 3 gait periods
 TOLERANCES = {  # field: (abs, rel, why)
     "distance_travelled": (0.01, 0.0, "m; the trunk's path, moved only by a changed gait or controller"),
     "mean_speed": (0.005, 0.0, "m/s over the 1.5 s steady part: 1 % of the trot's command"),
+    "velocity_rms_error": (0.005, 0.0, "m/s, the achieved velocity against the command per sample (not "
+                                       "the integrated reference): 0.09 trotting, 0.17 pacing (it rocks "
+                                       "sideways), 0.04 walking"),
     "heading_error_deg": (0.5, 0.0, "deg; the drift of a straight walk, ~0 when nothing is asymmetric"),
     "trunk_height_rms_error": (0.002, 0.0, "m; the trunk's bob over the steady part, a few mm"),
     "trunk_tilt_max_deg": (0.3, 0.2, "deg; a transient peak of ~1 deg, sensitive to touchdown timing"),
@@ -42,8 +45,8 @@ TOLERANCES = {  # field: (abs, rel, why)
 
 def _run(name):
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from locosoil.diagrams.scenario import Scenario
-    from locosoil.diagrams.walking import RunWalk, WalkPlan
+    from locosoil.diagrams.scenario.schema import Scenario
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     gait, terrain, speed = CASES[name]
     walk, _ = WalkPlan(gait, speed, duration=DURATION[gait])

@@ -1,0 +1,169 @@
+"""The standing baseline: station + JointPdController holding the standing pose, with loggers.
+
+`RunStand(scenario)` simulates it and returns a StandResult: per foot the static sinkage
+measured and the analytic one (the foot's load / K_N, n = 1; (load / K_N)^(1/n) otherwise, with
+the load taken from the simulation's own equilibrium), trunk height and tilt, the step used and
+the real-time factor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from locosoil.analysis.outcome import metrics
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.diagrams.builders.station import AddLoggers, MakeStation, StationInfo
+from locosoil.models.robots.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
+from locosoil.systems.soil.contact_state import contact_field
+from locosoil.systems.control.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
+
+SETTLE_WINDOW = 0.2  # s, window of the final means
+MAX_TILT_DEG = 10.0  # deg, a stand that tilts more has failed
+
+
+def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=None):
+    """Station + PD baseline + loggers. The PD holds the standing pose (the arm at the
+    scenario's target by IK, when one is set): a constant source inside the diagram.
+
+    Ports of the returned Diagram "standing_loop": input `applied_spatial_force` (optional
+    extra disturbances, as the station's); outputs `robot_state` ([q; v]), `contact_state`
+    (32, locosoil.systems.soil.contact_state), `actuation` (18, N m), `body_poses`.
+
+    Returns:
+        (diagram, info, loggers): loggers is a dict "state", "contact_state", "actuation".
+    """
+    params = params or JointPdParams()
+    builder = DiagramBuilder()
+    station, info = MakeStation(scenario, meshcat=meshcat)
+    builder.AddSystem(station)
+    plant = station.GetSubsystemByName("plant")
+    context = plant.CreateDefaultContext()
+    tau_ff, _ = StaticBalance(plant, context)
+    q0 = RobotGeometry().standing_positions()
+    if scenario.target is not None:  # the arm to the target by inverse kinematics
+        for joint, angle in zip(("arm_base_yaw", "arm_shoulder_pitch", "arm_elbow"),
+                                ArmInverseKinematics(scenario.target)):
+            q0[joint] = angle
+    q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
+    pd = builder.AddSystem(JointPdController(plant, params, tau_ff))
+    pd.set_name("joint_pd_controller")
+    desired = builder.AddSystem(ConstantVectorSource(q_d))
+    desired.set_name("standing_pose")
+    builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_joint_positions"))
+    builder.Connect(station.GetOutputPort("state"), pd.GetInputPort("state"))
+    builder.Connect(pd.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
+    for name, port in (("robot_state", station.GetOutputPort("state")),
+                       ("contact_state", station.GetOutputPort("contact_state")),
+                       ("actuation", pd.GetOutputPort("actuation")), ("body_poses", station.GetOutputPort("body_poses"))):
+        builder.ExportOutput(port, name)
+    period = 5 * info.time_step
+    loggers = AddLoggers(builder, {
+        "state": station.GetOutputPort("state"),
+        "contact_state": station.GetOutputPort("contact_state"),
+        "actuation": pd.GetOutputPort("actuation"),
+    }, period)
+    diagram = builder.Build()
+    diagram.set_name("standing_loop")
+    return diagram, info, loggers
+
+
+@dataclasses.dataclass
+class StandResult:
+    terrain: str
+    time_step: float  # s
+    scheme: str
+    duration: float  # s
+    realtime_factor: float  # simulated s per wall-clock s
+    sinkage: dict  # leg -> m, mean over the last SETTLE_WINDOW
+    sinkage_analytic: dict  # leg -> m, the closed form of the foot's load: (load / K_N)^(1/n), or Bekker's
+    foot_load: dict  # leg -> N, mean f_z
+    trunk_height: float  # m, final mean p_WB_z
+    trunk_height_change: float  # m, final minus initial
+    trunk_tilt_max_deg: float  # deg
+    foot_slip_max: float  # m
+    finite: bool  # the state stayed finite
+    ee_final: list = None  # m, mean p_WE over the last SETTLE_WINDOW
+    ee_error_abs: list = None  # m per axis vs scenario.target, when one is set
+    soil_model: str = "spring_damper"  # or "bekker"
+    foot_radius: float = None  # m, the Bekker pad's radius (None: the spring-damper's point foot)
+    success: bool = True  # finite, tilt <= MAX_TILT_DEG, every foot within the legs' sinkage bound
+    failure: str = ""  # why not, in one line
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
+    """Simulates the standing baseline for scenario.duration s (paced at scenario.realtime_rate
+    when scenario.visualize and a `meshcat` are given)."""
+    diagram, info, loggers = BuildStandingLoop(scenario, meshcat=meshcat)
+    simulator = Simulator(diagram)
+    if scenario.visualize and meshcat is not None:
+        simulator.set_target_realtime_rate(scenario.realtime_rate)
+    t0 = time.perf_counter()  # from Initialize: a paced run's clock starts there
+    simulator.Initialize()
+    simulator.AdvanceTo(scenario.duration)
+    wall = time.perf_counter() - t0
+    root = simulator.get_context()
+    xs = loggers["state"].FindLog(root)
+    cs = loggers["contact_state"].FindLog(root)
+    result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data(),
+                            scenario.controller.leg.max_sinkage)
+    plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
+    times = xs.sample_times()
+    last = xs.data()[:, times >= times[-1] - SETTLE_WINDOW]
+    ee = metrics.end_effector_positions(plant, last).mean(axis=1)
+    result.ee_final = ee.tolist()
+    if scenario.target is not None:
+        result.ee_error_abs = np.abs(ee - np.asarray(scenario.target)).tolist()
+    return result
+
+
+def SummarizeStand(info: StationInfo, duration, wall, times, x, contact, max_sinkage: float = 0.05) -> StandResult:
+    """A StandResult from the logs (pure). `max_sinkage` (m): the deepest a foot may stand and
+    the legs still work (the leg MPC's bound, controller.leg.max_sinkage)."""
+    finite = bool(np.all(np.isfinite(x)))
+    sink, analytic, load = {}, {}, {}
+    for leg in LEG_NAMES:
+        d = metrics.window_mean(times, contact_field(contact, leg, "d"), SETTLE_WINDOW)
+        fz = metrics.window_mean(times, contact_field(contact, leg, "f_z"), SETTLE_WINDOW)
+        sink[leg], load[leg] = float(d), float(fz)
+        analytic[leg] = float(info.soil.static_sinkage(max(fz, 0.0)))
+    tilt = metrics.trunk_tilt(x[0:4])
+    height = x[6]
+    slip = max(float(metrics.foot_slip(contact, leg).max()) for leg in LEG_NAMES)
+    result = StandResult(
+        terrain=info.soil.name,
+        time_step=info.time_step,
+        scheme=info.scheme,
+        duration=float(duration),
+        realtime_factor=float(duration / wall) if wall > 0 else float("inf"),
+        sinkage=sink,
+        sinkage_analytic=analytic,
+        foot_load=load,
+        trunk_height=float(metrics.window_mean(times, height, SETTLE_WINDOW)),
+        trunk_height_change=float(metrics.window_mean(times, height, SETTLE_WINDOW) - height[0]),
+        trunk_tilt_max_deg=float(np.degrees(tilt.max())),
+        foot_slip_max=slip,
+        finite=finite,
+        soil_model=getattr(info.soil, "model", "spring_damper"),
+        foot_radius=getattr(info.soil, "foot_radius", None),
+    )
+    deepest = max(sink.values())
+    if not finite:
+        result.success, result.failure = False, "the state diverged"
+    elif deepest > max_sinkage:
+        result.success = False
+        result.failure = (f"the feet sink {deepest:.3f} m ({max(analytic.values()):.3f} m in closed form), deeper "
+                          f"than the {max_sinkage:g} m the legs work with (controller.leg.max_sinkage)")
+    elif result.trunk_tilt_max_deg > MAX_TILT_DEG:
+        result.success = False
+        result.failure = f"the trunk tilted {result.trunk_tilt_max_deg:.1f} deg (> {MAX_TILT_DEG:g} deg)"
+    return result

@@ -1,0 +1,249 @@
+"""The station: MultibodyPlant with the robot, SceneGraph and the soil, no controller.
+
+It is the system that the controllers close the loop around and that the analysis linearizes.
+Ports of the returned Diagram:
+- input `actuation` (18, N m, the plant's actuation order: legs then arm), fed to the plant and
+  to the soil (the implicit soil predicts the plant's step with it);
+- input `applied_spatial_force` (a list of ExternallyAppliedSpatialForce): extra disturbances on
+  the robot (with the scenario's push, if any, added by a SpatialForceSum); optional: left
+  unconnected and unfixed, it adds nothing. The soil's forces reach the plant as generalized
+  forces (`applied_generalized_force`);
+- the scenario's payload, if any, is a 3 cm sphere welded at the end-effector point;
+- outputs `state` ([q; v], 25 + 24), `contact_state` (SoilContactForce's), `body_poses`,
+  `body_spatial_velocities`, `body_spatial_accelerations` (for an IMU), and on a
+  Bekker soil `footprints` (BekkerSoilForce's).
+On a Bekker soil the soil system is BekkerSoilForce, and a robot left at its default pose is put
+down at its static sinkage (`PutDownAtStaticSinkage`: each pad at the closed-form sinkage of its
+own load in the static balance, its footprint pressed there quasi-statically): a plastic soil
+remembers the peak of a dynamic drop.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP, ResolveSoil, Scenario
+from locosoil.diagrams.scenario.soils import is_bekker
+from locosoil.models.robots.robot import END_EFFECTOR, LEG_NAMES, TRUNK, AddRobot, RobotGeometry, foot_frame_name
+from locosoil.models.errors import ParameterError
+from locosoil.models.soils.terrains import SoilParameters
+from locosoil.systems.soil import bekker_law
+from locosoil.systems.soil.bekker_soil_force import BekkerSoilForce
+from locosoil.systems.soil.soil_contact_force import MOBILITY_REFRESH_STEPS, SoilContactForce
+from locosoil.systems.soil.soil_law import SoilLaw, explicit_step_bound
+from locosoil.systems.control.joint_pd_controller import StaticBalance
+from locosoil.systems.scene.spatial_force_sum import SpatialForceSum
+from locosoil.systems.scene.trunk_push import TrunkPush
+
+GRAVITY = 9.81  # m/s^2, Table II
+PAYLOAD_RADIUS = 0.03  # m
+EXPLICIT_STEP_FRACTION = 0.5  # the explicit scheme's automatic step, as a fraction of its bound
+
+
+@dataclasses.dataclass(frozen=True)
+class StationInfo:
+    """What MakeStation decided: the soil, its law and the step."""
+
+    soil: SoilParameters  # or BekkerParameters
+    law: SoilLaw  # or BekkerLaw
+    time_step: float  # s
+    scheme: str
+    explicit_bound: float  # s, the explicit scheme's stability bound (for the record)
+    foot_effective_mass: float  # kg, smallest 1 / W_kk of a foot in the standing pose
+    reference_depth: float  # m, standing sinkage used for lambda's mapping
+
+
+def _foot_effective_mass(geometry: RobotGeometry) -> float:
+    from locosoil.models.robots.robot import LEG_NAMES, foot_frame_name
+    from locosoil.systems.soil.soil_reference import foot_effective_masses
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
+    AddRobot(plant, geometry)
+    plant.Finalize()
+    feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+    return float(foot_effective_masses(plant, plant.CreateDefaultContext(), feet).min())
+
+
+def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) -> StationInfo:
+    """Soil, law and step of a scenario; refuses an explicit step beyond the stability bound.
+
+    Raises:
+        ParameterError: a bad soil field, or scenario.time_step beyond the explicit bound.
+    """
+    g = geometry or RobotGeometry()
+    soil = ResolveSoil(scenario)
+    ref_depth = soil.static_sinkage(g.total_mass * GRAVITY / 4.0)
+    m_eff = _foot_effective_mass(g)
+    if is_bekker(soil):
+        law = bekker_law.BekkerLaw.FromParameters(soil)
+        bound = bekker_law.explicit_step_bound(law, m_eff)
+    else:
+        law = SoilLaw.FromParameters(soil, ref_depth)
+        bound = explicit_step_bound(law, m_eff)
+    h = scenario.time_step
+    if scenario.soil_scheme == "explicit":
+        if h is None:
+            h = min(PAPER_TIME_STEP, _round_down(EXPLICIT_STEP_FRACTION * bound))
+        elif h >= bound:
+            raise ParameterError(
+                f"time_step = {h!r} is out of range: the explicit soil on {soil.name} is stable only "
+                f"below {bound:.3g} s (K h^2/m + 2 B h/m < 4, m = {m_eff:.3g} kg); "
+                f"use a smaller step or soil_scheme: implicit"
+            )
+    elif h is None:
+        h = PAPER_TIME_STEP
+    return StationInfo(soil, law, float(h), scenario.soil_scheme, bound, m_eff, ref_depth)
+
+
+def _round_down(h: float) -> float:
+    """h rounded down to 2 significant digits (a readable step)."""
+    if h <= 0 or not math.isfinite(h):
+        return h
+    e = math.floor(math.log10(h)) - 1
+    return round(math.floor(h / 10**e) * 10**e, 12)
+
+
+def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None,
+                soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None,
+                soil_use_kernel: bool = True):
+    """Builds the station Diagram for `scenario`.
+
+    Args:
+        scenario: the case (terrain, soil, step, initial pose).
+        geometry: robot geometry (default: the URDF's, RobotGeometry()).
+        meshcat: a Meshcat instance to draw into, or None.
+        soil_mobility_refresh_steps: SoilContactForce's; 0 gives the exact scheme without
+            mobility state, which `Linearize` needs (diagrams.builders.linearization.MakeAnalysisStation builds it so).
+        soil_fixed_anchors: SoilContactForce's fixed_anchors (12), or None: with them the soil
+            has no state and the station's only state is the plant's (also for `Linearize`).
+        soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).
+
+    Returns:
+        (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
+        "soil") and its StationInfo.
+    """
+    g = geometry or RobotGeometry()
+    info = ResolveStation(scenario, g)
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(
+        time_step=info.time_step,
+        use_sampled_output_ports=False,  # outputs from the current state; needed to linearize
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    bekker = is_bekker(info.soil)
+    instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
+    if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
+        AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
+    plant.Finalize()
+    if bekker:
+        if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
+            raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
+                                 "hysteresis with no linearization; allowed a spring-damper terrain")
+        if scenario.initial_trunk_xyz is None:
+            PutDownAtStaticSinkage(plant, info.law)
+        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme))
+    else:
+        soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
+                                                  soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel))
+    soil.set_name("soil")
+    builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
+    # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
+    # runs when the plant reads it); the plant's applied_spatial_force is the user's, plus the push.
+    builder.Connect(soil.GetOutputPort("generalized_forces"), plant.get_applied_generalized_force_input_port())
+    if scenario.push.impulse > 0.0:
+        p = scenario.push
+        push = builder.AddSystem(TrunkPush(plant, p.impulse, p.direction, p.time, p.duration))
+        push.set_name("trunk_push")
+        forces = builder.AddSystem(SpatialForceSum(2))
+        forces.set_name("applied_force_sum")
+        builder.Connect(push.GetOutputPort("spatial_forces"), forces.get_input_port(0))
+        builder.ExportInput(forces.get_input_port(1), "applied_spatial_force")
+        builder.Connect(forces.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    else:
+        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
+    builder.ExportInput(plant.get_actuation_input_port(), "actuation")
+    builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(soil.GetOutputPort("contact_state"), "contact_state")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    # For the IMU (realism): Drake's Accelerometer and Gyroscope read these (evaluated only then).
+    builder.ExportOutput(plant.get_body_spatial_velocities_output_port(), "body_spatial_velocities")
+    builder.ExportOutput(plant.get_body_spatial_accelerations_output_port(), "body_spatial_accelerations")
+    if bekker:
+        builder.ExportOutput(soil.GetOutputPort("footprints"), "footprints")
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1 / 60)
+        viz = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+        viz.set_name("meshcat_visualizer")
+    diagram = builder.Build()
+    diagram.set_name("station")
+    return diagram, info
+
+
+def PutDownAtStaticSinkage(plant, law) -> np.ndarray:
+    """Moves the finalized plant's default trunk pose (height, roll, pitch) so that each foot
+    stands at the closed-form Bekker sinkage of its own load in the static balance of the default
+    pose (least-norm foot forces); returns those sinkages (m, LEG_NAMES order)."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    ctx = plant.CreateDefaultContext()
+    _, F = StaticBalance(plant, ctx)
+    target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
+    trunk = plant.GetBodyByName(TRUNK)
+    feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+    X0 = plant.GetFreeBodyPose(ctx, trunk)
+
+    def residual(u):  # u = (dz, roll, pitch)
+        X = RigidTransform(RollPitchYaw(u[1], u[2], 0.0), X0.translation() + [0.0, 0.0, u[0]])
+        plant.SetFreeBodyPose(ctx, trunk, X)
+        z = [plant.CalcPointsPositions(ctx, f, np.zeros(3), plant.world_frame())[2, 0] for f in feet]
+        return np.array(z) + target, X
+
+    u = np.zeros(3)
+    for _ in range(4):  # Gauss-Newton; the residual is nearly linear in u
+        r, X = residual(u)
+        J = np.column_stack([(residual(u + 1e-6 * e)[0] - r) / 1e-6 for e in np.eye(3)])
+        u -= np.linalg.lstsq(J, r, rcond=None)[0]
+    _, X = residual(u)
+    plant.SetDefaultFloatingBaseBodyPose(trunk, X)
+    return target
+
+
+def AddPayload(plant, instance, mass: float):
+    """Welds a payload of `mass` kg to the gripper, centred on the end-effector point (before
+    Finalize): a solid sphere of radius 3 cm, the unknown payload of the robustness protocol.
+    It adds no degree of freedom."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import SpatialInertia
+
+    ee = plant.GetFrameByName(END_EFFECTOR, instance)
+    body = plant.AddRigidBody("payload", instance, SpatialInertia.SolidSphereWithMass(mass, PAYLOAD_RADIUS))
+    plant.WeldFrames(ee, body.body_frame(), RigidTransform())
+    return body
+
+
+def AddLoggers(builder, ports: dict, period: float, slow_ports: dict = None, slow_period: float = None):
+    """A VectorLogSink per output port, named "<name>_logger"; returns them by name.
+
+    Args:
+        ports: name -> OutputPort, logged every `period` (s).
+        slow_ports: name -> OutputPort, logged every `slow_period` (s) (e.g. controller outputs).
+    """
+    loggers = {}
+    for group, p in ((ports, period), (slow_ports or {}, slow_period)):
+        for name, port in group.items():
+            loggers[name] = LogVectorOutput(port, builder, p)
+            loggers[name].set_name(f"{name}_logger")
+    return loggers

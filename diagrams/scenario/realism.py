@@ -1,0 +1,116 @@
+"""A realistic robot: sensors, a state estimator, actuators, model error and a camera-closed arm
+loop, as scenario options (`realism:`); `diagrams.builders.realistic_robot` wires them into a
+closed loop.
+
+`realism: {preset: ideal}` (the default, the paper's protocol: the controllers read the exact
+state and their model is the plant) or `{preset: realistic}`: every factor on with the numbers
+below. Each factor's flag (None: the preset's) and each number may be set on its own, e.g.
+`{preset: ideal, actuators: true, actuator: {delay: 0.002}}` (the error budget runs the factors
+one at a time this way). The factors and their sources:
+- `encoders`: joint encoders of a 14-bit class (0.38 mrad steps, 0.1 mrad noise) and a driver's
+  rate estimate (0.01 rad/s noise) (systems.sensing.joint_encoders);
+- `estimator`: a MEMS IMU of the BMI088 class (1.5e-3 m/s^2/sqrt(Hz), 2.5e-4 rad/s/sqrt(Hz),
+  ~2 mg and 0.06 deg/s turn-on biases that drift) through Drake's Accelerometer and Gyroscope
+  on the trunk (systems.sensing.imu_noise), and the kinematic-inertial EKF of the trunk
+  (systems.sensing.trunk_state_estimator) in place of the true trunk state;
+- `actuators`: 1.5 ms command-to-torque delay, a 100 Hz torque loop, 0.5 N m Coulomb and
+  0.05 N m s/rad viscous joint friction (systems.sensing.actuator_model; quadruped actuators of the
+  MIT mini-cheetah / ANYdrive class);
+- `model_error`: the controllers' model built from masses +-5 %, the trunk's centre of mass
+  +-5 mm per axis and link lengths +-0.5 % (uniform, `models.robots.robot.PerturbedGeometry`, seeded by
+  the scenario's random_seed);
+- `camera`: the gripper and the target seen in the trunk frame at 30 Hz, 33 ms latency, 1 mm
+  noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target).
+Joint torques are taken as commanded (the controllers do not read torque sensors).
+"""
+
+import dataclasses
+from typing import Optional
+
+import numpy as np
+
+from locosoil.models.errors import ParameterError
+from locosoil.systems.sensing.actuator_model import ActuatorParams
+from locosoil.systems.sensing.gripper_camera import CameraParams
+from locosoil.systems.sensing.imu_noise import ImuParams
+from locosoil.systems.sensing.joint_encoders import EncoderParams
+from locosoil.systems.sensing.trunk_state_estimator import EstimatorParams
+
+PRESETS = ("ideal", "realistic")
+FACTORS = ("encoders", "estimator", "actuators", "model_error", "camera")
+
+
+@dataclasses.dataclass
+class ModelErrorParams:
+    mass: float = 0.05  # fraction, uniform +-
+    com: float = 0.005  # m, uniform +- per axis, the trunk's centre of mass
+    length: float = 0.005  # fraction, uniform +-, thigh, shank and arm links
+
+
+@dataclasses.dataclass
+class Realism:
+    preset: str = "ideal"  # ideal (the paper's protocol) or realistic (every factor on)
+    encoders: Optional[bool] = None  # None: the preset's
+    estimator: Optional[bool] = None
+    actuators: Optional[bool] = None
+    model_error: Optional[bool] = None
+    camera: Optional[bool] = None
+    encoder: EncoderParams = dataclasses.field(default_factory=EncoderParams)
+    imu: ImuParams = dataclasses.field(default_factory=ImuParams)
+    ekf: EstimatorParams = dataclasses.field(default_factory=EstimatorParams)
+    actuator: ActuatorParams = dataclasses.field(
+        default_factory=lambda: ActuatorParams(delay=0.0015, bandwidth=100.0, coulomb=0.5, viscous=0.05))
+    model: ModelErrorParams = dataclasses.field(default_factory=ModelErrorParams)
+    camera_params: CameraParams = dataclasses.field(default_factory=CameraParams)
+    camera_gain: float = 0.3  # per frame, the servo's filter of the model's error
+    # The estimator in the shadow: it runs and is logged, the controllers read the true state
+    # (to measure the estimator alone, without its errors fed back).
+    shadow_estimator: bool = False
+
+    def on(self, factor: str) -> bool:
+        """Whether `factor` (one of FACTORS) is on: its flag, else the preset's."""
+        flag = getattr(self, factor)
+        return self.preset == "realistic" if flag is None else bool(flag)
+
+    def is_ideal(self) -> bool:
+        return not any(self.on(f) for f in FACTORS)
+
+
+def RealismPreset(name: str, only: Optional[str] = None) -> Realism:
+    """The preset `name`; with `only`, the ideal robot with that one factor on (error budget)."""
+    if name not in PRESETS:
+        raise ParameterError(f"--realism {name!r} is unknown: allowed {', '.join(PRESETS)}")
+    r = Realism(preset=name)
+    if only is not None:
+        if only not in FACTORS:
+            raise ParameterError(f"realism factor {only!r} is unknown: allowed {', '.join(FACTORS)}")
+        r = Realism(preset="ideal", **{only: True})
+    return r
+
+
+def ValidateRealism(r: Realism) -> None:
+    def bad(field, value, allowed):
+        raise ParameterError(f"realism.{field} = {value!r} is out of range: allowed {allowed}")
+
+    if r.preset not in PRESETS:
+        raise ParameterError(f"realism.preset = {r.preset!r} is unknown: allowed {', '.join(PRESETS)}")
+    for f in FACTORS:
+        if getattr(r, f) not in (None, True, False):
+            bad(f, getattr(r, f), "true, false or null (the preset's)")
+    checks = [("encoder.bits", r.encoder.bits, 0, 32), ("encoder.noise", r.encoder.noise, 0, 0.1),
+              ("encoder.velocity_noise", r.encoder.velocity_noise, 0, 10), ("imu.accel_noise", r.imu.accel_noise, 0, 1),
+              ("imu.gyro_noise", r.imu.gyro_noise, 0, 1), ("actuator.delay", r.actuator.delay, 0, 0.05),
+              ("actuator.bandwidth", r.actuator.bandwidth, 0, 10000), ("actuator.coulomb", r.actuator.coulomb, 0, 50),
+              ("actuator.viscous", r.actuator.viscous, 0, 50), ("model.mass", r.model.mass, 0, 0.5),
+              ("model.com", r.model.com, 0, 0.05), ("model.length", r.model.length, 0, 0.1),
+              ("camera_params.noise", r.camera_params.noise, 0, 0.1), ("camera_params.latency", r.camera_params.latency, 0, 0.2),
+              ("camera_params.rate", r.camera_params.rate, 1, 1000), ("camera_gain", r.camera_gain, 1e-3, 1),
+              ("imu.period", r.imu.period, 1e-4, 0.02), ("ekf.foot_noise", r.ekf.foot_noise, 0, 1),
+              ("ekf.kinematic_noise", r.ekf.kinematic_noise, 1e-6, 0.1),
+              ("ekf.foot_velocity_noise", r.ekf.foot_velocity_noise, 1e-6, 10),
+              ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
+              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1),
+              ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10)]
+    for field, v, lo, hi in checks:
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):
+            bad(field, v, f"[{lo:g}, {hi:g}]")

@@ -1,0 +1,3 @@
+"""The controllers of one stance: the MPC core on MathematicalProgram, the leg-force and arm-motion
+MPCs, the whole-body command, the joint PD baseline and the arm impedance. Imports
+`locosoil.models`, `systems.multibody` and `systems.soil` (the MPC's soil model)."""

@@ -1,0 +1,313 @@
+"""LegForceMpc: force control on the legs that holds the trunk on deformable ground (Section III-B).
+
+Every T = 0.02 s it reads the plant state, evaluates the OSF model and solves a LinearMpc whose
+model is the trunk's dynamics with the robot-soil interaction:
+- state x (16): trunk position error p_WB - p_ref (m), orientation error theta (rad, rotation
+  vector of R_WB R_ref^T), trunk angular and linear velocity w_WB, v_WB (world), and each foot's
+  sinkage d_i (m, LEG_NAMES order);
+- input u (12): the ground reaction on each foot, f_i (N, world);
+- dynamics: the trunk's acceleration under the leg torques of eq. 12 with the feet held by the
+  soil, from the contact-consistent OSF (`TrunkResponse`): [w_dot; v_dot] = Psi f + a0 + d_hat,
+  through the contact-space inertia Lambda_c = (J_c M^-1 J_c^T)^-1. (The composite inertia of
+  the locked robot, the base block of M, overestimates the trunk's inertia ~2.5x in pitch when
+  the joints are torque-controlled, and its MPC went unstable within 0.2 s); and
+  the soil's spring-damper linearized at the current penetration (eq. 3/4),
+      B_i d_i_dot + K_i d_i = f_z,i,   K_i = df/dd, B_i = df/dd_dot at d_i;
+- offset-free: d_hat (6, rad/s^2 and m/s^2 on the base) is a disturbance estimated every tick from the
+  velocity innovation and carried in the model's affine term, so a constant model error (the arm's
+  reaction, the legs' own dynamics, soil mismatch) leaves no steady-state offset;
+- constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z, leg torque
+  limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max_sinkage;
+- re-linearization rule: (A, B) are rebuilt when a foot's lever arm r_i moved more than
+  `relinearize_distance`, or the trunk rotated more than `relinearize_angle`, since the last
+  linearization, or the stance set changed (walking); the constraints (J, tau_g) are updated
+  every tick.
+The forces become leg torques by eq. 12 with the OSF gravity and Coriolis terms compensated:
+    tau_leg = -J_c,leg^T f - tau_g,leg + C_leg.
+
+Ports: input `state`; outputs `leg_torque` (12, N m, actuation order of the legs), `foot_forces`
+(12, N, the commanded f), `status` ([solver status, solve time (ms), linearization count]).
+State (Context, see MpcController): the held outputs, d_hat, the last measurement and drift, the
+trunk pose it holds (p_ref, q_ref: measured at its first tick), and the model in use.
+"""
+
+
+import dataclasses
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix
+
+from locosoil.models.robots.robot import LEG_JOINTS, LEG_NAMES, effort_limits, foot_frame_name, leg_joint_name
+from locosoil.models.soils.terrains import SoilParameters
+from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
+from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
+
+N_FEET = len(LEG_NAMES)
+NX = 12 + N_FEET
+
+
+@dataclasses.dataclass
+class LegForceMpcParams:
+    """Weights and limits; the same for every terrain."""
+
+    horizon: MpcHorizon = dataclasses.field(default_factory=MpcHorizon)  # period, prediction, control
+    q_position: float = 1e7  # 1/m^2, trunk position tracking
+    q_orientation: float = 1e7  # 1/rad^2
+    q_velocity: float = 1e4  # s^2/m^2 (1e3 left a slow roll oscillation on sand case 2)
+    q_angular_velocity: float = 1e4  # s^2/rad^2
+    r_rate: float = 1e-3  # 1/N^2, input rate (eq. 11)
+    r_reference: float = 1e-4  # 1/N^2, towards the static least-norm forces
+    friction: float = 0.6  # mu of the pyramid; below the soil's, for margin
+    f_min: float = 10.0  # N, least normal force per foot
+    f_max: float = 2000.0  # N
+    max_sinkage: float = 0.05  # m
+    observer_gain: float = 0.03  # fraction of the innovation taken each tick (0.3 excites a
+    # slow roll oscillation that grows over ~3 s; 0.1 and 0.03 hold, measured on sand)
+    relinearize_distance: float = 0.005  # m
+    relinearize_angle: float = 0.01  # rad
+    solver: str = "osqp"
+
+
+def LegModel(Psi, K, Bs, T: float):
+    """(A, B, B_w) of the leg MPC's model, ZOH at period T (s): the trunk driven by the foot
+    forces through Psi (6 x 12), the feet's sinkage through the soil B_i d_dot + K_i d = f_z,i;
+    B_w takes the base's drift and disturbance accelerations (6)."""
+    nu = 3 * N_FEET
+    A_c = np.zeros((NX, NX))
+    A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
+    A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
+    B_c = np.zeros((NX, nu))
+    B_c[6:12] = Psi
+    Bw_c = np.zeros((NX, 6))
+    Bw_c[6:12] = np.eye(6)
+    for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
+        tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
+        A_c[12 + i, 12 + i] = -1.0 / tau_soil
+        B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
+    Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), T)
+    return Ad, Bd_all[:, :nu], Bd_all[:, nu:]
+
+
+def trunk_pose(x, nq):
+    """(p_WB, R_WB) from the plant state."""
+    q = x[:nq]
+    quat = Quaternion(q[0:4] / np.linalg.norm(q[0:4]))
+    return q[4:7].copy(), RotationMatrix(quat)
+
+
+def rotation_error(R_WB: RotationMatrix, R_ref: RotationMatrix) -> np.ndarray:
+    """theta (rad): the rotation vector of R_WB R_ref^T, in world."""
+    aa = (R_WB @ R_ref.inverse()).ToAngleAxis()
+    return aa.axis() * aa.angle()
+
+
+class LegForceMpc(MpcController):
+    """See the module docstring.
+
+    Args:
+        plant: the finalized plant (an internal context is used for the OSF terms).
+        params: LegForceMpcParams.
+        soil: the soil the controller's model assumes (it may differ from the ground's).
+        reference_depth: d_ref for the soil's lambda mapping (m).
+
+    The trunk pose it holds is the one measured at its first tick.
+    """
+
+    def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float):
+        super().__init__()
+        self._plant = plant
+        self._params = params
+        self._law = SoilLaw.FromParameters(soil, reference_depth)
+        self._ctx = plant.CreateDefaultContext()
+        self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+        self._T = params.horizon.period
+        self._leg_v = np.array([plant.GetJointByName(leg_joint_name(l, j)).velocity_start()
+                                for l in LEG_NAMES for j in LEG_JOINTS])
+        self._feet = [foot_frame_name(l) for l in LEG_NAMES]
+        self._tau_max = effort_limits(plant)[:12]  # N m, the legs' actuators come first
+        fmin, fmax = params.f_min, params.f_max
+        u_min = np.tile([-fmax, -fmax, fmin], N_FEET)
+        u_max = np.tile([fmax, fmax, fmax], N_FEET)
+        Q = np.concatenate([np.full(3, params.q_position), np.full(3, params.q_orientation),
+                            np.full(3, params.q_angular_velocity), np.full(3, params.q_velocity),
+                            np.zeros(N_FEET)])
+        # Output order = state order: [p, theta, w, v, d]; theta/w and p/v as in the state.
+        y_max = np.concatenate([np.full(12, np.inf), np.full(N_FEET, params.max_sinkage)])
+        self._n_general = N_FEET * (4 + 6)
+        self._G_static = np.zeros((self._n_general, 3 * N_FEET))  # the friction pyramids' rows
+        for i in range(N_FEET):
+            for r, (a, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+                self._G_static[10 * i + r, 3 * i + a] = sign
+                self._G_static[10 * i + r, 3 * i + 2] = -params.friction
+        self._mpc = LinearMpc(
+            NX, 3 * N_FEET, NX, params.horizon, Q=Q, R=params.r_rate, Ru=params.r_reference,
+            u_min=u_min, u_max=u_max, y_max=y_max,
+            G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
+        )
+        self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        # Discrete state: held outputs, the estimator, the last measurement and drift, the
+        # trunk pose held (position, quaternion).
+        self._DeclarePackedState(dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, p_ref=3, q_ref=4,
+                                      started=1), self._T)
+        for name, key in (("leg_torque", "tau"), ("foot_forces", "f"), ("status", "status")):
+            self._DeclareHeldOutput(name, key)
+
+    # ---- model ------------------------------------------------------------------------------
+    def _Linearize(self, Psi, K, Bs, point) -> MpcModel:
+        A, B, Bw = LegModel(Psi, K, Bs, self._T)
+        Psi = np.array(Psi)
+        Psi.setflags(write=False)
+        return MpcModel(self._mpc.Condense(A, B, np.eye(NX)), np.array(Bw), np.array(point), (Psi, tuple(K), tuple(Bs)))
+
+    def model_terms(self, context):
+        """(Psi, soil K_i, soil B_i) of the model in use in `context` (the stability analysis
+        rebuilds the model from them)."""
+        model = self.memory(context).model
+        if model is None:
+            raise RuntimeError(f"{self.get_name()}: no model yet (simulate at least one tick)")
+        Psi, K, Bs = model.terms
+        return Psi, list(K), list(Bs)
+
+    # ---- hooks (the walking controller overrides them) ----------------------------------------
+    def _Stance(self, context) -> np.ndarray:
+        """The feet in stance now (4 flags): all of them when standing."""
+        return np.ones(N_FEET, bool)
+
+    def _MoveBounds(self, context, stance):
+        """Per-move input bounds (Nc x 12 each) or (None, None): the constructor's on every move."""
+        return None, None
+
+    def _Reference(self, context, xd, started):
+        """(p_ref, R_ref, r): the trunk pose the state's errors are taken from (held: the pose
+        measured at the first tick, kept in xd) and the output reference over the horizon (zero)."""
+        S = self._slices
+        p_ref = xd[S["p_ref"]]
+        R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])))
+        return p_ref, R_ref, np.zeros(NX)
+
+    def TrunkResponse(self, osf, tasks, stance=None):
+        """(Psi, a0): the trunk's acceleration [w_dot; v_dot] = Psi f + a0 under the leg torques
+        tau_leg = -J^T f - tau_g,leg + C_leg (eq. 12), the arm compensating its own gravity and
+        Coriolis terms, with the stance feet (`stance`, default all) held by the (stiff) soil:
+        the contact-consistent dynamics M v_dot = S^T tau + J_c^T F_c - C - G,
+        J_c v_dot = -Jdot_c v, solved through the contact-space inertia
+        Lambda_c = (J_c M^-1 J_c^T)^-1. A swing foot's columns of Psi are zero."""
+        stance = np.ones(len(tasks), bool) if stance is None else np.asarray(stance, bool)
+        held = [t for t, s in zip(tasks, stance) if s]
+        Minv = osf.Minv
+        if not held:  # every foot in the air: no force acts on the trunk but gravity and the drift
+            h = osf.C + osf.G
+            gen0 = np.zeros(len(h))
+            gen0[6:] = h[6:]
+            return np.zeros((6, 3 * N_FEET)), (Minv @ (gen0 - h))[0:6]
+        Jc = np.vstack([t.J for t in held])
+        Lc = np.linalg.inv(Jc @ Minv @ Jc.T)
+        MinvJT = Minv @ Jc.T
+        P = Minv - MinvJT @ Lc @ MinvJT.T
+        Psi = np.zeros((6, 3 * N_FEET))
+        for i, t in enumerate(tasks):
+            if stance[i]:
+                vi = self._leg_v[3 * i:3 * i + 3]
+                Psi[:, 3 * i:3 * i + 3] = -P[0:6, vi] @ t.J[:, vi].T
+        h = osf.C + osf.G
+        gen0 = np.zeros(len(h))
+        gen0[6:] = h[6:]  # joints compensate their own gravity and Coriolis terms
+        jdot_v = np.concatenate([t.Jdot_v for t in held])
+        a0 = (P @ (gen0 - h))[0:6] - (MinvJT @ Lc @ jdot_v)[0:6]
+        return Psi, a0
+
+    def _Tick(self, context):
+        P = self._params
+        x = self._state_port.Eval(context)
+        xd = context.get_discrete_state(self._xd).CopyToVector()
+        memory = self.memory(context)
+        S = self._slices
+        self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here
+        p_WB, R_WB = trunk_pose(x, self._nq)
+        started = xd[S["started"]][0] != 0.0
+        if not started:
+            xd[S["p_ref"]] = p_WB
+            xd[S["q_ref"]] = R_WB.ToQuaternion().wxyz()
+        p_ref, R_ref, r_traj = self._Reference(context, xd, started)
+        stance = self._Stance(context)  # the feet the soil holds now (all, standing)
+        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False)
+        tau_g = -osf.G
+        tasks = [osf.task(name) for name in self._feet]
+        Psi, a0 = self.TrunkResponse(osf, tasks, stance)
+        r, d, K, Bs, J_leg = [], [], [], [], []
+        for i, name in enumerate(self._feet):
+            task = osf.task(name)
+            r.append(task.p_W - p_WB)
+            di = max(-task.p_W[2], 0.0)
+            d_dot = -task.v_W[2]
+            d.append(-task.p_W[2])
+            k, b = normal_force_derivatives(self._law, max(di, 1e-7), max(d_dot, 1e-9))
+            K.append(k)
+            Bs.append(max(b, 1e-9))
+            J_leg.append(task.J[:, self._leg_v[3 * i:3 * i + 3]])
+        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix()), stance.astype(float)])
+        model = memory.model
+        linearizations = xd[S["status"]][2]
+        if (model is None
+                or np.max(np.abs(lin[:12] - model.point[:12])) > P.relinearize_distance
+                or np.max(np.abs(lin[12:15] - model.point[12:15])) > P.relinearize_angle
+                or np.any(lin[15:] != model.point[15:])):  # a foot lifted or touched down
+            model = self._Linearize(Psi, K, Bs, lin)
+            linearizations += 1
+        A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
+        # State.
+        xm = np.concatenate([p_WB - p_ref, rotation_error(R_WB, R_ref), x[self._nq:self._nq + 3],
+                             x[self._nq + 3:self._nq + 6], d])
+        # Offset-free: the base's disturbance acceleration from the velocity innovation (the
+        # prediction uses the last tick's drift a0 and estimate, kept in x_prev's companion).
+        d_hat = xd[S["d_hat"]]
+        if started:
+            u_prev = xd[S["f"]]
+            pred = A @ xd[S["x_prev"]] + B @ u_prev + Bw @ (xd[S["a0"]] + d_hat)
+            d_hat = d_hat + P.observer_gain * (xm[6:12] - pred[6:12]) / self._T
+        else:
+            u_prev = None
+        # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0),
+        # over the stance feet (Psi's swing columns are zero): Psi^T (Psi Psi^T)^-1 b, or the
+        # pseudo-inverse's where two feet cannot give Psi full row rank.
+        b = -(a0 + d_hat)
+        PPt = Psi @ Psi.T
+        u_ref = Psi.T @ (np.linalg.solve(PPt, b) if stance.sum() > 2 else np.linalg.lstsq(PPt, b, rcond=1e-9)[0]) \
+            if stance.any() else np.zeros(3 * N_FEET)
+        if u_prev is None:
+            u_prev = u_ref
+        # Constraints per move: friction pyramid and torque limits through J^T.
+        # Per foot 10 rows: the friction pyramid (constant, 4) and -tau_max <= -J^T f - tau_g <=
+        # tau_max (6); the pyramid rows are built once, the torque rows every tick.
+        G = self._G_static.copy()
+        g = np.zeros(self._n_general)
+        tau_max = self._tau_max
+        for i in range(N_FEET):
+            c, row = slice(3 * i, 3 * i + 3), 10 * i + 4
+            JT = J_leg[i].T  # 3 x 3
+            tg = tau_g[self._leg_v[3 * i:3 * i + 3]]
+            G[row:row + 3, c] = -JT
+            g[row:row + 3] = tau_max[3 * i:3 * i + 3] + tg
+            G[row + 3:row + 6, c] = JT
+            g[row + 3:row + 6] = tau_max[3 * i:3 * i + 3] - tg
+        u_lo, u_hi = self._MoveBounds(context, stance)
+        sol = self._mpc.SolveWith(model.condensed, xm, r_traj, u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
+                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context), u_min=u_lo, u_max=u_hi)
+        f = sol.u
+        # Eq. 12 with the OSF terms compensated: tau_leg = -J^T f - tau_g,leg + C_leg.
+        tau = np.zeros(12)
+        for i in range(N_FEET):
+            vi = self._leg_v[3 * i:3 * i + 3]
+            tau[3 * i:3 * i + 3] = -J_leg[i].T @ f[3 * i:3 * i + 3] - tau_g[vi] + osf.C[vi]
+        out = xd
+        out[S["tau"]] = tau
+        out[S["f"]] = f
+        out[S["status"]] = [sol.status, 1e3 * sol.solve_time, linearizations]
+        out[S["d_hat"]] = d_hat
+        out[S["x_prev"]] = xm
+        out[S["a0"]] = a0
+        out[S["started"]] = 1.0
+        return out, MpcMemory(model, sol.plan)

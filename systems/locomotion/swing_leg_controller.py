@@ -1,0 +1,138 @@
+"""SwingLegController: the swing legs of a walking gait, and the leg torques of all four legs.
+
+Every `period` (2 ms: the swing foot's PD needs more than the MPC's 50 Hz) it reads the plant
+state and the leg MPC's torques and, per foot:
+- in a planned swing (GaitSchedule) that has not touched down yet: tracks the SwingTrajectory
+  from where the foot lifted off to the foothold, re-planned every update (Raibert's rule with
+  capture-point feedback, `raibert_foothold`), `touchdown_depth` below the surface, reached at
+  `arrive_fraction` of the swing, in the foot's operational space: F = m_f a_d + K_p (p_d - p) +
+  K_d (v_d - v), tau = tau_mpc + J^T F, where tau_mpc (zero force for a foot the MPC saw in
+  swing) compensates the leg's gravity and Coriolis terms; from the arrival to the planned
+  touchdown the target keeps reaching down at `reach_speed`; a foot still up then is treated as
+  a stance foot that has not landed (below);
+- touchdown is detected from what a robot senses: the leg's kinematics (encoders) and its
+  commanded force: in the second half of the swing, the foot within `touchdown_height` of the
+  ground it expects, stopped (moving down slower than `touchdown_speed`) while the commanded
+  force pushes it down by more than `touchdown_force`; a foot that lands early becomes stance at
+  once;
+- in stance: the MPC's torques; a stance foot found `liftoff_height` above the ground it expects
+  (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down.
+
+Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12), optional `gait_clock` (2: the gait's
+[start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own); outputs `leg_torque` (12, N m), `contact`
+(4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
+window], the held torques and contact flags.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.locomotion.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
+from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world, rotation_from_quaternion
+from locosoil.systems.locomotion.step_trigger import clocked_schedule
+from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
+
+N_FEET = len(LEG_NAMES)
+BELOW_GROUND = {"trot": 0.0, "pace": 0.01, "walk": 0.0, "stand": 0.0}  # m, SwingParams.below_ground
+PER_FOOT = 6  # [swinging, t_liftoff, p_liftoff x, y, z, touched]
+
+
+@dataclasses.dataclass
+class SwingParams:
+    period: float = 0.002  # s, the swing controller's update
+    kp: float = 4000.0  # N/m, the foot's position gain
+    kd: float = 120.0  # N s/m
+    foot_mass: float = 1.5  # kg, the feedforward's effective mass of a swinging foot
+    reach_speed: float = 0.3  # m/s, how fast a late foot keeps reaching down
+    touchdown_force: float = 20.0  # N, commanded downward force that, with a stopped foot, is contact
+    touchdown_speed: float = 0.05  # m/s
+    touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
+    liftoff_height: float = 0.02  # m: a stance foot this far above the ground it expects has bounced off
+    arrive_fraction: float = 0.8  # the planned path reaches the foothold at this fraction of the swing
+    below_ground: float = None  # m, the path's end below the expected ground; None: the gait's
+    # (BELOW_GROUND: a trot lands softly at the ground, 1 cm below bounced on gravel; a pace, whose
+    # lateral pairs rock the trunk, needs the firmer landing of 1 cm below)
+    trunk_height: float = 0.735  # m, for the capture-point gain sqrt(h / g)
+
+
+class SwingLegController(LeafSystem):
+    """Args: plant (finalized; its leg chains), schedule (GaitSchedule), command (WalkCommand),
+    params (SwingParams)."""
+
+    def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None):
+        super().__init__()
+        self._p = dataclasses.replace(params or SwingParams())
+        if self._p.below_ground is None:
+            self._p.below_ground = BELOW_GROUND[schedule.params.gait]
+        self._schedule, self._command = schedule, command
+        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+        self._nq = plant.num_positions()
+        self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
+        self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
+        self._clock = self.DeclareVectorInputPort("gait_clock", 2)
+        self._feet = self.DeclareDiscreteState(PER_FOOT * N_FEET)
+        self._tau = self.DeclareDiscreteState(3 * N_FEET)
+        self._contact = self.DeclareDiscreteState(np.ones(N_FEET))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
+        self.DeclareStateOutputPort("leg_torque", self._tau)
+        self.DeclareStateOutputPort("contact", self._contact)
+
+    def _Update(self, context, discrete_state):
+        p, t = self._p, context.get_time()
+        schedule = clocked_schedule(self._schedule, self._clock, context)
+        x = self._state.Eval(context)
+        tau = self._mpc.Eval(context).copy()
+        feet = context.get_discrete_state(self._feet).CopyToVector()
+        contact = np.ones(N_FEET)
+        P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
+        R_WB = rotation_from_quaternion(x[0:4])
+        v_trunk = x[self._nq + 3:self._nq + 6]
+        yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
+        stance_time = schedule.stance_duration()
+        ground = -schedule.params.touchdown_depth
+        for i, leg in enumerate(LEG_NAMES):
+            s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
+            window = schedule.swing_window(leg, t)
+            stance = window is None or (s[5] == 1.0 and abs(s[1] - window[0]) < 1e-9)
+            if window is None:
+                s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
+            if stance:
+                if P[i][2] > ground + p.liftoff_height:  # bounced off (or not yet down): reach down
+                    J = leg_jacobian_world(self._chains[i], x, self._nq, R_WB)
+                    F = p.kp * (np.array([0.0, 0.0, ground - p.below_ground - P[i][2]])) - p.kd * np.asarray(U[i])
+                    tau[3 * i:3 * i + 3] += J.T @ F
+                    contact[i] = 0.0
+                continue
+            t0, t1 = window
+            if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
+                s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
+            # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
+            v_cmd, _ = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)
+            c = self._chains[i]
+            p_hip = np.asarray(x[4:7]) + R_WB @ np.asarray(c.p_BH)
+            p_hip_td = p_hip + np.r_[v_cmd, 0.0] * max(t1 - t, 0.0)
+            xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
+                                  schedule.params.max_step)
+            p1 = (xy[0], xy[1], -schedule.params.touchdown_depth - p.below_ground)
+            t_arrive = t0 + p.arrive_fraction * (t1 - t0)
+            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, schedule.params.swing_height)
+            p_d, v_d, a_d = traj.at(t)
+            if t > t_arrive:  # late: keep reaching down
+                p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])
+                v_d = np.array([0.0, 0.0, -p.reach_speed])
+            F = p.foot_mass * a_d + p.kp * (p_d - np.asarray(P[i])) + p.kd * (v_d - np.asarray(U[i]))
+            phase = (t - t0) / (t1 - t0)
+            if (phase > 0.5 and P[i][2] < p1[2] + p.below_ground + p.touchdown_height and F[2] < -p.touchdown_force
+                    and U[i][2] > -p.touchdown_speed):
+                s[0], s[5] = 0.0, 1.0  # touched down: stance from now on in this window
+                continue
+            J = leg_jacobian_world(c, x, self._nq, R_WB)
+            tau[3 * i:3 * i + 3] += J.T @ F
+            contact[i] = 0.0
+        discrete_state.get_mutable_vector(self._feet).SetFromVector(feet)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+        discrete_state.get_mutable_vector(self._contact).SetFromVector(contact)
+

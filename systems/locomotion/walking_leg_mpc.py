@@ -1,0 +1,159 @@
+"""WalkingLegMpc: the leg-force MPC with the contact schedule in its horizon, tracking a commanded
+velocity (forward, lateral, yaw rate).
+
+On top of LegForceMpc (same model, observer, constraints, torques by eq. 12):
+- the stance set comes from the `contact` input (the swing controller's touchdown detection):
+  the trunk's response Psi is that of the feet the soil holds now, and the model is re-linearized
+  whenever a foot lifts off or touches down;
+- per move k of the horizon, a foot planned in swing at t + (k + 1/2) T carries no force (its
+  input bounds are zero); move 0 uses the measured stance;
+- the trunk's reference moves with the command: p_ref and the heading advance every tick by the
+  commanded velocity (ramped in over `accel_time` after the gait starts, out over it after
+  `stop_time`), at the height and with the roll and pitch of the first tick; the output
+  reference over the horizon previews it.
+
+With the optional input `gait_clock` (a StepTrigger's [start_time, stop_time], push recovery) the
+schedule's clock is the Context's, and while the steps last (start <= t < stop + one period) the
+reference's horizontal position is the trunk's own (no pull back to where it was pushed from:
+the MPC only brakes, through its velocity term, while the steps land at the capture point); from
+then on it holds where the steps left it. (A reference at the capture point p_xy + v_xy / omega,
+updated every tick, runs away: it leads the trunk by v / omega and the MPC chases it.)
+
+Ports: as LegForceMpc, plus inputs `contact` (4, 1 = stance, LEG_NAMES order) and `gait_clock`
+(optional, 2).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix, RollPitchYaw
+
+from locosoil.systems.locomotion.gait_schedule import GaitSchedule
+from locosoil.systems.control.leg_force_mpc import N_FEET, NX, LegForceMpc
+from locosoil.systems.locomotion.step_trigger import clocked_schedule, recovering
+
+
+@dataclasses.dataclass
+class CommandSegment:
+    """One stretch of a route: a body-frame velocity held from `start_time` to `stop_time`, ramped
+    in and out over the route's `accel_time` (its area, in s at the full command, is
+    stop_time - start_time when that is at least accel_time)."""
+
+    speed: float = 0.0  # m/s, forward
+    lateral: float = 0.0  # m/s, to the left
+    yaw_rate: float = 0.0  # rad/s
+    start_time: float = 0.0  # s
+    stop_time: float = 0.0  # s
+
+
+@dataclasses.dataclass
+class WalkCommand:
+    """The commanded trunk velocity, in the heading frame (x forward), and its ramps. With
+    `segments` (a route: turn, then walk, ...) the command is their sum and the fields speed,
+    lateral, yaw_rate are unused; stop_time is then the last segment's."""
+
+    speed: float = 0.5  # m/s, forward
+    lateral: float = 0.0  # m/s, to the left
+    yaw_rate: float = 0.0  # rad/s
+    accel_time: float = 1.0  # s, the ramp from standing to the command after the gait starts
+    stop_time: float = math.inf  # s, the ramp back to zero starts here
+    segments: list = dataclasses.field(default_factory=list)  # CommandSegment, in time order
+
+
+def _trapezoid(t0: float, t1: float, accel_time: float, t: float) -> float:
+    """0..1: up over accel_time from t0, down over it from t1."""
+    if accel_time <= 0:
+        return float(t0 <= t < t1)
+    up = min(max((t - t0) / accel_time, 0.0), 1.0)
+    return min(up, 1.0 - min(max((t - t1) / accel_time, 0.0), 1.0))
+
+
+def command_scale(command: WalkCommand, start: float, t: float) -> float:
+    """0..1: the ramp of the command at time t (0 before the gait's start); for a route, the
+    largest of its segments' ramps."""
+    if command.segments:
+        return max(_trapezoid(g.start_time, g.stop_time, command.accel_time, t) for g in command.segments)
+    return _trapezoid(start, command.stop_time, command.accel_time, t)
+
+
+def body_velocity(command: WalkCommand, start: float, t: float) -> np.ndarray:
+    """[v_x, v_y (m/s), yaw rate (rad/s)] commanded at t in the heading frame."""
+    if command.segments:
+        return sum(_trapezoid(g.start_time, g.stop_time, command.accel_time, t)
+                   * np.array([g.speed, g.lateral, g.yaw_rate]) for g in command.segments)
+    return command_scale(command, start, t) * np.array([command.speed, command.lateral, command.yaw_rate])
+
+
+def commanded_velocity(command: WalkCommand, start: float, t: float, yaw: float):
+    """(v_W (2), yaw rate) commanded at t with the heading `yaw` (rad)."""
+    vx, vy, wz = body_velocity(command, start, t)
+    c, n = math.cos(yaw), math.sin(yaw)
+    return np.array([c * vx - n * vy, n * vx + c * vy]), wz
+
+
+def reference_path(command: WalkCommand, start: float, period: float, t_end: float, yaw0: float = 0.0):
+    """(times, [x, y, yaw] per tick): the trunk reference WalkingLegMpc integrates from (0, 0,
+    yaw0), tick by tick at `period` (s), as it does (the heading of each tick's start)."""
+    n = int(math.floor(t_end / period + 1e-9)) + 1
+    out = np.zeros((n, 3))
+    out[0, 2] = yaw0
+    for k in range(1, n):
+        t = (k - 1) * period
+        v, wz = commanded_velocity(command, start, t, out[k - 1, 2]) if t >= start - 1e-12 else (np.zeros(2), 0.0)
+        out[k, 0:2] = out[k - 1, 0:2] + v * period
+        out[k, 2] = out[k - 1, 2] + wz * period
+    return np.arange(n) * period, out
+
+
+class WalkingLegMpc(LegForceMpc):
+    """Args: as LegForceMpc, plus the GaitSchedule and the WalkCommand."""
+
+    def __init__(self, plant, params, soil, reference_depth: float, schedule: GaitSchedule, command: WalkCommand):
+        super().__init__(plant, params, soil, reference_depth)
+        self._schedule, self._command = schedule, command
+        self._contact_port = self.DeclareVectorInputPort("contact", N_FEET)
+        self._clock = self.DeclareVectorInputPort("gait_clock", 2)
+        self._lo = np.tile(self._mpc.u_min, (self._mpc.Nc, 1))
+        self._hi = np.tile(self._mpc.u_max, (self._mpc.Nc, 1))
+
+    def _Stance(self, context) -> np.ndarray:
+        return self._contact_port.Eval(context) > 0.5
+
+    def _MoveBounds(self, context, stance):
+        t, T = context.get_time(), self._T
+        lo, hi = self._lo.copy(), self._hi.copy()
+        plan = clocked_schedule(self._schedule, self._clock, context).contact_plan(t + 0.5 * T, T, self._mpc.Nc)  # each move at its middle
+        plan[0] = stance  # move 0: what the feet are doing now
+        for k, planned in enumerate(plan):
+            for i in range(N_FEET):
+                if not planned[i]:
+                    lo[k, 3 * i:3 * i + 3] = hi[k, 3 * i:3 * i + 3] = 0.0
+        return lo, hi
+
+    def _Reference(self, context, xd, started):
+        S, T, t = self._slices, self._T, context.get_time()
+        q = xd[S["q_ref"]] / np.linalg.norm(xd[S["q_ref"]])
+        rpy = RollPitchYaw(RotationMatrix(Quaternion(q)))
+        yaw = rpy.yaw_angle()
+        start = clocked_schedule(self._schedule, self._clock, context).params.start_time
+        if started and recovering(self._schedule, self._clock, context):  # stepping on a push: no pull back, only braking
+            xd[S["p_ref"]][0:2] = self._state_port.Eval(context)[4:6]
+        elif started:  # advance the reference by the command over the tick
+            v, wz = commanded_velocity(self._command, start, t, yaw)
+            xd[S["p_ref"]][0:2] += v * T
+            yaw += wz * T
+            xd[S["q_ref"]] = RotationMatrix(RollPitchYaw(rpy.roll_angle(), rpy.pitch_angle(), yaw)).ToQuaternion().wxyz()
+        p_ref = xd[S["p_ref"]]
+        R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]]))
+        r = np.zeros((self._mpc.N, NX))
+        for k in range(self._mpc.N):
+            tk = t + (k + 1) * T
+            v, wz = commanded_velocity(self._command, start, tk, yaw)
+            r[k, 0:2] = v * (k + 1) * T
+            r[k, 5] = wz * (k + 1) * T
+            r[k, 8] = wz
+            r[k, 9:11] = v
+        return p_ref, R_ref, r
+

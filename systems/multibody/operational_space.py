@@ -1,0 +1,167 @@
+"""The Operational Space Formulation of the floating-base robot (Section III-A, eqs. 5-10).
+
+A pure model: from a plant and a context it computes, for a set of task points (the feet and the
+end effector),
+    M, C (= C(q, v) v), G (= -tau_g),                      eq. 2
+    S_j (selection of the actuated velocities),            eq. 5
+    Mbar = (S_j M^-1 S_j^T)^-1,  S_j^dagger = M^-1 S_j^T Mbar,   eq. 6
+    Cbar = S_j^dagger^T C,  Gbar = S_j^dagger^T G,  Jbar = J S_j^dagger,   eq. 7
+    Lambda = (Jbar Mbar^-1 Jbar^T)^-1,  J^dagger = Mbar^-1 Jbar^T Lambda,   eqs. 8, 10
+    mu, p                                                  eq. 10
+so that Lambda xdd + mu + p = F_e, F_e = J^dagger^T tau (eq. 9), with tau the actuated torques.
+
+Floating base. Eq. 10 as printed (mu = J^dagger^T Cbar - Lambda Jbar_dot qbar_dot) is exact
+for a fixed base. With the base free, xdd = J vdot + Jdot v also moves with the unactuated base,
+which S_j^dagger does not see; we keep eq. 9 exact by carrying that drift in mu and p:
+    xdd = Jbar qbar_dd + h_v + h_g,
+    h_v = Jdot v - J (I - S_j^dagger S_j) M^-1 C,   h_g = -J (I - S_j^dagger S_j) M^-1 G,
+    mu = J^dagger^T Cbar - Lambda h_v,   p = J^dagger^T Gbar - Lambda h_g,
+which reduce to eq. 10 when S_j = I (then S_j^dagger S_j = I and h_v = Jdot v).
+
+`selection` chooses the velocities that count as actuated (default: the 18 joints); `free`
+restricts the model to a sub-chain with everything else held (the arm on a trunk that the legs
+hold: free = selection = the arm's six joints, a fixed-base OSF).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from locosoil.models.robots.robot import ACTUATED_JOINTS, END_EFFECTOR, LEG_NAMES, foot_frame_name
+
+TASK_FRAMES = tuple(foot_frame_name(leg) for leg in LEG_NAMES) + (END_EFFECTOR,)
+
+
+_PLANT_CACHE = {}  # id(plant) -> (plant, the actuated velocity indices, frames by name): constants
+
+
+def _Cached(plant):
+    entry = _PLANT_CACHE.get(id(plant))
+    if entry is None or entry[0] is not plant:
+        entry = (plant, np.array([plant.GetJointByName(j).velocity_start() for j in ACTUATED_JOINTS]), {})
+        _PLANT_CACHE[id(plant)] = entry
+    return entry
+
+
+def _Frame(plant, name):
+    frames = _Cached(plant)[2]
+    if name not in frames:
+        frames[name] = plant.GetFrameByName(name)
+    return frames[name]
+
+
+def actuated_velocity_indices(plant, joints=ACTUATED_JOINTS) -> np.ndarray:
+    if joints == ACTUATED_JOINTS:
+        return _Cached(plant)[1]
+    return np.array([plant.GetJointByName(j).velocity_start() for j in joints])
+
+
+@dataclasses.dataclass
+class TaskSpace:
+    """The OSF terms of one task point (3-D position task)."""
+
+    frame: str
+    p_W: np.ndarray  # m, position in world
+    v_W: np.ndarray  # m/s
+    J: np.ndarray  # 3 x n_free, d(v_W)/d(v_free)
+    Jdot_v: np.ndarray  # m/s^2, bias acceleration
+    Jbar: np.ndarray  # 3 x n_sel, eq. 7
+    Lambda: np.ndarray  # kg, 3 x 3, eq. 10
+    J_dagger: np.ndarray  # n_sel x 3, dynamically consistent inverse
+    mu: np.ndarray  # N, Coriolis and centrifugal, eq. 10 (floating-base exact, see module)
+    p: np.ndarray  # N, gravity, eq. 10
+
+
+@dataclasses.dataclass
+class OperationalSpaceModel:
+    """The joint-space and actuated-space terms, plus one TaskSpace per task frame."""
+
+    free: np.ndarray  # velocity indices in the model
+    selection: np.ndarray  # indices (into free) of the actuated velocities
+    M: np.ndarray
+    Minv: np.ndarray  # M^-1 (symmetrized)
+    C: np.ndarray  # C(q, v) v
+    G: np.ndarray  # G(q) = -tau_g
+    S: np.ndarray  # S_j, n_sel x n_free
+    Mbar: np.ndarray
+    S_dagger: np.ndarray  # n_free x n_sel
+    Cbar: np.ndarray
+    Gbar: np.ndarray
+    tasks: dict  # frame name -> TaskSpace
+
+    def task(self, frame: str) -> TaskSpace:
+        return self.tasks[frame]
+
+
+def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None, free=None,
+                              task_inertias=True):
+    """Evaluates eqs. 5-10 at the context's state.
+
+    Args:
+        plant: a finalized MultibodyPlant.
+        context: its context (positions and velocities are read).
+        frames: names of the task frames.
+        selection: velocity indices that are actuated (default: the 18 joints).
+        free: velocity indices the model keeps (default: all 24); the others are held.
+        task_inertias: False skips the actuated-space terms (Mbar, S_dagger, Cbar, Gbar) and each
+            task's Jbar, Lambda, J_dagger, mu and p (left None): a controller that needs only
+            M^-1, C, G and the tasks' kinematics saves their cost.
+    """
+    nv = plant.num_velocities()
+    free = np.arange(nv) if free is None else np.asarray(free)
+    selection = actuated_velocity_indices(plant) if selection is None else np.asarray(selection)
+    sel = np.searchsorted(free, selection) if np.all(np.diff(free) > 0) else np.array(
+        [int(np.nonzero(free == i)[0][0]) for i in selection])
+    M_full = plant.CalcMassMatrix(context)
+    C_full = plant.CalcBiasTerm(context)
+    G_full = -plant.CalcGravityGeneralizedForces(context)
+    M = M_full[np.ix_(free, free)]
+    C, G = C_full[free], G_full[free]
+    n = len(free)
+    S = np.zeros((len(sel), n))
+    S[np.arange(len(sel)), sel] = 1.0
+    Minv = np.linalg.inv(M)
+    Minv = 0.5 * (Minv + Minv.T)
+    world = plant.world_frame()
+    v_full = plant.GetVelocities(context)
+    if not task_inertias:
+        tasks = {}
+        for name in frames:
+            frame = _Frame(plant, name)
+            J_full = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                             world, world)
+            Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                             world, world)[:, 0]
+            p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
+            tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J_full[:, free], Jdot_v, None, None, None, None, None)
+        return OperationalSpaceModel(free, sel, M, Minv, C, G, S, None, None, None, None, tasks)
+    Mbar = np.linalg.inv(S @ Minv @ S.T)  # eq. 6
+    Mbar = 0.5 * (Mbar + Mbar.T)
+    S_dagger = Minv @ S.T @ Mbar  # eq. 6
+    Cbar, Gbar = S_dagger.T @ C, S_dagger.T @ G  # eq. 7
+    P_base = np.eye(n) - S_dagger @ S  # the unactuated drift
+    Mbar_inv = S @ Minv @ S.T  # = Mbar^-1 by eq. 6, no second inverse
+    tasks = {}
+    for name in frames:
+        frame = _Frame(plant, name)
+        J_full = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
+        )
+        J = J_full[:, free]
+        Jdot_v = plant.CalcBiasTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
+        )[:, 0]
+        p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
+        Jbar = J @ S_dagger  # eq. 7
+        Lambda = np.linalg.inv(Jbar @ Mbar_inv @ Jbar.T)  # eq. 10
+        Lambda = 0.5 * (Lambda + Lambda.T)
+        J_dagger = Mbar_inv @ Jbar.T @ Lambda
+        h_v = Jdot_v - J @ P_base @ Minv @ C
+        h_g = -J @ P_base @ Minv @ G
+        mu = J_dagger.T @ Cbar - Lambda @ h_v
+        p = J_dagger.T @ Gbar - Lambda @ h_g
+        tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, Jbar, Lambda, J_dagger, mu, p)
+    return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)

@@ -1,0 +1,262 @@
+"""TrunkStateEstimator: a kinematic-inertial EKF of the trunk (Bloesch et al. 2013, RSS) from the
+IMU, the joint encoders and the stance flags; it gives the controllers the state they read.
+
+Filter state: trunk position p (m, world), velocity v (m/s, world), orientation R_WB (a unit
+quaternion), the four feet's positions f_i (m, world), the accelerometer's and gyroscope's
+biases b_a, b_w. Error state (27): [dp, dv, dtheta (body frame: R = R_hat Exp(dtheta)), df_1..4,
+db_a, db_w].
+- predict, every period h (the IMU's), from the IMU: w = w_m - b_w, a = a_m - b_a,
+  p += v h + (R a + g) h^2 / 2, v += (R a + g) h, R = R Exp(w h); the feet stay. Process noise:
+  the IMU's densities on dv and dtheta, the biases' random walks, and on each foot `foot_noise`
+  (m/sqrt(s); a foot not measured is reset anyway, below): on soil a stance foot is not fixed,
+  it sinks and slips (measured: up to 2 mm of sinkage and 2-15 mm of slip per stance on the
+  Table I soils), so the filter lets it move by that much instead of trusting a fixed point;
+- update, every period, per stance foot i, from the encoders through the controllers' leg
+  kinematics: the foot in the trunk frame s_i = R^T (f_i - p) (noise `kinematic_noise`, m), and
+  the foot's velocity zero: v + R (w x s_i + J_i q_dot) = 0 (noise `foot_velocity_noise`, m/s:
+  the soil's sinkage and slip rates);
+- flat ground (`ground_noise`): each still foot's height is measured as the ground's at the
+  start, so the height does not drift with the soil's unobserved sinkage and rebound;
+- a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
+  position is reset each update to where the kinematics put it, with `swing_reset` (m) of
+  uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
+  residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping).
+Horizontal position and yaw are not observable (they drift); height (with the flat-ground
+measurement), roll, pitch, velocity and the biases are.
+The world frame is the robot's start: at initialization the filter takes the plant's initial
+trunk pose (input `state`, read only then, as a robot's odometry frame is defined at boot).
+
+Ports: inputs `measured_acceleration`, `measured_angular_velocity` (3, IMU at the trunk's
+origin, trunk frame), `joint_positions`, `joint_velocities` (18, encoders), `contact` (4, 1 =
+stance; optional: all stance when not connected), `state` (the plant's, initialization only);
+output `estimated_state` ([q; v] in the plant's layout: the filter's trunk, the encoders'
+joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w] and P (27 x 27).
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, rotation_from_quaternion
+
+N_FEET = len(LEG_NAMES)
+NE = 27  # error-state size
+GRAVITY_W = np.array([0.0, 0.0, -9.81])
+
+
+@dataclasses.dataclass
+class EstimatorParams:
+    # The process noise of the IMU's readings, above the datasheet's densities (ImuParams: 1.5e-3,
+    # 2.5e-4) to cover the one-sample lag of the reading and the unmodelled vibration: with the
+    # datasheet's, a 20 mm/s velocity error took seconds to be corrected.
+    accel_noise: float = 0.05  # m/s^2/sqrt(Hz)
+    gyro_noise: float = 2e-3  # rad/s/sqrt(Hz)
+    accel_bias_walk: float = 1e-4  # m/s^2/sqrt(s)
+    gyro_bias_walk: float = 1e-5  # rad/s/sqrt(s)
+    foot_noise: float = 0.01  # m/sqrt(s), a stance foot's drift on soil
+    kinematic_noise: float = 0.002  # m, s_i from the encoders and the model's link lengths
+    foot_velocity_noise: float = 0.05  # m/s, a stance foot's speed on soil (sinking, slipping)
+    swing_reset: float = 0.01  # m
+    # A foot counts as a still point only `stance_settle` s after its stance flag rose (measured
+    # on sand: a trot's landing foot still moves at 0.3 m/s for 30-60 ms after the swing
+    # controller flags it down), and only while its velocity residual stays under `slip_gate`
+    # (m/s; a foot beyond it is slipping or lifting: it is not measured that update).
+    stance_settle: float = 0.05  # s
+    slip_gate: float = 0.1  # m/s
+    # Flat ground: each still foot's height is also measured as the ground's at the start (the
+    # feet's mean height at initialization), with `ground_noise` (m). Height is otherwise
+    # unobservable, and on soil each stance adds its unobserved sinkage and rebound: measured
+    # without it, the height estimate drifted 24-66 mm over a 5 m trot on gravel. 0: off.
+    ground_noise: float = 0.005  # m
+    initial_accel_bias_sigma: float = 0.05  # m/s^2, the bias's prior
+    initial_gyro_bias_sigma: float = 0.005  # rad/s
+
+
+def skew(u) -> np.ndarray:
+    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+
+
+def exp_so3(phi) -> np.ndarray:
+    """Rodrigues: the rotation matrix of the rotation vector phi (rad)."""
+    a = float(np.linalg.norm(phi))
+    K = skew(phi)
+    if a < 1e-9:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * K @ K
+
+
+def quaternion_from_rotation(R) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of the rotation matrix R (Drake's)."""
+    return RotationMatrix(R).ToQuaternion().wxyz()
+
+
+class TrunkStateEstimator(LeafSystem):
+    """Args: plant (the controllers' model, finalized: its leg chains), params, period (s: the
+    IMU's output period, which each prediction integrates over)."""
+
+    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002):
+        super().__init__()
+        self._p = params or EstimatorParams()
+        self._h = float(period)
+        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+        self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+        nj = self._nq - 7
+        self._a = self.DeclareVectorInputPort("measured_acceleration", 3)
+        self._w = self.DeclareVectorInputPort("measured_angular_velocity", 3)
+        self._qj = self.DeclareVectorInputPort("joint_positions", nj)
+        self._vj = self.DeclareVectorInputPort("joint_velocities", nj)
+        self._contact = self.DeclareVectorInputPort("contact", N_FEET)
+        self._truth = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        self._x = self.DeclareDiscreteState(28)
+        # s: when each stance flag rose (-inf: down from the start; NaN: in swing)
+        self._since = self.DeclareDiscreteState(np.full(N_FEET, -np.inf))
+        self._ground = self.DeclareDiscreteState(1)  # m, the ground's height (the feet's at the start)
+        self._P = self.DeclareDiscreteState(NE * NE)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
+        p, h = self._p, self._h
+        q = np.zeros(NE)  # the process noise over one period (constant)
+        q[0:3] = 1e-10 * h
+        q[3:6] = p.accel_noise ** 2 * h
+        q[6:9] = p.gyro_noise ** 2 * h
+        q[9:21] = p.foot_noise ** 2 * h
+        q[21:24] = p.accel_bias_walk ** 2 * h
+        q[24:27] = p.gyro_bias_walk ** 2 * h
+        self._Q = np.diag(q)
+        self.DeclareVectorOutputPort("estimated_state", self._nq + self._nv, self._Output,
+                                     {self.xd_ticket(), self._qj.ticket(), self._vj.ticket(), self._w.ticket()})
+
+    # ---- kinematics in the trunk frame ------------------------------------------------------
+    def _feet_in_trunk(self, qj, vj):
+        """(s_i, J_i q_dot) per foot (4 x 3 each, trunk frame) from the encoders."""
+        x = np.zeros(self._nq + self._nv)
+        x[0] = 1.0
+        x[7:self._nq] = qj
+        x[self._nq + 6:] = vj
+        P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
+        return np.array(P), np.array(U)
+
+    def _Initialize(self, context, discrete_state):
+        x = self._truth.Eval(context)
+        R = rotation_from_quaternion(x[0:4])
+        p = np.asarray(x[4:7], float)
+        s, _ = self._feet_in_trunk(x[7:self._nq], np.zeros(self._nv - 6))
+        f = (p[:, None] + R @ s.T).T.ravel()
+        xe = np.concatenate([p, x[self._nq + 3:self._nq + 6], x[0:4] / np.linalg.norm(x[0:4]), f, np.zeros(6)])
+        P0 = np.full(NE, 1e-8)
+        P0[3:6] = 0.01 ** 2  # m/s: the robot may be moving at the start
+        P0[21:24] = self._p.initial_accel_bias_sigma ** 2
+        P0[24:27] = self._p.initial_gyro_bias_sigma ** 2
+        discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
+        discrete_state.get_mutable_vector(self._P).SetFromVector(np.diag(P0).ravel())
+        discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3]))])
+        discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
+
+    def _Stance(self, context) -> np.ndarray:
+        if not self._contact.HasValue(context):
+            return np.ones(N_FEET, bool)
+        return self._contact.Eval(context) > 0.5
+
+    def _Update(self, context, discrete_state):
+        prm, h = self._p, self._h
+        xe = context.get_discrete_state(self._x).value().copy()
+        P = context.get_discrete_state(self._P).value().reshape(NE, NE).copy()
+        p, v, R = xe[0:3], xe[3:6], rotation_from_quaternion(xe[6:10])
+        f, ba, bw = xe[10:22].reshape(N_FEET, 3), xe[22:25], xe[25:28]
+        w_m, a_m = self._w.Eval(context), self._a.Eval(context)
+        if not (np.all(np.isfinite(w_m)) and np.all(np.isfinite(a_m))):
+            return  # no IMU sample yet (the first is taken at this same instant): hold the prior
+        w, a = w_m - bw, a_m - ba
+        t = context.get_time()
+        flags = self._Stance(context)
+        prev = context.get_discrete_state(self._since).value()
+        since = np.where(flags, np.where(np.isnan(prev), t, prev), np.nan)  # NaN: in swing
+        discrete_state.get_mutable_vector(self._since).SetFromVector(since)
+        stance = flags.copy()  # since is NaN exactly where the flag is down
+        stance[stance] = t - since[stance] >= prm.stance_settle - 1e-9
+        # ---- predict ----
+        aW = R @ a + GRAVITY_W
+        p = p + v * h + 0.5 * aW * h * h
+        v = v + aW * h
+        dR = exp_so3(w * h)
+        R_new = R @ dR
+        F = np.eye(NE)
+        F[0:3, 3:6] = np.eye(3) * h
+        F[0:3, 6:9] = -0.5 * R @ skew(a) * h * h
+        F[0:3, 21:24] = -0.5 * R * h * h
+        F[3:6, 6:9] = -R @ skew(a) * h
+        F[3:6, 21:24] = -R * h
+        F[6:9, 6:9] = dR.T
+        F[6:9, 24:27] = -np.eye(3) * h
+        P = F @ P @ F.T + self._Q
+        R = R_new
+        # ---- swing feet: reset to the kinematics ----
+        s, Jqd = self._feet_in_trunk(self._qj.Eval(context), self._vj.Eval(context))
+        for i in np.nonzero(~stance)[0]:
+            c = slice(9 + 3 * i, 12 + 3 * i)
+            f[i] = p + R @ s[i]
+            P[c, :] = 0.0
+            P[:, c] = 0.0
+            P[c, c] = np.eye(3) * prm.swing_reset ** 2
+        # ---- update: stance feet's positions in the trunk frame and zero velocities ----
+        for i in np.nonzero(stance)[0]:  # the slip gate
+            if np.linalg.norm(v + R @ (np.cross(w, s[i]) + Jqd[i])) > prm.slip_gate:
+                stance[i] = False
+        legs = np.nonzero(stance)[0]
+        if len(legs):
+            m = len(legs)
+            ng = m if prm.ground_noise > 0 else 0
+            H = np.zeros((6 * m + ng, NE))
+            r = np.zeros(6 * m + ng)
+            Rn = np.zeros(6 * m + ng)
+            ground = context.get_discrete_state(self._ground).value()[0]
+            for k, i in enumerate(legs[:ng]):  # flat ground: f_z,i = the ground's height
+                H[6 * m + k, 9 + 3 * i + 2] = 1.0
+                r[6 * m + k] = ground - f[i, 2]
+                Rn[6 * m + k] = prm.ground_noise ** 2
+            for k, i in enumerate(legs):
+                hi = R.T @ (f[i] - p)
+                rows = slice(3 * k, 3 * k + 3)
+                H[rows, 0:3] = -R.T
+                H[rows, 6:9] = skew(hi)
+                H[rows, 9 + 3 * i:12 + 3 * i] = R.T
+                r[rows] = s[i] - hi
+                Rn[rows] = prm.kinematic_noise ** 2
+                u = np.cross(w, s[i]) + Jqd[i]
+                rows = slice(3 * m + 3 * k, 3 * m + 3 * k + 3)
+                H[rows, 3:6] = np.eye(3)
+                H[rows, 6:9] = -R @ skew(u)
+                H[rows, 24:27] = R @ skew(s[i])
+                r[rows] = -(v + R @ u)
+                Rn[rows] = prm.foot_velocity_noise ** 2
+            S = H @ P @ H.T + np.diag(Rn)
+            K = np.linalg.solve(S, H @ P).T
+            dx = K @ r
+            IKH = np.eye(NE) - K @ H
+            P = IKH @ P @ IKH.T + (K * Rn) @ K.T  # Joseph form
+            p = p + dx[0:3]
+            v = v + dx[3:6]
+            R = R @ exp_so3(dx[6:9])
+            f = f + dx[9:21].reshape(N_FEET, 3)
+            ba = ba + dx[21:24]
+            bw = bw + dx[24:27]
+        P = 0.5 * (P + P.T)
+        xe = np.concatenate([p, v, quaternion_from_rotation(R), f.ravel(), ba, bw])
+        discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
+        discrete_state.get_mutable_vector(self._P).SetFromVector(P.ravel())
+
+    def _Output(self, context, output):
+        xe = context.get_discrete_state(self._x).value()
+        out = np.zeros(self._nq + self._nv)
+        out[0:4] = xe[6:10]
+        out[4:7] = xe[0:3]
+        out[7:self._nq] = self._qj.Eval(context)
+        R = rotation_from_quaternion(xe[6:10])
+        w_m = self._w.Eval(context)
+        out[self._nq:self._nq + 3] = R @ (w_m - xe[25:28]) if np.all(np.isfinite(w_m)) else 0.0
+        out[self._nq + 3:self._nq + 6] = xe[3:6]
+        out[self._nq + 6:] = self._vj.Eval(context)
+        output.SetFromVector(out)

@@ -1,0 +1,400 @@
+"""SoilContactForce: the paper's deformable-terrain foot-ground reaction (Section II-B) as a
+LeafSystem that feeds MultibodyPlant's `applied_generalized_force` input. The law is
+`systems.soil.soil_law` (eq. 3 / 4, the anchor spring-damper capped by Coulomb friction; a capped
+foot slips, its anchor following so that the spring alone gives the cap).
+
+Time stepping. The plant holds an applied force constant over its step h. Computed from the
+state at the start of the step (scheme "explicit"), a spring-damper on the foot's effective mass
+m is stable only while K h^2 / m + 2 B h / m < 4; at h = 0.5 ms that fails for compact clay,
+sand, gravel and concrete (m ~ 0.6 kg). Scheme "implicit" (the default) makes the force a
+backward-Euler one: it is the law evaluated at the end of the step, linearized,
+    f = F(p+, u+),   u+ = u_free+ + h W f,   p+ = p + h u+,
+where W = J M^-1 J^T is the feet's operational-space mobility (12 x 12 over the feet in
+contact, all couplings through the trunk included), and u_free+ = J (v + h M^-1 (B u + tau_g
+- C v)) the feet's velocity at the end of the step without soil forces: exactly what the
+discrete plant will do (it is explicit in all non-contact forces). The one linear solve,
+(I - h G W) f = F0 - G_u u + G u_free+ with G = h dF/dp + dF/du, is exact at static
+equilibrium (sinkage = load / K_N) and unconditionally stable for the linear law; feet whose
+normal force comes out negative are released and the rest re-solved; the friction cap is then
+applied. W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
+recomputed every `mobility_refresh_steps` steps (10: 5 ms), at initialization, and in any step
+in which a foot has entered or left the soil since, or whose solve releases a foot in the soil;
+that step is re-solved on the fresh terms (measured: on 5 ms-old terms a landing foot on sand was
+released and sank 20 mm unloaded for 40 ms, then kicked out at 59 kN; a turn on gravel diverged).
+Otherwise they lag by at most 5 ms, which changes only how closely the force tracks the
+end-of-step law in motion (at rest they are exact). The station refuses an explicit step beyond
+the bound (`explicit_step_bound`).
+
+Two evaluation paths, the same law:
+- the kernel (`systems.soil.soil_kernel`, numba-compiled with the `fast` extra): the float system
+  with anchor state. One unrestricted update per plant step evaluates it at the step's start
+  state and writes tau = sum_i J_i^T f_i, the anchors and (on refresh) the mobility into the
+  discrete state; `generalized_forces` is a state output (no Python when the plant reads it).
+  Drake runs unrestricted updates before the plant's step of the same instant, so the step at
+  t applies the force computed from the state at t.
+- the reference (plain Python lists, also on AutoDiffXd): every other instantiation (fixed
+  anchors, the AutoDiffXd system `Linearize` converts to), outputs from the current state.
+
+Ports:
+- input `state` (plant state [q; v]) and `actuation` (the plant's actuation u, N m);
+- output `generalized_forces` (nv): the feet's forces as generalized forces, for the plant's
+  `applied_generalized_force` input (what the station connects);
+- output `spatial_forces`: list of ExternallyAppliedSpatialForce, one per foot, force at the
+  foot point, world frame (the same forces, for users; computed when evaluated);
+- output `contact_state`: per foot (LEG_NAMES order) [d (m), d_dot (m/s), f_x, f_y, f_z (N),
+  p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.soil.contact_state`;
+- discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
+  every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v), the feet in
+  the soil then]; group 2 (kernel path), the generalized force of the step (N, N m).
+"""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce_
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.framework import BasicVector, LeafSystem_, ValueProducer
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from locosoil.models.robots.robot import LEG_NAMES, foot_frame_name
+from locosoil.models.errors import ParameterError
+from locosoil.systems.multibody.autodiff_linalg import value_of
+from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
+from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
+from locosoil.systems.soil.soil_kernel import soil_step, update_anchors
+from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility, reference_forces
+from locosoil.systems.soil.soil_law import SoilLaw
+
+SCHEMES = ("implicit", "explicit")
+MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomputed every 10 steps
+
+
+@TemplateSystem.define("SoilContactForce_", T_list=[float, AutoDiffXd])
+def SoilContactForce_(T):
+    class Impl(LeafSystem_[T]):
+        """Foot-ground reaction of the deformable terrain; see the module docstring.
+
+        Args:
+            plant: the finalized MultibodyPlant with the locosoil robot (a model instance).
+            law: the resolved SoilLaw.
+            time_step: the plant's step h (s); the force is updated every h.
+            scheme: "implicit" (backward Euler through the feet's mobility) or "explicit".
+            mobility_refresh_steps: the implicit scheme's mobility terms (W = J M^-1 J^T, J M^-1 B
+                and J M^-1 (tau_g - C v)) are discrete state, recomputed every this many steps (and
+                at initialization); 0: no such state, they are computed from the current state at
+                every evaluation (the exact scheme, which `Linearize` needs).
+            use_kernel: False runs the float system on the reference path too (tests compare).
+
+        Hot path: one compiled `soil_step` per plant step. Scalar types: float and AutoDiffXd; the
+        AutoDiffXd instance runs the reference path on an AutoDiffXd copy of the plant (build
+        with mobility_refresh_steps=0 and fixed anchors to linearize).
+        """
+
+        def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
+                       mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, fixed_anchors=None,
+                       use_kernel: bool = True, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if scheme not in SCHEMES:
+                raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
+            if not (time_step > 0.0 and math.isfinite(time_step)):
+                raise ParameterError(f"time_step = {time_step!r} is out of range: allowed a finite value > 0 (s)")
+            self._plant = plant
+            self._law = law
+            self._h = float(time_step)
+            self._implicit = scheme == "implicit"
+            self._scheme = scheme
+            self._refresh_arg = int(mobility_refresh_steps)
+            self._refresh = max(1, int(mobility_refresh_steps))
+            self._stateful_mobility = self._implicit and self._refresh_arg > 0
+            # Fixed anchors (12: [a_x, a_y, slip] per foot) replace the anchor state: the feet
+            # stick (no slip, no lift-off), and the system is stateless, as a linearization about
+            # a standing equilibrium needs (Linearize takes one discrete state group: the plant's).
+            self._fixed_anchors = None if fixed_anchors is None else [float(a) for a in fixed_anchors]
+            if self._fixed_anchors is not None and self._stateful_mobility:
+                raise ValueError("fixed_anchors needs mobility_refresh_steps=0 (a stateless soil)")
+            self._float = T == float
+            self._use_kernel = bool(use_kernel)
+            # The kernel path: float, anchors in the state (see the module docstring).
+            self._kernel = self._float and self._fixed_anchors is None and self._use_kernel
+            self._ctx = plant.CreateDefaultContext()
+            if self._float:
+                self._sin, self._cos = math.sin, math.cos
+            else:
+                from pydrake.math import cos, sin
+
+                self._sin, self._cos = sin, cos
+                self._plant_T = plant.ToAutoDiffXd()
+                self._ctx_T = self._plant_T.CreateDefaultContext()
+                self._feet_T = [self._plant_T.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+            self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+            self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+            self._bodies = [f.body().index() for f in self._feet]
+            self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
+            self._B = plant.MakeActuationMatrix()
+            self._nq, self._nv = plant.num_positions(), plant.num_velocities()
+            self._na = plant.num_actuators()
+            n = len(self._feet)
+            self._zero3 = np.zeros(3) if self._float else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
+
+            self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+            self._actuation_port = self.DeclareVectorInputPort("actuation", self._na)
+            if self._fixed_anchors is None:
+                self._anchor_index = self.DeclareDiscreteState(3 * n)  # [a_x, a_y, slip] per foot
+            # Mobility: [valid, W (3n x 3n), J M^-1 B (3n x na), J M^-1 (tau_g - C v) (3n)], row-major.
+            m = 3 * n
+            self._mob_slices = (slice(1, 1 + m * m), slice(1 + m * m, 1 + m * m + m * self._na),
+                                slice(1 + m * m + m * self._na, 1 + m * m + m * self._na + m))
+            if self._stateful_mobility:
+                self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m + n)
+            if self._kernel:
+                self._tau_index = self.DeclareDiscreteState(self._nv)
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
+                self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
+                self._kernel_args = self._KernelConstants()
+                # Scratch (overwritten by each call) and the explicit scheme's (unused) mobility.
+                self._scratch = SoilSolution(n, self._nv, True)
+                self._scratch_anchors = np.zeros(3 * n)
+                self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
+            elif self._fixed_anchors is None:
+                self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
+                self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
+            nv = self._nv
+            self._solution = self.DeclareCacheEntry(
+                description="soil solution",
+                value_producer=ValueProducer(
+                    allocate=lambda: AbstractValue.Make(SoilSolution(n, nv, self._kernel)),
+                    calc=self._CalcKernelSolution if self._kernel else self._CalcSolution,
+                ),
+                prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()},
+            )
+            if self._kernel:
+                self.DeclareStateOutputPort("generalized_forces", self._tau_index)
+            else:
+                self.DeclareVectorOutputPort("generalized_forces", nv, self._CalcGeneralizedForces,
+                                             prerequisites_of_calc={self._solution.ticket()})
+            forces = [ExternallyAppliedSpatialForce_[T]() for _ in range(n)]
+            for f, body, p in zip(forces, self._bodies, self._p_BF):
+                f.body_index = body
+                f.p_BoBq_B = p
+            self._forces = forces
+            sol_ticket = {self._solution.ticket()}
+            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(list(forces)),
+                                           self._CalcSpatialForces, prerequisites_of_calc=sol_ticket)
+            self.DeclareVectorOutputPort("contact_state", FIELDS_PER_FOOT * n, self._CalcContactState,
+                                         prerequisites_of_calc=sol_ticket)
+
+        @property
+        def law(self) -> SoilLaw:
+            return self._law
+
+        @property
+        def time_step(self) -> float:
+            return self._h
+
+        def anchors(self, context) -> np.ndarray:
+            """[a_x, a_y, slip] per foot (12), from the state or the fixed anchors."""
+            if self._fixed_anchors is not None:
+                return np.array(self._fixed_anchors)
+            return np.array(context.get_discrete_state(self._anchor_index).CopyToVector())
+
+        def _FeetJacobian(self, ctx):
+            return feet_jacobian(self._plant, ctx, self._feet)
+
+        def CalcMobility(self, x):
+            """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
+            at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
+            P, _ = foot_kinematics(self._chains, list(x), self._nq, self._sin, self._cos)
+            below = [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in P]
+            if self._float:
+                return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), below]
+            mob = feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
+            return np.concatenate([mob, np.array([AutoDiffXd(b) for b in below], dtype=object)])
+
+        def _Mobility(self, context, x):
+            """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices (the reference path)."""
+            mob = self._MobilityVector(context, x)
+            m = 3 * len(self._feet)
+            a, b, c = self._mob_slices
+            return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
+
+        def _KernelConstants(self):
+            law = self._law
+            chain = np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains])
+            qi = np.array([c.qi for c in self._chains], np.int64)
+            vi = np.array([c.vi for c in self._chains], np.int64)
+            law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
+            return chain, qi, vi, law_v
+
+        def _MobilityVector(self, context, x):
+            """The flat mobility terms: the state's when valid, else from x (explicit: unread zeros)."""
+            if self._stateful_mobility:
+                mob = context.get_discrete_state(self._mobility_index).CopyToVector()
+                if value_of(mob[0]) == 1.0:
+                    return mob
+            return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
+
+        def _SolveKernel(self, context, sol, tau, anchors_out, mob=None):
+            """Solves the step into sol, tau, anchors_out; returns the feet released in the soil."""
+            chain, qi, vi, law_v = self._kernel_args
+            x = self._state_port.Eval(context)
+            return soil_step(x, self._nq, self._actuation_port.Eval(context),
+                             context.get_discrete_state(self._anchor_index).CopyToVector(), chain, qi, vi, law_v,
+                             self._h, self._implicit, self._MobilityVector(context, x) if mob is None else mob,
+                             sol.out, sol.slipping, tau, anchors_out)
+
+        def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
+            """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
+            they were computed, or the solve released a foot in the soil (on lagging terms a
+            landing foot may be left sinking unloaded). Returns fresh terms to store, or None."""
+            released = self._SolveKernel(context, sol, tau, anchors_out)
+            if not self._stateful_mobility:
+                return None
+            stored = context.get_discrete_state(self._mobility_index).get_value()
+            changed = released or any((sol.out[i, 5] < 0.0) != (stored[-4 + i] > 0.5) for i in range(4))
+            if not (changed or (scheduled and round(context.get_time() / self._h) % self._refresh == 0)):
+                return None
+            mob = self.CalcMobility(self._state_port.Eval(context))
+            if changed:
+                self._SolveKernel(context, sol, tau, anchors_out, mob)
+            return mob
+
+        def _CalcKernelSolution(self, context, abstract):
+            sol = abstract.get_mutable_value()
+            self._SolveStep(context, sol, sol.tau, self._scratch_anchors, scheduled=False)
+
+        def StepValues(self, context):
+            """What the kernel path's per-step update writes, from `context`: (this step's generalized
+            force (nv), the anchors after it (12), the refreshed mobility terms or None)."""
+            tau, anchors = np.zeros(self._nv), np.zeros(12)
+            return tau, anchors, self._SolveStep(context, self._scratch, tau, anchors)
+
+        def NextAnchors(self, context) -> np.ndarray:
+            """The anchors after the step from `context` (12): an airborne foot's follows it, a
+            slipping foot's moves so that the spring alone gives the capped force."""
+            sol = self._solution.Eval(context)
+            if self._kernel:
+                out, slipping = sol.out, sol.slipping
+            else:
+                out = np.hstack([np.array(sol.force, float), np.array(sol.p, float), np.array(sol.u, float)])
+                slipping = np.array(sol.slipping, np.bool_)
+            new = np.zeros(12)
+            update_anchors(out, slipping, np.array(self.anchors(context), float), self._law.K_H, new)
+            return new
+
+        @property
+        def mobility_refresh_steps(self) -> int:
+            return self._refresh_arg
+
+        def _Step(self, context, state):
+            """The per-step update of the kernel path (one Python callback a step). The kernel
+            writes into scratch arrays that are then copied in: a numpy view of the new state
+            (`get_mutable_value`) costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
+            sol = self._scratch
+            mob = self._SolveStep(context, sol, sol.tau, self._scratch_anchors)
+            ds = state.get_mutable_discrete_state()
+            if mob is not None:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
+            ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
+
+        def _InitializeKernel(self, context, state):
+            x = self._state_port.Eval(context)
+            P, _ = foot_kinematics(self._chains, x.tolist(), self._nq)
+            anchors = np.array([v for p in P for v in (p[0], p[1], 0.0)])
+            ds = state.get_mutable_discrete_state()
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
+            mob = self.CalcMobility(x) if self._implicit else self._no_mobility
+            if self._stateful_mobility:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
+            chain, qi, vi, law_v = self._kernel_args
+            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, chain, qi, vi, law_v, self._h,
+                      self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
+                      self._scratch_anchors)
+            ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
+
+        def _CalcGeneralizedForces(self, context, output):
+            """The reference path's generalized force: J^T f through Drake's Jacobians."""
+            sol = self._solution.Eval(context)
+            x = self._state_port.Eval(context)
+            if self._float:
+                self._plant.SetPositionsAndVelocities(self._ctx, x)
+                J = self._FeetJacobian(self._ctx)
+                f = np.array(sol.force, float).ravel()
+            else:
+                self._plant_T.SetPositionsAndVelocities(self._ctx_T, x)
+                J = feet_jacobian(self._plant_T, self._ctx_T, self._feet_T, floating=False)
+                f = np.array([v for fi in sol.force for v in fi], dtype=object)
+            output.SetFromVector(J.T.dot(f))
+
+        def _CalcSolution(self, context, abstract):
+            sol = abstract.get_mutable_value()
+            x_np = self._state_port.Eval(context)
+            if self._fixed_anchors is not None:
+                anchors = self._fixed_anchors
+            else:
+                anchors = context.get_discrete_state(self._anchor_index).CopyToVector().tolist()
+            sol.p, sol.u = foot_kinematics(self._chains, x_np.tolist(), self._nq, self._sin, self._cos)
+            sol.force, sol.slipping = reference_forces(
+                self._law, self._h, self._implicit, sol.p, sol.u, anchors,
+                lambda: self._Mobility(context, x_np), lambda: self._actuation_port.Eval(context), self._float)
+
+        def _CalcSpatialForces(self, context, output):
+            sol = self._solution.Eval(context)
+            for i, f in enumerate(self._forces):
+                force = sol.force[i] if self._float else np.array(sol.force[i], dtype=object)
+                f.F_Bq_W = SpatialForce_[T](self._zero3, force)
+            output.set_value(self._forces)
+
+        def _CalcContactState(self, context, output: BasicVector):
+            sol = self._solution.Eval(context)
+            y = []
+            for i in range(len(self._feet)):
+                p, u = sol.p[i], sol.u[i]
+                y += [-p[2], -u[2], *sol.force[i], *p]
+            output.SetFromVector(y if self._float else np.array(y, dtype=object))
+
+        def _InitializeAnchors(self, context, discrete_state):
+            sol = self._solution.Eval(context)
+            a = discrete_state.get_mutable_vector(self._anchor_index)
+            for i in range(len(self._feet)):
+                a.SetAtIndex(3 * i, sol.p[i][0])
+                a.SetAtIndex(3 * i + 1, sol.p[i][1])
+                a.SetAtIndex(3 * i + 2, 0.0 * sol.p[i][0])
+            if self._stateful_mobility:
+                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                    self.CalcMobility(self._state_port.Eval(context)))
+
+        def _UpdateAnchors(self, context, discrete_state):
+            # Drake hands the update a copy of the current discrete state: only changes are written.
+            sol = self._solution.Eval(context)
+            P, slipping = sol.p, sol.slipping
+            moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
+            if moved:
+                old = context.get_discrete_state(self._anchor_index).CopyToVector()
+                a = discrete_state.get_mutable_vector(self._anchor_index)
+                for i in moved:
+                    p = P[i]
+                    if p[2] >= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
+                        a.SetAtIndex(3 * i, p[0])
+                        a.SetAtIndex(3 * i + 1, p[1])
+                    else:  # slipping: the spring alone gives the capped force
+                        fx, fy = sol.force[i][0], sol.force[i][1]
+                        nx, ny = p[0] + fx / self._law.K_H, p[1] + fy / self._law.K_H
+                        dx, dy = nx - old[3 * i], ny - old[3 * i + 1]
+                        a.SetAtIndex(3 * i + 2, old[3 * i + 2] + (dx * dx + dy * dy) ** 0.5)
+                        a.SetAtIndex(3 * i, nx)
+                        a.SetAtIndex(3 * i + 1, ny)
+            if self._stateful_mobility and round(value_of(context.get_time()) / self._h) % self._refresh == 0:
+                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
+                    self.CalcMobility(self._state_port.Eval(context)))
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._plant, other._law, other._h, other._scheme, other._refresh_arg,
+                            other._fixed_anchors, other._use_kernel, converter=converter)
+
+    return Impl
+
+
+SoilContactForce = SoilContactForce_[None]  # the float instantiation
