@@ -16,7 +16,7 @@ from locosoil.diagrams.cli.main import main
 def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     path = tmp_path / "bench.json"
     assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2", "--repeats", "1",
-                 "--soil-steps", "50", "--profile", "--json", str(path)]) == 0
+                 "--soil-steps", "50", "--profile", "--solvers", "--json", str(path)]) == 0
     out = capsys.readouterr().out
     assert "(a) floor" in out and "sand" in out and "cases/min" in out and "peer floor" in out
     assert "wall time by entry point" in out and "controller tick" in out
@@ -54,7 +54,17 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     assert {row["entry"] for row in p["rows"]} >= {"soil: per-step update (kernel, mobility refresh)",
                                                   "leg MPC: tick (OSF, model, QP)"}
     assert all(row["us_per_step"] >= 0 for row in p["rows"] if not row["entry"].startswith("Drake"))
-    assert b["walking"]["realtime_factor"] > 0 and b["walking"]["mpc_solve_ms_p99"] > 0
+    assert set(b["walking"]) == {"trot", "pace", "walk"}
+    for gait, w in b["walking"].items():
+        assert w["realtime_factor"] > 0 and not w["fell"], gait
+        assert 0 < w["leg_mpc_ms"]["p50"] <= w["leg_mpc_ms"]["p99"] <= w["leg_mpc_ms"]["max"]
+        assert w["deadline_misses"]["leg"] >= 0
+    # The solver comparison: every solver solved the same QPs, and agrees with the reference
+    # (OSQP through Drake) to its tolerance (measured 1.5e-3 relative, daqp and clarabel).
+    c = b["solvers"]
+    assert c["qps"] > 0 and c["variables"] == 120 and c["solvers"]["osqp"]["agreement"] == 0.0
+    for name, s in c["solvers"].items():
+        assert s["agreement"] < 5e-3 and s["solve_ms"]["p50"] > 0, name
     k = b["ticks"]
     assert k["leg_tick_us"] > 0 and k["plant_step_us"] > 0 and k["tick_budget_us"] > 0
     # The MuJoCo peer row: present with the bench extra (CI installs it), None without it.

@@ -223,7 +223,8 @@ def test_realistic_reach_meets_the_target_and_the_estimator_tracks_the_truth():
 
 def test_presets_flags_and_bad_fields():
     ideal, real = RealismPreset("ideal"), RealismPreset("realistic")
-    assert ideal.is_ideal() and all(real.on(f) for f in FACTORS)
+    # Every factor in the realistic preset but the compute latency (asked for on its own).
+    assert ideal.is_ideal() and all(real.on(f) for f in FACTORS if f != "compute") and not real.on("compute")
     one = RealismPreset("ideal", only="actuators")
     assert [f for f in FACTORS if one.on(f)] == ["actuators"]
     assert Realism(preset="realistic", camera=False).on("camera") is False

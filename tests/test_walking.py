@@ -3,6 +3,7 @@ distance run through the CLI), pace holds its speed, and bad walking input is on
 
 import json
 
+import numpy as np
 import pytest
 
 from locosoil.diagrams.cli.main import main
@@ -34,6 +35,7 @@ def test_walk_cli_walks_a_distance_and_stops(tmp_path):
     d = json.loads(out.read_text())
     for key in ("terrain", "gait", "command", "distance_travelled", "mean_speed", "speed_error",
                 "velocity_rms_error", "speed_window", "code_version", "git_commit", "heading_error_deg",
+                "mpc_solve_ms", "deadline_misses",
                 "trunk_height_rms_error", "trunk_tilt_max_deg", "foot_slip_max", "sinkage_max",
                 "touchdown_timing_error_ms", "fell", "mpc_solve_ms_p50", "mpc_solve_ms_p99", "realtime_factor",
                 "sim_step", "duration", "success", "failure"):
@@ -41,6 +43,18 @@ def test_walk_cli_walks_a_distance_and_stops(tmp_path):
     # It stops where asked: 1.5 m (the ramps add and remove half a ramp each), within 5 %.
     assert d["distance_travelled"] == pytest.approx(1.5, rel=0.05)
     assert d["success"] and not d["fell"]
+    for mpc in ("leg", "arm"):
+        ms = d["mpc_solve_ms"][mpc]
+        assert 0 < ms["p50"] <= ms["p99"] <= ms["max"] and d["deadline_misses"][mpc] >= 0
+
+
+def test_solve_time_figures_count_the_ticks_past_their_deadline():
+    from locosoil.analysis.outcome.metrics import solve_time_figures
+
+    times = np.arange(6) * 0.02  # s; the first sample (t = 0) is before the first tick
+    status = np.array([[0] * 6, [99.0, 1.0, 2.0, 3.0, 25.0, 21.0], [0] * 6])  # ms in row 1
+    figures, misses = solve_time_figures(times, status, 0.02)
+    assert misses == 2 and figures["max"] == 25.0 and figures["p50"] == 3.0
 
 
 @pytest.mark.parametrize("args, field", [

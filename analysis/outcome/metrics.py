@@ -65,6 +65,16 @@ def percentile(values, q: float) -> float:
     return float(np.percentile(values, q)) if values.size else float("nan")
 
 
+def solve_time_figures(status_times, status, period: float) -> tuple:
+    """From an MPC's logged `status` ([solver status, solve ms, linearizations] per controller
+    tick, sampled at `status_times`): ({p50, p99, max} of the solve times (ms), the deadline
+    misses: ticks whose solve took longer than the tick `period` (s)). The sample at t = 0 is the
+    status before the first tick and is left out."""
+    ms = np.asarray(status)[1][np.asarray(status_times) > 0]
+    figures = {"p50": percentile(ms, 50), "p99": percentile(ms, 99), "max": float(ms.max()) if ms.size else float("nan")}
+    return figures, int(np.sum(ms > 1e3 * period))
+
+
 def end_effector_positions(plant, states: np.ndarray) -> np.ndarray:
     """p_WE (3 x N, m) of logged plant states (nq + nv rows, N columns)."""
     from locosoil.models.robots.robot import END_EFFECTOR

@@ -253,6 +253,7 @@ class BenchConfig:
     soil_steps: int = 3000
     repeats: int = 2  # RTF figures: the fastest of this many runs
     profile: bool = False  # also the per-entry profile of one closed-loop second (bench_profile)
+    solvers: bool = False  # also the solver comparison on the walking leg MPC's QPs (bench_solvers)
 
 
 def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
@@ -286,11 +287,15 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
     out["bekker_soil_step_us"] = {t: SoilStepMicroseconds(t, config.soil_steps) for t in BEKKER_BENCH_SOILS}
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
-    from locosoil.diagrams.bench.bench_profile import ProfileClosedLoop, TickMicroseconds, WalkFigures
+    from locosoil.diagrams.bench.bench_profile import ProfileClosedLoop, TickMicroseconds
+    from locosoil.diagrams.bench.bench_solvers import CompareSolvers, WalkingRows
 
     out["ticks"] = TickMicroseconds(config.terrains[0] if config.terrains else "sand")
-    note("walking: trot at 0.5 m/s on sand ...")
-    out["walking"] = WalkFigures(max(config.duration, 1.5), config.repeats)
+    note("walking: trot, pace and walk on sand ...")
+    out["walking"] = WalkingRows(max(config.duration, 1.5), config.repeats)
+    if config.solvers:
+        note("solvers: the walking leg MPC's QPs of a trot on sand, solved by each ...")
+        out["solvers"] = CompareSolvers(max(config.duration, 1.5))
     if config.profile:
         note("profile of one closed-loop second ...")
         out["profile"] = ProfileClosedLoop(config.terrains[0] if config.terrains else "sand")
@@ -340,10 +345,13 @@ def FormatBench(b: dict) -> str:
             f"{t} {r['with_refresh_us']:.1f} us" for t, r in b["bekker_soil_step_us"].items()))
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
     if "walking" in b:
-        w = b["walking"]
-        lines.append(f"walking (trot at 0.5 m/s on sand, swing legs every 2 ms): real-time factor "
-                     f"{w['realtime_factor']:.2f}; walking leg MPC solve p50 / p99 {w['mpc_solve_ms_p50']:.2f} / "
-                     f"{w['mpc_solve_ms_p99']:.2f} ms")
+        from locosoil.diagrams.bench.bench_solvers import FormatWalking
+
+        lines += FormatWalking(b["walking"], b["floor_realtime_factor"])
+    if "solvers" in b:
+        from locosoil.diagrams.bench.bench_solvers import FormatSolvers
+
+        lines += FormatSolvers(b["solvers"])
     if "ticks" in b:
         k = b["ticks"]
         lines.append(f"controller tick (OSF + model + QP): leg {k['leg_tick_us']:.0f} us, arm {k['arm_tick_us']:.0f} us; "

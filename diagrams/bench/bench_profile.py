@@ -148,15 +148,3 @@ def TickMicroseconds(terrain: str = "sand", repeats: int = 200) -> dict:
     out.update({"plant_step_us": plant_us, "tick_budget_us": budget,
                 "leg_over_budget": out["leg_tick_us"] / budget, "arm_over_budget": out["arm_tick_us"] / budget})
     return out
-
-
-def WalkFigures(duration: float = 3.0, repeats: int = 1) -> dict:
-    """The walking loop on a trot at 0.5 m/s on sand for `duration` s (the fastest of `repeats`):
-    {"realtime_factor", "mpc_solve_ms_p50", "mpc_solve_ms_p99"} (the walking leg MPC's solves)."""
-    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
-
-    walk, _ = WalkPlan("trot", 0.5, duration=duration)
-    runs = [RunWalk(Scenario(terrain="sand", duration=duration), walk)[0] for _ in range(max(1, repeats))]
-    best = max(runs, key=lambda r: r.realtime_factor)
-    return {"realtime_factor": best.realtime_factor, "mpc_solve_ms_p50": best.mpc_solve_ms_p50,
-            "mpc_solve_ms_p99": best.mpc_solve_ms_p99}

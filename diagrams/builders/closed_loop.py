@@ -17,7 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry
+from locosoil.diagrams.builders.realistic_robot import AddRealism, ConnectComputeLatency, ControllerGeometry
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation, StationInfo
 from locosoil.models.robots.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.errors import ParameterError
@@ -159,6 +159,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
     builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
+    ConnectComputeLatency(builder, real, leg, arm)
     for name, port in (("robot_state", state), ("end_effector_position", ee.get_output_port()),
                        ("contact_state", station.GetOutputPort("contact_state")),
                        ("leg_mpc_status", leg.GetOutputPort("status")), ("arm_mpc_status", arm.GetOutputPort("status")),
@@ -263,6 +264,8 @@ class ReachResult:
     mpc_solve_ms_p99: float
     arm_mpc_solve_ms_p50: float
     arm_mpc_solve_ms_p99: float
+    mpc_solve_ms: dict  # per MPC ("leg", "arm"): {p50, p99, max} of the solve's wall time (ms)
+    deadline_misses: dict  # per MPC: ticks whose solve took longer than the tick (20 ms)
     mpc_fallbacks: int  # solves that took the fallback, both MPCs
     first_fallback_time: Optional[float]  # s, the first tick that took it (None: none did)
     saturation_ticks: int  # controller ticks with an actuator at its limit
@@ -350,6 +353,8 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     # A status sample at t holds the result of the tick at t - T (discrete outputs are logged
     # before the update of the same instant).
     period = logs.controller_period
+    solve = {k: metrics.solve_time_figures(logs.mpc_times, s, period)
+             for k, s in (("leg", logs.leg_status), ("arm", logs.arm_status))}
     first_fallback = float(logs.mpc_times[np.argmax(failed)] - period) if np.any(failed) else None
     simulated = float(t[-1]) if len(t) else 0.0
     success = bool(failure is None and np.all(err <= SUCCESS_ERROR) and tilt <= SUCCESS_TILT_DEG)
@@ -361,6 +366,7 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
         foot_slip_max=slip, sinkage_max=sink,
         mpc_solve_ms_p50=metrics.percentile(leg_ms, 50), mpc_solve_ms_p99=metrics.percentile(leg_ms, 99),
         arm_mpc_solve_ms_p50=metrics.percentile(arm_ms, 50), arm_mpc_solve_ms_p99=metrics.percentile(arm_ms, 99),
+        mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         mpc_fallbacks=fallbacks, first_fallback_time=first_fallback, saturation_ticks=int(logs.saturation_count),
         realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=simulated, success=success, failure=failure,

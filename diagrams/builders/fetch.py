@@ -151,6 +151,8 @@ class FetchResult:
     foot_slip_max: float  # m per stance
     mpc_solve_ms_p50: float  # the leg MPC
     mpc_solve_ms_p99: float
+    mpc_solve_ms: dict  # per MPC ("leg", "arm"): {p50, p99, max} of the solve's wall time (ms)
+    deadline_misses: dict  # per MPC: ticks whose solve took longer than the tick (20 ms)
     realtime_factor: float
     sim_step: float  # s
     duration: float  # s simulated
@@ -198,6 +200,7 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
                      "actual": [float(state[4, k]), float(state[5, k]), math.degrees(float(yaw[k]))]},
         trunk_tilt_max_deg=walk_result.trunk_tilt_max_deg, sinkage_max=walk_result.sinkage_max,
         foot_slip_max=walk_result.foot_slip_max, mpc_solve_ms_p50=walk_result.mpc_solve_ms_p50,
-        mpc_solve_ms_p99=walk_result.mpc_solve_ms_p99, realtime_factor=walk_result.realtime_factor,
+        mpc_solve_ms_p99=walk_result.mpc_solve_ms_p99, mpc_solve_ms=walk_result.mpc_solve_ms,
+        deadline_misses=walk_result.deadline_misses, realtime_factor=walk_result.realtime_factor,
         sim_step=walk_result.sim_step, duration=walk_result.duration, fell=fell, success=success, failure=failure)
     return result, logs

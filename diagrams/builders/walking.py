@@ -19,7 +19,7 @@ from pydrake.systems.primitives import Adder
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
                                           MakeControllerPlant)
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry
+from locosoil.diagrams.builders.realistic_robot import AddRealism, ConnectComputeLatency, ControllerGeometry
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robots.robot import END_EFFECTOR
@@ -139,6 +139,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         arm_torque = add.get_output_port()
     builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
+    ConnectComputeLatency(builder, real, leg, arm)
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.ExportOutput(state, "robot_state")
     builder.ExportOutput(station.GetOutputPort("contact_state"), "contact_state")
@@ -147,7 +148,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         logged["estimated_state"] = real.estimated
     loggers = AddLoggers(builder, {"state": state, "contact_state": station.GetOutputPort("contact_state"),
                                    "contact": swing.GetOutputPort("contact"), **logged}, LOG_PERIOD,
-                         {"leg_status": leg.GetOutputPort("status")}, h.period)
+                         {"leg_status": leg.GetOutputPort("status"), "arm_status": arm.GetOutputPort("status")},
+                         h.period)
     diagram = builder.Build()
     diagram.set_name("walking_loop")
     return diagram, info, loggers, schedule
@@ -182,8 +184,10 @@ class WalkResult:
     ee_deviation_rms: float  # m
     ee_orientation_deviation_max_deg: float  # the gripper's largest rotation, in ee_frame
     fell: bool
-    mpc_solve_ms_p50: float
+    mpc_solve_ms_p50: float  # the leg MPC
     mpc_solve_ms_p99: float
+    mpc_solve_ms: dict  # per MPC ("leg", "arm"): {p50, p99, max} of the solve's wall time (ms)
+    deadline_misses: dict  # per MPC: ticks whose solve took longer than the tick (20 ms)
     realtime_factor: float
     sim_step: float  # s
     duration: float  # s simulated
@@ -255,6 +259,8 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     tilt = float(np.degrees(metrics.trunk_tilt(state[0:4])).max())
     td = np.abs(wm.touchdown_errors(times, contact, schedule)) * 1e3
     ms = logs["leg_status"].data()[1][logs["leg_status"].sample_times() > 0]
+    solve = {k: metrics.solve_time_figures(logs[f"{k}_status"].sample_times(), logs[f"{k}_status"].data(),
+                                           scenario.controller.leg.horizon.period) for k in ("leg", "arm")}
     if failure is None and tilt > SUCCESS_TILT_DEG:
         failure = f"tilted {tilt:.1f} deg, beyond {SUCCESS_TILT_DEG:g} deg"
     elif failure is None and commanded > 0 and not (np.isfinite(speed_error) and abs(speed_error) <= SUCCESS_SPEED_ERROR):
@@ -274,6 +280,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         touchdown_timing_error_ms={"p50": metrics.percentile(td, 50), "p99": metrics.percentile(td, 99)},
         ee_frame=walk.hold, ee_deviation_max=ee_max, ee_deviation_rms=ee_rms, ee_orientation_deviation_max_deg=ee_rot,
         fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
+        mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,

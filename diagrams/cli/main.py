@@ -190,6 +190,8 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=2, help="real-time factors: the fastest of this many runs")
     p.add_argument("--profile", action="store_true",
                    help="also print where one closed-loop second goes (wall time per Python entry point, C++ rest)")
+    p.add_argument("--solvers", action="store_true",
+                   help="also solve the walking leg MPC's QPs of a trot again with each solver (daqp, osqp, clarabel)")
     p.set_defaults(func=C.cmd_bench)
     sub.add_parser("demo", help="the main job on its built-in default: `reproduce` into results/").set_defaults(
         func=C.cmd_demo)

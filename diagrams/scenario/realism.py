@@ -20,12 +20,16 @@ one at a time this way). The factors and their sources:
   +-5 mm per axis and link lengths +-0.5 % (uniform, `models.robots.robot.PerturbedGeometry`, seeded by
   the scenario's random_seed);
 - `camera`: the gripper and the target seen in the trunk frame at 30 Hz, 33 ms latency, 1 mm
-  noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target).
+  noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target);
+- `compute` (`compute: true`; not yet in the preset): the controllers' output applied
+  `compute_latency` after the state it was computed from (default 2 ms: the walking leg MPC's
+  p99 solve time with daqp in `bench`, rounded up to the plant step), or after each tick's own
+  measured solve time (`compute_latency: measured`) (systems.sensing.compute_latency).
 Joint torques are taken as commanded (the controllers do not read torque sensors).
 """
 
 import dataclasses
-from typing import Optional
+from typing import Optional, Union
 
 import numpy as np
 
@@ -37,7 +41,10 @@ from locosoil.systems.sensing.joint_encoders import EncoderParams
 from locosoil.systems.sensing.trunk_state_estimator import EstimatorParams
 
 PRESETS = ("ideal", "realistic")
-FACTORS = ("encoders", "estimator", "actuators", "model_error", "camera")
+FACTORS = ("encoders", "estimator", "actuators", "model_error", "camera", "compute")
+# s: the controllers' output reaches the actuators this long after the state they read: the walking
+# leg MPC's p99 solve time in `bench` (daqp), rounded up to the plant step (README, "Real time").
+DEFAULT_COMPUTE_LATENCY = 0.002
 
 
 @dataclasses.dataclass
@@ -55,6 +62,10 @@ class Realism:
     actuators: Optional[bool] = None
     model_error: Optional[bool] = None
     camera: Optional[bool] = None
+    # Not yet in the realistic preset (false unless set): with the default 2 ms the realistic trot
+    # on sand tilts to 4.6 deg and its estimate drifts 0.7-1.6 % of the distance (0.1 % without),
+    # so the controllers first need to compensate for it (README, "Real time").
+    compute: Optional[bool] = False
     encoder: EncoderParams = dataclasses.field(default_factory=EncoderParams)
     imu: ImuParams = dataclasses.field(default_factory=ImuParams)
     ekf: EstimatorParams = dataclasses.field(default_factory=EstimatorParams)
@@ -63,12 +74,14 @@ class Realism:
     model: ModelErrorParams = dataclasses.field(default_factory=ModelErrorParams)
     camera_params: CameraParams = dataclasses.field(default_factory=CameraParams)
     camera_gain: float = 0.3  # per frame, the servo's filter of the model's error
+    # s, or "measured": each tick's own solve time (not repeatable; systems.sensing.compute_latency)
+    compute_latency: Union[float, str] = DEFAULT_COMPUTE_LATENCY
     # The estimator in the shadow: it runs and is logged, the controllers read the true state
     # (to measure the estimator alone, without its errors fed back).
     shadow_estimator: bool = False
 
     def on(self, factor: str) -> bool:
-        """Whether `factor` (one of FACTORS) is on: its flag, else the preset's."""
+        """Whether `factor` (one of FACTORS) is on: its flag, else (None) the preset's."""
         flag = getattr(self, factor)
         return self.preset == "realistic" if flag is None else bool(flag)
 
@@ -97,6 +110,9 @@ def ValidateRealism(r: Realism) -> None:
     for f in FACTORS:
         if getattr(r, f) not in (None, True, False):
             bad(f, getattr(r, f), "true, false or null (the preset's)")
+    c = r.compute_latency
+    if c != "measured" and not (isinstance(c, (int, float)) and not isinstance(c, bool) and 0.0 <= c <= 0.1):
+        bad("compute_latency", c, "[0, 0.1] s or measured")
     checks = [("encoder.bits", r.encoder.bits, 0, 32), ("encoder.noise", r.encoder.noise, 0, 0.1),
               ("encoder.velocity_noise", r.encoder.velocity_noise, 0, 10), ("imu.accel_noise", r.imu.accel_noise, 0, 1),
               ("imu.gyro_noise", r.imu.gyro_noise, 0, 1), ("actuator.delay", r.actuator.delay, 0, 0.05),

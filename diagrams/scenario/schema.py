@@ -29,6 +29,7 @@ from locosoil.systems.control.leg_force_mpc import LegForceMpcParams
 from locosoil.systems.control.whole_body_command import WholeBodyCommandParams
 
 SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"  # diagrams/scenarios/: named scenarios (YAML data)
+SOLVERS = ("daqp", "osqp", "clarabel")  # the MPCs' QP solvers (systems.control.linear_mpc)
 PAPER_TIME_STEP = 5e-4  # s, Table II simulation sampling time
 
 
@@ -256,8 +257,8 @@ def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
     _check_range(f"{path}.arm.approach_time", arm.approach_time, 0.0, 60.0, "s")
     _check_range(f"{path}.arm.replan_distance", arm.replan_distance, 0.0, 10.0, "m")
     for name, p in (("leg", leg), ("arm", arm)):
-        if p.solver not in ("osqp", "clarabel"):
-            raise ParameterError(f"{path}.{name}.solver = {p.solver!r} is unknown: allowed osqp, clarabel")
+        if p.solver not in SOLVERS:
+            raise ParameterError(f"{path}.{name}.solver = {p.solver!r} is unknown: allowed {', '.join(SOLVERS)}")
     for name in ("leg_damping", "arm_damping", "wrist_kp", "wrist_kd"):
         _check_range(f"{path}.command.{name}", getattr(cmd, name), 0.0, 1e4, "(>= 0, SI)")
     _check_range(f"{path}.command.period", cmd.period, 0.0, 0.5, "s", lo_open=True)

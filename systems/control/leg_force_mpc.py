@@ -68,7 +68,10 @@ class LegForceMpcParams:
     # slow roll oscillation that grows over ~3 s; 0.1 and 0.03 hold, measured on sand)
     relinearize_distance: float = 0.005  # m
     relinearize_angle: float = 0.01  # rad
-    solver: str = "osqp"
+    # The QP's solver when the unconstrained minimizer breaks a constraint: "daqp" (the program's
+    # QP less its fixed variables, by an active-set solver; the `fast` extra, else osqp), "osqp"
+    # or "clarabel" (through Drake; the reference path, tests/test_dense_qp.py).
+    solver: str = "daqp"
 
 
 def LegModel(Psi, K, Bs, T: float):

@@ -35,6 +35,8 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, Sol
 from scipy.linalg import cho_factor
 from scipy.linalg.lapack import dpotrs
 
+from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, daqp_available
+
 STATUS_OPTIMAL = 0
 STATUS_FALLBACK = 1  # the solver failed; the shifted previous plan was used
 STATUS_NO_PLAN = 2  # the solver failed on the first solve; the reference input was used
@@ -54,7 +56,8 @@ class MpcSolution:
     status: int
     solve_time: float  # s
     cost: float
-    method: str = None  # "unconstrained", "osqp" or "clarabel": what gave the plan; None: fallback
+    method: str = None  # "unconstrained", "osqp", "clarabel" or "daqp": what gave the plan; None: fallback
+    iterations: int = 0  # the solver's iterations (0: unconstrained or fallback)
 
 
 def _frozen(a):
@@ -112,7 +115,9 @@ class LinearMpc:
         u_min, u_max: input bounds (nu, may be +-inf); y_min, y_max: output bounds (ny).
         G_u, g_u: general linear constraints G_u u <= g_u on each move (or None); their row
             count is fixed, their values may change per solve.
-        solver: "osqp" or "clarabel".
+        solver: "osqp", "clarabel" (through Drake) or "daqp" (the program's own QP, read by
+            `dense_qp.DenseQp.FromProgram`, its fixed variables removed; without the daqp
+            package, osqp).
     """
 
     def __init__(self, nx, nu, ny, horizon: MpcHorizon, Q, R, Ru=None, u_min=None, u_max=None,
@@ -129,8 +134,10 @@ class LinearMpc:
         self.y_max = None if y_max is None else np.asarray(y_max, float)
         self.G_u = None if G_u is None else np.asarray(G_u, float)
         self.g_u = None if g_u is None else np.asarray(g_u, float)
+        if solver == "daqp" and not daqp_available():
+            solver = "osqp"
         self._solver_name = solver
-        self._solver = OsqpSolver() if solver == "osqp" else ClarabelSolver()
+        self._solver = ClarabelSolver() if solver == "clarabel" else OsqpSolver()
         self._options = SolverOptions()
         if solver == "osqp":
             sid = OsqpSolver.id()
@@ -156,6 +163,7 @@ class LinearMpc:
         # Scratch: the program (built at the first solver call) and the model loaded into it.
         self._prog = None
         self._loaded = None
+        self._reader = self._reader_prog = None  # daqp: the scratch program's QP reader
         # The convenience layer's model and last plan (SetModel / Solve), unused by SolveWith.
         self.model = None
         self._prev_plan = None
@@ -210,7 +218,18 @@ class LinearMpc:
         other = copy.copy(self)
         other.model, other._prev_plan = model, None
         other._prog = other._loaded = None
+        other._reader = other._reader_prog = None
         other.force_failure, other.last_method = False, None
+        return other
+
+    def WithSolver(self, solver: str) -> "LinearMpc":
+        """A copy with the same weights and bounds solved by `solver` (its own scratch program):
+        the solver comparison's and the tests' way to solve one QP by several solvers."""
+        other = self.WithModel(self.model)
+        if solver == "daqp" and not daqp_available():
+            raise ValueError("solver daqp: the daqp package is not installed (the `fast` extra)")
+        other._solver_name = solver
+        other._solver = ClarabelSolver() if solver == "clarabel" else OsqpSolver()
         return other
 
     def CondensedMatrices(self, model: CondensedModel = None) -> dict:
@@ -311,7 +330,7 @@ class LinearMpc:
         lo = hi = None
         if self._has_output:
             lo, hi = self._y_lo - free, self._y_hi - free
-        ok, method = False, None
+        ok, method, iterations = False, None, 0
         if not fail:
             # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
             # constraint, it is the constrained optimum too, exactly; the solver is not needed.
@@ -338,12 +357,8 @@ class LinearMpc:
                     self._output.evaluator().UpdateLowerBound(lo)
                     self._output.evaluator().UpdateUpperBound(hi)
                 guess = None if plan is None else np.vstack([plan[1:], plan[-1:]]).ravel()
-                result = self._solver.Solve(prog, guess, self._options)
-                ok = result.is_success()
-                if ok:
-                    method = self._solver_name
-                    U_opt = result.GetSolution(self._U)
-                    cost = float(result.get_optimal_cost())
+                ok, U_opt, cost, iterations = self._SolveProgram(prog, guess)
+                method = self._solver_name if ok else None
         dt = time.perf_counter() - t0
         if ok:
             new_plan, status = U_opt.reshape(self.Nc, self.nu), STATUS_OPTIMAL
@@ -356,7 +371,22 @@ class LinearMpc:
             status, cost = STATUS_NO_PLAN, float("nan")
         new_plan = np.array(new_plan)
         new_plan.setflags(write=False)  # kept in Contexts as the next warm start: shared, not mutated
-        return MpcSolution(new_plan[0].copy(), new_plan, status, dt, cost, method)
+        return MpcSolution(new_plan[0].copy(), new_plan, status, dt, cost, method, iterations)
+
+    def _SolveProgram(self, prog, guess):
+        """(success, U, cost, iterations) of the loaded program by this MPC's solver."""
+        if self._solver_name == "daqp":
+            if self._reader is None or self._reader_prog is not prog:
+                self._reader, self._reader_prog = ProgramQpReader(prog), prog
+            qp = self._reader.Read()
+            r = SolveDaqp(qp, guess)
+            return r.success, r.x, qp.cost(r.x), r.iterations
+        result = self._solver.Solve(prog, guess, self._options)
+        if not result.is_success():
+            return False, None, float("nan"), 0
+        details = result.get_solver_details()
+        iterations = int(getattr(details, "iter", getattr(details, "iterations", 0)))
+        return True, result.GetSolution(self._U), float(result.get_optimal_cost()), iterations
 
     def Solve(self, x0, r, u_prev, w=None, u_ref=None) -> MpcSolution:
         """Convenience layer: `SolveWith` on SetModel's model and the last Solve's plan. Does

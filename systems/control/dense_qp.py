@@ -1,0 +1,148 @@
+"""The dense QP of a MathematicalProgram, and its solve by daqp (a dual active-set solver).
+
+`DenseQp.FromProgram(prog)` reads the program's own costs and constraints (quadratic and linear
+costs, bounding boxes, linear inequality and equality constraints) into
+    minimize 1/2 x' H x + g' x   subject to   lb <= x <= ub,   lo <= A x <= hi
+over the program's decision variables, in their order: the solver sees the QP the program holds,
+never a second formulation written beside it.
+
+`SolveDaqp(qp, guess)` removes the variables whose bounds coincide (a swing foot's force, held
+at zero) and the rows only they touch, then solves the rest with daqp from the warm start
+`guess`. Measured on the walking leg MPC's QPs (120 variables, 48 of them fixed, 400 + 40 rows):
+the QP less its fixed variables is 72 x 280 or smaller, and daqp solves it ~3x faster than the
+full one and ~20x faster than OSQP through Drake (shared/DRAKE_NOTES.md). daqp is the `fast`
+extra; without it the MPC falls back to its reference solver (LinearMpc).
+"""
+
+import dataclasses
+
+import numpy as np
+
+DAQP_INFINITY = 1e30  # daqp's bound for "unbounded"
+FIXED_TOLERANCE = 0.0  # a variable is fixed when ub - lb <= this (m, N: the bounds coincide)
+
+
+@dataclasses.dataclass
+class DenseQp:
+    H: np.ndarray  # n x n, symmetric
+    g: np.ndarray  # n
+    lb: np.ndarray  # n, -inf where unbounded
+    ub: np.ndarray  # n
+    A: np.ndarray  # m x n
+    lo: np.ndarray  # m
+    hi: np.ndarray  # m
+
+    @staticmethod
+    def FromProgram(prog) -> "DenseQp":
+        """The program's QP now (raises ValueError on a cost or constraint that is not a QP's)."""
+        return ProgramQpReader(prog).Read()
+
+    def cost(self, x) -> float:
+        return float(0.5 * x @ self.H @ x + self.g @ x)
+
+    def violation(self, x) -> float:
+        """The largest violation of a bound or a row by x (0 when feasible)."""
+        ax = self.A @ x
+        v = [np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0),
+             np.max(self.lo - ax, initial=0.0), np.max(ax - self.hi, initial=0.0)]
+        return float(max(v))
+
+
+class ProgramQpReader:
+    """Reads a program's QP, again and again as its coefficients change: each binding's variable
+    indices are found once (the program's bindings are fixed once it is built; its coefficients
+    and bounds are read at each `Read`)."""
+
+    def __init__(self, prog):
+        costs = len(prog.GetAllCosts())
+        constraints = len(prog.GetAllConstraints())
+        self._quadratic = [self._Indices(prog, b) for b in prog.quadratic_costs()]
+        self._linear = [self._Indices(prog, b) for b in prog.linear_costs()]
+        self._boxes = [self._Indices(prog, b) for b in prog.bounding_box_constraints()]
+        self._rows = [self._Indices(prog, b) for b in list(prog.linear_constraints())
+                      + list(prog.linear_equality_constraints())]
+        if len(self._quadratic) + len(self._linear) != costs or len(self._boxes) + len(self._rows) != constraints:
+            raise ValueError("DenseQp: the program has a cost or constraint that is not a QP's")
+        self._n = prog.num_vars()
+
+    @staticmethod
+    def _Indices(prog, binding):
+        i = np.asarray(prog.FindDecisionVariableIndices(binding.variables()))
+        whole = len(i) == prog.num_vars() and np.array_equal(i, np.arange(len(i)))
+        return binding.evaluator(), (slice(None) if whole else i)
+
+    def Read(self) -> DenseQp:
+        n = self._n
+        H, g = np.zeros((n, n)), np.zeros(n)
+        for e, i in self._quadratic:  # 1/2 x' Q x + b' x + c
+            H[np.ix_(i, i) if not isinstance(i, slice) else i] += e.Q()
+            g[i] += e.b()
+        for e, i in self._linear:
+            g[i] += e.a()
+        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
+        for e, i in self._boxes:
+            lb[i], ub[i] = np.maximum(lb[i], e.lower_bound()), np.minimum(ub[i], e.upper_bound())
+        blocks, lows, highs = [], [], []
+        for e, i in self._rows:
+            a = e.GetDenseA()
+            if not isinstance(i, slice):
+                full = np.zeros((a.shape[0], n))
+                full[:, i] = a
+                a = full
+            blocks.append(a)
+            lows.append(e.lower_bound())
+            highs.append(e.upper_bound())
+        A = np.vstack(blocks) if blocks else np.zeros((0, n))
+        lo = np.concatenate(lows) if lows else np.zeros(0)
+        hi = np.concatenate(highs) if highs else np.zeros(0)
+        return DenseQp(0.5 * (H + H.T), g, lb, ub, A, lo, hi)
+
+
+@dataclasses.dataclass
+class DaqpResult:
+    x: np.ndarray  # the solution over all variables (the fixed ones at their value)
+    success: bool
+    exitflag: int  # daqp's: 1 optimal; negative: infeasible, iteration limit, ...
+    iterations: int
+    size: tuple  # (variables, rows) of the QP daqp solved, after the fixed variables left
+
+
+def daqp_available() -> bool:
+    try:
+        import daqp  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int = 1000) -> DaqpResult:
+    """Solves `qp` with daqp, its fixed variables removed first (see the module docstring).
+    `guess` (n, or None): the primal warm start. `primal_tol` (the QP's units: N for the leg
+    MPC's forces): daqp's constraint tolerance."""
+    import daqp
+
+    n = len(qp.g)
+    fixed = qp.ub - qp.lb <= FIXED_TOLERANCE
+    free = ~fixed
+    x = np.where(fixed, qp.lb, 0.0)
+    shift = qp.A[:, fixed] @ x[fixed]
+    A = qp.A[:, free]
+    lo, hi = qp.lo - shift, qp.hi - shift
+    touched = np.any(A != 0.0, axis=1) & (np.isfinite(lo) | np.isfinite(hi))
+    untouched = ~np.any(A != 0.0, axis=1)
+    if np.any(lo[untouched] > 1e-9 * (1 + np.abs(lo[untouched]))) or np.any(hi[untouched] < -1e-9 * (1 + np.abs(hi[untouched]))):
+        return DaqpResult(x, False, -1, 0, (int(free.sum()), 0))  # a row of fixed variables alone fails
+    A, lo, hi = A[touched], lo[touched], hi[touched]
+    H = np.ascontiguousarray(qp.H[np.ix_(free, free)])
+    f = qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed]
+    bu = np.clip(np.concatenate([qp.ub[free], hi]), -DAQP_INFINITY, DAQP_INFINITY)
+    bl = np.clip(np.concatenate([qp.lb[free], lo]), -DAQP_INFINITY, DAQP_INFINITY)
+    sense = np.zeros(len(bu), dtype=np.int32)
+    start = None if guess is None else np.ascontiguousarray(np.asarray(guess, float)[free])
+    if free.sum() == 0:
+        return DaqpResult(x, True, 1, 0, (0, 0))
+    xf, _, exitflag, info = daqp.solve(H, np.ascontiguousarray(f), np.ascontiguousarray(A), bu, bl, sense,
+                                       primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start)
+    x[free] = xf
+    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), int(info["iterations"]),
+                      (int(free.sum()), int(len(lo))))
