@@ -84,14 +84,17 @@ def test_a_dropped_robot_settles_on_the_closed_form_of_its_drop(name):
         loads.append(f)
         z_p, sigma_peak = prints[int(feet[i, 0]), 2], prints[int(feet[i, 0]), 3]
         z_peak = (sigma_peak / lw.k) ** (1.0 / lw.n)
-        # Measured: z_p within 1e-9 m of the closed form (the kernel's own arithmetic).
-        assert z_p == pytest.approx(z_peak - sigma_peak / lw.K_e, abs=1e-9), leg
-        assert sigma_peak > f / lw.area  # the drop pressed harder than standing does
-        # Measured: within 0.05 % on every workable soil; 0.5 % (was 1 % against the put-down).
-        assert z == pytest.approx(z_p + f / lw.area / lw.K_e, rel=5e-3), leg
+        # Measured: z_p within 7e-18 m of the closed form (the kernel's own arithmetic); 1e-12.
+        assert z_p == pytest.approx(z_peak - sigma_peak / lw.K_e, abs=1e-12), leg
+        # The drop pressed harder than standing does: measured 1.5-3.2x the rest pressure.
+        assert sigma_peak > 1.2 * f / lw.area
+        # Measured: within 8.9e-7 (relative) on every workable soil; 5e-6 (was 1 %, against the
+        # put-down's own closed form).
+        assert z == pytest.approx(z_p + f / lw.area / lw.K_e, rel=5e-6), leg
         assert z >= L.static_sinkage(lw, f) * (1 - 1e-9)  # deeper than a gentle put-down would be
-    # Measured: the loads sum to the weight within 0.01 %; 0.1 %.
-    assert sum(loads) == pytest.approx(75.0 * 9.81, rel=1e-3)
+    # Measured: the loads sum to the weight within 4e-5 to 1.5e-4 (relative; the PD still settling
+    # over the last 0.2 s); 5e-4.
+    assert sum(loads) == pytest.approx(75.0 * 9.81, rel=5e-4)
 
 
 def test_snow_is_a_failure_that_names_the_sinkage():

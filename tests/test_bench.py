@@ -38,11 +38,11 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     # - a percentile is ordered;
     for key in ("leg_mpc_ms", "arm_mpc_ms"):
         assert 0 < r[key]["p50"] <= r[key]["p99"] <= r[key]["max"]
-    # - two workers cannot do more than twice the cases of one (measured speed-up 1.6-1.9);
+    # - two workers cannot do more than twice the cases of one;
     s = b["sweep_cases_per_minute"]
     assert 0.5 < s["speedup"] <= 2.2 and s["speedup"] == pytest.approx(s["2"] / s["1"])
     # - the compiled soil kernel beats its plain-Python reference (the reason it exists; measured
-    #   ~30x with numba, the `fast` extra CI installs).
+    #   8.7x in `bench`, 16.6 against 144 us per step, with numba, the `fast` extra CI installs).
     if importlib.util.find_spec("numba"):
         assert r["soil_step_reference_us"]["per_step_us"] > 3.0 * r["soil_step_us"]["per_step_us"]
     assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}

@@ -18,13 +18,12 @@ def _run(latency, status_ms=None, t_end=0.02):
     # A command that changes every step: u(t) = [cos(100 t), -cos(100 t)] (N m).
     src = b.AddSystem(Sine(np.array([1.0, 1.0]), np.array([100.0, 100.0]), np.array([np.pi / 2, -np.pi / 2])))
     lat = b.AddSystem(ComputeLatency(2, H, latency, max_steps=50))
-    b.Connect(src.get_output_port(0), lat.GetInputPort("actuation"))
+    b.Connect(src.get_output_port(0), lat.GetInputPort("command"))
     if latency == "measured":
-        for name, ms in (("leg_status", status_ms[0]), ("arm_status", status_ms[1])):
-            s = b.AddSystem(ConstantVectorSource(np.array([0.0, ms, 0.0])))
-            b.Connect(s.get_output_port(), lat.GetInputPort(name))
+        s = b.AddSystem(ConstantVectorSource(np.array([0.0, status_ms, 0.0])))
+        b.Connect(s.get_output_port(), lat.GetInputPort("status"))
     log_in = LogVectorOutput(src.get_output_port(0), b, H)
-    log_out = LogVectorOutput(lat.GetOutputPort("actuation"), b, H)
+    log_out = LogVectorOutput(lat.GetOutputPort("command"), b, H)
     d = b.Build()
     sim = Simulator(d)
     sim.AdvanceTo(t_end)
@@ -48,29 +47,26 @@ def test_zero_latency_passes_the_command_through():
     np.testing.assert_array_equal(y, u)
 
 
-def test_measured_latency_takes_the_larger_solve_time():
-    # Leg 1.2 ms and arm 0.3 ms: ceil(1.2 / 0.5) = 3 steps.
-    u, y, _ = _run("measured", status_ms=(1.2, 0.3))
+def test_measured_latency_takes_the_mpcs_own_solve_time():
+    # A 1.2 ms solve: ceil(1.2 / 0.5) = 3 steps; a 0 ms one (the unconstrained path's ~0): none.
+    u, y, _ = _run("measured", status_ms=1.2)
     np.testing.assert_allclose(y[:, 3:], u[:, :-3], atol=1e-15)
-    u, y, _ = _run("measured", status_ms=(0.0, 0.0))
+    u, y, _ = _run("measured", status_ms=0.0)
     np.testing.assert_array_equal(y, u)
 
 
-def test_compute_latency_is_a_factor_of_its_own_off_unless_asked_for():
-    import dataclasses
-
+def test_the_realistic_robot_delays_each_mpc_by_the_default_latency_and_the_ideal_none():
     from locosoil.diagrams import MakeClosedLoop, RealismPreset, Scenario
     from locosoil.diagrams.scenario.realism import DEFAULT_COMPUTE_LATENCY
 
-    real = dataclasses.replace(RealismPreset("realistic"), compute=True)
-    diagram, _, _ = MakeClosedLoop(Scenario(terrain="sand", realism=real))
-    lat = diagram.GetSubsystemByName("compute_latency")
-    assert lat.fixed_steps == round(DEFAULT_COMPUTE_LATENCY / H) == 4
+    diagram, _, _ = MakeClosedLoop(Scenario(terrain="sand", realism=RealismPreset("realistic")))
+    for mpc in ("leg_force_mpc", "arm_motion_mpc"):  # each MPC's own output, not the fast loops'
+        lat = diagram.GetSubsystemByName(f"{mpc}_compute_latency")
+        assert lat.fixed_steps == round(DEFAULT_COMPUTE_LATENCY / H) == 4
     diagram, _, _ = MakeClosedLoop(Scenario(terrain="sand", realism=RealismPreset("ideal", only="compute")))
-    assert diagram.HasSubsystemNamed("compute_latency")
-    for realism in (RealismPreset("realistic"), RealismPreset("ideal")):  # not (yet) in the preset
-        diagram, _, _ = MakeClosedLoop(Scenario(terrain="sand", realism=realism))
-        assert not diagram.HasSubsystemNamed("compute_latency")
+    assert diagram.HasSubsystemNamed("leg_force_mpc_compute_latency")
+    diagram, _, _ = MakeClosedLoop(Scenario(terrain="sand"))
+    assert not diagram.HasSubsystemNamed("leg_force_mpc_compute_latency")
 
 
 @pytest.mark.parametrize("value", [-0.001, 0.5, "fast", True])

@@ -223,8 +223,7 @@ def test_realistic_reach_meets_the_target_and_the_estimator_tracks_the_truth():
 
 def test_presets_flags_and_bad_fields():
     ideal, real = RealismPreset("ideal"), RealismPreset("realistic")
-    # Every factor in the realistic preset but the compute latency (asked for on its own).
-    assert ideal.is_ideal() and all(real.on(f) for f in FACTORS if f != "compute") and not real.on("compute")
+    assert ideal.is_ideal() and all(real.on(f) for f in FACTORS)
     one = RealismPreset("ideal", only="actuators")
     assert [f for f in FACTORS if one.on(f)] == ["actuators"]
     assert Realism(preset="realistic", camera=False).on("camera") is False
@@ -260,12 +259,13 @@ def test_report_tasks_and_tables():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
-def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_half_a_percent(seed):
-    # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF).
-    # Measured, seeds 0 / 1 / 2: horizontal drift 1.9 / 2.7 / 3.2 mm (0.13 / 0.18 / 0.21 % of the
-    # distance), height 0.021 / 0.020 / -0.017 mm, tilt 0.95 / 0.80 / 1.0 deg. Bounds: 0.5 % of the
-    # distance (2.4x the worst seed; the issue's bar is 2 %), 0.1 mm of height (5x; held by the
-    # flat-ground measurement), tilt 3 deg.
+def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_one_and_a_half_percent(seed):
+    # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF),
+    # the MPCs' 2 ms compute latency included. Measured, seeds 0 / 1: horizontal drift 0.48 /
+    # 0.52 % of the distance, height 0.005 / 0.018 mm, tilt 1.09 / 1.13 deg (without the latency,
+    # OSQP: 0.13 / 0.18 %; daqp: 0.11 / 0.10 %). Bounds: 1.5 % of the distance (2.9x the worst
+    # seed; the issue's bar is 2 %), 0.1 mm of height (5x; held by the flat-ground measurement),
+    # tilt 3 deg.
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
@@ -274,7 +274,7 @@ def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_half_a_perce
     assert not r.fell and r.trunk_tilt_max_deg < 3.0, r.failure
     x, xe = logs["state"], logs["estimated_state"]
     drift = float(np.hypot(*(xe[4:6, -1] - x[4:6, -1])))
-    assert drift < 0.005 * r.distance_travelled and r.distance_travelled > 1.4
+    assert drift < 0.015 * r.distance_travelled and r.distance_travelled > 1.4
     assert abs(xe[6, -1] - x[6, -1]) < 1e-4
 
 

@@ -73,8 +73,8 @@ def test_bad_walk_input_is_one_line_exit_2(args, field, capsys):
 def test_the_gripper_is_held_while_the_base_walks():
     """The standard hold test: the base trots 0.3 m, the gripper holds its world position; and
     the carry: the gripper held in the trunk frame over a 1.5 m trot (the arm MPC told the
-    target's velocity). Measured on sand: hold 3.32 mm max / 0.93 mm rms (gravel 3.40 / 0.92);
-    carry 3.28 / 1.08 mm. Bounds about 2x: a regression to the old 8.5 mm hold fails.
+    target's velocity). Measured on sand: hold 3.32 mm max / 0.93 mm rms with OSQP, 3.36 / 0.93
+    with daqp (gravel 3.40 / 0.92 and 3.16 / 0.93); carry 3.28 / 1.08 mm with either. Bounds about 2x: a regression to the old 8.5 mm hold fails.
     The 0.3 m hold is too short for a steady speed: it is judged over the whole walk (its
     distance against the command's, measured +0.008 %), and succeeds."""
     walk, total = WalkPlan("trot", 0.15, distance=0.3, hold="world")

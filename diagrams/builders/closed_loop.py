@@ -17,7 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ConnectComputeLatency, ControllerGeometry
+from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation, StationInfo
 from locosoil.models.robots.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.errors import ParameterError
@@ -156,10 +156,9 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     else:
         builder.ExportInput(arm.GetInputPort("target"), "target")
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
-    builder.Connect(leg.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
-    builder.Connect(arm.GetOutputPort("arm_torque"), cmd.GetInputPort("arm_torque"))
+    builder.Connect(MpcOutput(builder, scenario, leg, "leg_torque", info.time_step), cmd.GetInputPort("leg_torque"))
+    builder.Connect(MpcOutput(builder, scenario, arm, "arm_torque", info.time_step), cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
-    ConnectComputeLatency(builder, real, leg, arm)
     for name, port in (("robot_state", state), ("end_effector_position", ee.get_output_port()),
                        ("contact_state", station.GetOutputPort("contact_state")),
                        ("leg_mpc_status", leg.GetOutputPort("status")), ("arm_mpc_status", arm.GetOutputPort("status")),

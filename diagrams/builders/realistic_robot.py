@@ -26,7 +26,6 @@ class RealismPorts:
     target_inputs: list  # InputPorts that take the task's target (world): the servo's and the camera's
     arm_target: object = None  # OutputPort: the arm MPC's target (the servo's), or None: the task's own
     estimated: object = None  # OutputPort: the sensors' state (logged), or None
-    compute: object = None  # the ComputeLatency system, or None; measured: connect the MPCs' status to it
 
 
 def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
@@ -97,14 +96,6 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         builder.Connect(state, act.GetInputPort("state"))
         builder.Connect(act.GetOutputPort("actuation"), station.GetInputPort("actuation"))
         actuation = act.GetInputPort("actuation")
-    compute = None
-    if r.on("compute"):
-        from locosoil.systems.sensing.compute_latency import ComputeLatency
-
-        na = true_plant.num_actuators()
-        compute = builder.AddNamedSystem("compute_latency", ComputeLatency(na, info.time_step, r.compute_latency))
-        builder.Connect(compute.GetOutputPort("actuation"), actuation)
-        actuation = compute.GetInputPort("actuation")
     if r.on("camera") and camera:
         cam = builder.AddNamedSystem("gripper_camera", GripperCamera(true_plant, r.camera_params, seed))
         builder.Connect(state, cam.GetInputPort("state"))
@@ -114,12 +105,23 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         builder.Connect(measured, servo.GetInputPort("state"))
         builder.Connect(cam.GetOutputPort("measured_offset"), servo.GetInputPort("measured_offset"))
         targets, arm_target = [servo.GetInputPort("target"), cam.GetInputPort("target")], servo.GetOutputPort("target")
-    return RealismPorts(measured, actuation, targets, arm_target, estimated, compute)
+    return RealismPorts(measured, actuation, targets, arm_target, estimated)
 
 
-def ConnectComputeLatency(builder, real: RealismPorts, leg, arm) -> None:
-    """Feeds the MPCs' status to a measured compute latency (a fixed one needs nothing)."""
-    if real is not None and real.compute is not None and real.compute.HasInputPort("leg_status"):
-        builder.Connect(leg.GetOutputPort("status"), real.compute.GetInputPort("leg_status"))
-        builder.Connect(arm.GetOutputPort("status"), real.compute.GetInputPort("arm_status"))
+def MpcOutput(builder, scenario, mpc, port_name: str, time_step: float):
+    """The port of `mpc`'s output `port_name` as the robot receives it: delayed by the compute
+    latency when the realism's `compute` factor is on (a ComputeLatency named
+    "<mpc>_compute_latency", fed the MPC's own status when measured), else the MPC's port."""
+    port = mpc.GetOutputPort(port_name)
+    r = scenario.realism
+    if not r.on("compute"):
+        return port
+    from locosoil.systems.sensing.compute_latency import ComputeLatency
+
+    lat = builder.AddNamedSystem(f"{mpc.get_name()}_compute_latency",
+                                 ComputeLatency(port.size(), time_step, r.compute_latency))
+    builder.Connect(port, lat.GetInputPort("command"))
+    if lat.HasInputPort("status"):
+        builder.Connect(mpc.GetOutputPort("status"), lat.GetInputPort("status"))
+    return lat.GetOutputPort("command")
 

@@ -19,7 +19,7 @@ from pydrake.systems.primitives import Adder
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
                                           MakeControllerPlant)
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ConnectComputeLatency, ControllerGeometry
+from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robots.robot import END_EFFECTOR
@@ -113,7 +113,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     else:
         builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
     builder.Connect(target.GetOutputPort("target_velocity"), arm.GetInputPort("target_velocity"))
-    builder.Connect(leg.GetOutputPort("leg_torque"), swing.GetInputPort("mpc_leg_torque"))
+    builder.Connect(MpcOutput(builder, scenario, leg, "leg_torque", info.time_step), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
     builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
     logged = {}
@@ -125,7 +125,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         for port in (leg.GetInputPort("gait_clock"), swing.GetInputPort("gait_clock")):
             builder.Connect(trigger.GetOutputPort("gait_clock"), port)
         logged["gait_clock"] = trigger.GetOutputPort("gait_clock")
-    arm_torque = arm.GetOutputPort("arm_torque")
+    arm_torque = MpcOutput(builder, scenario, arm, "arm_torque", info.time_step)
     if walk.impedance is not None and walk.reach is None:
         imp = builder.AddSystem(ArmImpedance(plant, walk.impedance))
         imp.set_name("arm_impedance")
@@ -139,7 +139,6 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         arm_torque = add.get_output_port()
     builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
-    ConnectComputeLatency(builder, real, leg, arm)
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.ExportOutput(state, "robot_state")
     builder.ExportOutput(station.GetOutputPort("contact_state"), "contact_state")

@@ -108,8 +108,11 @@ def cmd_walk_matrix(args):
             raise ParameterError(f"--cases {n!r} is unknown: allowed {', '.join(names)}")
     if args.workers < 1:
         raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    from locosoil.diagrams.scenario.realism import RealismPreset
+
+    RealismPreset(args.realism)  # a wrong name: one line, exit 2
     chosen = [c for c in cases if not args.cases or c.name in args.cases]
-    rows = RunWalkMatrix(chosen, args.workers, args.out)
+    rows = RunWalkMatrix(chosen, args.workers, args.out, realism=args.realism)
     print(WalkMatrixTable(rows))
     print(f"wrote {args.out}/walk_matrix.json and walk_matrix.md")
     return 0 if all(r.get("meets_targets") for r in rows) else 1

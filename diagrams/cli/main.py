@@ -121,6 +121,7 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--cases", nargs="+", default=None, help="a subset of the case names (default: all)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
     p.add_argument("--out", default="results/walking", help="output directory (default results/walking)")
+    p.add_argument("--realism", default="ideal", help="the robot: ideal (default) or realistic (seed 0)")
     p.set_defaults(func=L.cmd_walk_matrix)
     p = sub.add_parser("realism", help="the realistic robot's reports: Table III over seeds, the error budget, "
                                        "the estimator's drift")

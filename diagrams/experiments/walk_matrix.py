@@ -48,34 +48,37 @@ def WalkCases() -> list:
     return cases
 
 
-def RunWalkCase(case: WalkCase) -> dict:
-    """The case's WalkResult fields plus `case`, `meets_targets` and, for the softer soil, its K_N."""
-    from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
+def RunWalkCase(case: WalkCase, realism: str = "ideal") -> dict:
+    """The case's WalkResult fields plus `case`, `realism`, `meets_targets` and, for the softer
+    soil, its K_N; `realism`: the preset the robot runs (seed 0)."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+    from locosoil.diagrams.scenario.realism import RealismPreset
+    from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
 
     walk, total = WalkPlan(case.gait, case.speed, case.lateral, case.yaw_rate, case.distance, case.duration)
-    s = Scenario(terrain=case.terrain, duration=total)
+    s = Scenario(terrain=case.terrain, duration=total, realism=RealismPreset(realism))
     if case.soil_scale != 1.0:
         p = terrain(case.terrain)
         s.soil = SoilOverrides(K_N=p.K_N * case.soil_scale, K_H=p.K_H * case.soil_scale)
     r, _ = RunWalk(s, walk)
-    d = {"case": case.name, "soil_scale": case.soil_scale, "K_N": s.soil.K_N, **r.to_json(), **Provenance()}
+    d = {"case": case.name, "realism": realism, "soil_scale": case.soil_scale, "K_N": s.soil.K_N, **r.to_json(),
+         **Provenance()}
     d["meets_targets"] = bool(not r.fell and abs(r.speed_error) <= TARGET_SPEED_ERROR
                               and r.trunk_tilt_max_deg <= TARGET_TILT_DEG
                               and abs(r.heading_error_deg) <= TARGET_HEADING_DEG)
     return d
 
 
-def _safe(case):
+def _safe(case, realism="ideal"):
     import traceback
 
     try:
-        return RunWalkCase(case)
+        return RunWalkCase(case, realism)
     except Exception as e:  # noqa: BLE001  (a case must not take the benchmark down)
         return {"case": case.name, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
 
 
-def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None) -> list:
+def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None, realism: str = "ideal") -> list:
     import sys
 
     from locosoil.diagrams.experiments.reproduce import PoolResults
@@ -84,7 +87,7 @@ def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None) -> li
     stream = stream or sys.stderr
     order = {c.name: i for i, c in enumerate(cases)}
     rows = []
-    for i, d in enumerate(PoolResults(_safe, cases, workers), start=1):
+    for i, d in enumerate(PoolResults(_safe, [(c, realism) for c in cases], workers), start=1):
         rows.append(d)
         rows.sort(key=lambda r: order[r["case"]])
         stream.write(f"[{i}/{len(cases)}] {d['case']:<24} "

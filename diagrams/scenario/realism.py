@@ -21,10 +21,11 @@ one at a time this way). The factors and their sources:
   the scenario's random_seed);
 - `camera`: the gripper and the target seen in the trunk frame at 30 Hz, 33 ms latency, 1 mm
   noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target);
-- `compute` (`compute: true`; not yet in the preset): the controllers' output applied
-  `compute_latency` after the state it was computed from (default 2 ms: the walking leg MPC's
-  p99 solve time with daqp in `bench`, rounded up to the plant step), or after each tick's own
-  measured solve time (`compute_latency: measured`) (systems.sensing.compute_latency).
+- `compute`: each MPC's output applied `compute_latency` after the state it was computed from
+  (default 2 ms: the walking leg MPC's p99 solve time with daqp in `bench`, rounded up to the
+  plant step), or after each tick's own measured solve time (`compute_latency: measured`); the
+  fast loops (swing legs, impedance, whole-body command) are not delayed
+  (systems.sensing.compute_latency).
 Joint torques are taken as commanded (the controllers do not read torque sensors).
 """
 
@@ -62,10 +63,7 @@ class Realism:
     actuators: Optional[bool] = None
     model_error: Optional[bool] = None
     camera: Optional[bool] = None
-    # Not yet in the realistic preset (false unless set): with the default 2 ms the realistic trot
-    # on sand tilts to 4.6 deg and its estimate drifts 0.7-1.6 % of the distance (0.1 % without),
-    # so the controllers first need to compensate for it (README, "Real time").
-    compute: Optional[bool] = False
+    compute: Optional[bool] = None
     encoder: EncoderParams = dataclasses.field(default_factory=EncoderParams)
     imu: ImuParams = dataclasses.field(default_factory=ImuParams)
     ekf: EstimatorParams = dataclasses.field(default_factory=EstimatorParams)

@@ -115,9 +115,8 @@ class LinearMpc:
         u_min, u_max: input bounds (nu, may be +-inf); y_min, y_max: output bounds (ny).
         G_u, g_u: general linear constraints G_u u <= g_u on each move (or None); their row
             count is fixed, their values may change per solve.
-        solver: "osqp", "clarabel" (through Drake) or "daqp" (the program's own QP, read by
-            `dense_qp.DenseQp.FromProgram`, its fixed variables removed; without the daqp
-            package, osqp).
+        solver: "osqp", "clarabel" (through Drake) or "daqp" (the program's own QP, read back by
+            `dense_qp`, its fixed variables removed; without the daqp package, osqp).
     """
 
     def __init__(self, nx, nu, ny, horizon: MpcHorizon, Q, R, Ru=None, u_min=None, u_max=None,
@@ -161,8 +160,7 @@ class LinearMpc:
         self._has_output = self.y_min is not None or self.y_max is not None
         self._output_rows = np.nonzero(np.isfinite(self._y_lo) | np.isfinite(self._y_hi))[0]
         # Scratch: the program (built at the first solver call) and the model loaded into it.
-        self._prog = None
-        self._loaded = None
+        self._prog = self._loaded = None
         self._reader = self._reader_prog = None  # daqp: the scratch program's QP reader
         # The convenience layer's model and last plan (SetModel / Solve), unused by SolveWith.
         self.model = None
@@ -217,14 +215,12 @@ class LinearMpc:
         scratch program, no plan): e.g. a controller's MPC at the model of one Context."""
         other = copy.copy(self)
         other.model, other._prev_plan = model, None
-        other._prog = other._loaded = None
-        other._reader = other._reader_prog = None
+        other._prog = other._loaded = other._reader = other._reader_prog = None
         other.force_failure, other.last_method = False, None
         return other
 
     def WithSolver(self, solver: str) -> "LinearMpc":
-        """A copy with the same weights and bounds solved by `solver` (its own scratch program):
-        the solver comparison's and the tests' way to solve one QP by several solvers."""
+        """A copy with the same weights and bounds solved by `solver` (its own scratch program)."""
         other = self.WithModel(self.model)
         if solver == "daqp" and not daqp_available():
             raise ValueError("solver daqp: the daqp package is not installed (the `fast` extra)")
@@ -263,17 +259,21 @@ class LinearMpc:
             if self._has_output:
                 n = self.N * self.ny
                 self._output = prog.AddLinearConstraint(model.Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
-            self._prog, self._U, self._loaded = prog, U, model
+            self._prog, self._U, self._loaded, self._general_loaded = prog, U, model, None
         if self._loaded is not model:
-            self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu))
+            self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu), 0.0, True)
             if self._output is not None:
                 n = self.N * self.ny
                 self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
             self._loaded = model
-        if self._general is not None:  # per-solve data: always loaded (the solver path is rare)
+        # Per-solve data, loaded when its values differ from what the program holds.
+        if self._general is not None and not (self._general_loaded is not None
+                                              and np.array_equal(self._general_loaded[0], G_u)
+                                              and np.array_equal(self._general_loaded[1], g_u)):
             G = np.kron(np.eye(self.Nc), G_u)
             g = np.tile(g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
+            self._general_loaded = (np.array(G_u), np.array(g_u))
         return self._prog
 
     def _Feasible(self, model, U, lo, hi, G_u, g_u, lb=None, ub=None) -> bool:
@@ -352,7 +352,7 @@ class LinearMpc:
             else:
                 prog = self._Program(model, G_u, g_u)
                 self._box.evaluator().set_bounds(lb, ub)
-                self._cost.evaluator().UpdateCoefficients(model.H, g)
+                self._cost.evaluator().UpdateCoefficients(model.H, g, 0.0, True)  # H > 0 (Condense factors it)
                 if self._output is not None:
                     self._output.evaluator().UpdateLowerBound(lo)
                     self._output.evaluator().UpdateUpperBound(hi)

@@ -1,16 +1,17 @@
-"""ComputeLatency: the controllers' output reaches the actuators only after the controllers'
-computation, as on a robot whose controller runs on its own computer.
+"""ComputeLatency: an MPC's output reaches the robot only after the MPC has computed it, as on a
+robot whose MPC solves in its own thread while the fast loops (swing legs, impedance, whole-body
+command) run on.
 
-Every plant step h it pushes the commanded actuation into a ring of the last `max_steps` + 1
-commands (discrete state) and outputs the one from n steps ago:
+Every plant step h it pushes the MPC's command into a ring of the last `max_steps` + 1 commands
+(discrete state) and outputs the one from n steps ago:
 - fixed latency L (s): n = ceil(L / h - 1e-9), the same every step (deterministic);
-- measured: n = ceil(solve / h) for the larger of the MPCs' last solve times (their `status`
-  inputs, [status, solve ms, linearizations]), capped at `max_steps`: each tick's own wall time,
-  so a run is not repeatable (for studies of the real-time controller).
+- measured: n = ceil(solve / h) for the MPC's last solve time (its `status` input, [status,
+  solve ms, linearizations]), capped at `max_steps`: each tick's own wall time, so a run is not
+  repeatable (for studies of the real-time controller).
 With L = 0 the output is the input of the same step: nothing changes.
 
-Ports: input `actuation` (na, N m, commanded), `leg_status` and `arm_status` (3 each; measured
-only); output `actuation` (na, N m, delayed). State: the ring and its write index.
+Ports: input `command` (n, the MPC's torques, N m), `status` (3; measured only); output
+`command` (n, delayed). State: the ring and its newest slot.
 """
 
 import math
@@ -20,25 +21,24 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 
 class ComputeLatency(LeafSystem):
-    """Args: na (actuators), time_step h (s), latency (s, >= 0) or "measured", max_steps (the
-    ring's length less one: the longest delay, in plant steps)."""
+    """Args: n (the command's size), time_step h (s), latency (s, >= 0) or "measured", max_steps
+    (the ring's length less one: the longest delay, in plant steps)."""
 
-    def __init__(self, na: int, time_step: float, latency, max_steps: int = 200):
+    def __init__(self, n: int, time_step: float, latency, max_steps: int = 200):
         super().__init__()
-        self._na, self._h = int(na), float(time_step)
+        self._na, self._h = int(n), float(time_step)
         self._measured = latency == "measured"
         self._fixed = 0 if self._measured else int(math.ceil(float(latency) / self._h - 1e-9))
         self._n = int(max(max_steps, self._fixed)) + 1  # ring slots
-        self._input = self.DeclareVectorInputPort("actuation", self._na)
+        self._input = self.DeclareVectorInputPort("command", self._na)
         if self._measured:
-            self._leg = self.DeclareVectorInputPort("leg_status", 3)
-            self._arm = self.DeclareVectorInputPort("arm_status", 3)
+            self._status = self.DeclareVectorInputPort("status", 3)
         # ring (n x na) then the index of the newest slot
         self._state = self.DeclareDiscreteState(self._n * self._na + 1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         feedthrough = self._measured or self._fixed == 0
-        self.DeclareVectorOutputPort("actuation", self._na, self._CalcOutput, prerequisites_of_calc={
+        self.DeclareVectorOutputPort("command", self._na, self._CalcOutput, prerequisites_of_calc={
             self.all_sources_ticket() if feedthrough else self.xd_ticket()})
 
     @property
@@ -53,7 +53,7 @@ class ComputeLatency(LeafSystem):
     def _Steps(self, context) -> int:
         if not self._measured:
             return self._fixed
-        ms = max(float(self._leg.Eval(context)[1]), float(self._arm.Eval(context)[1]))
+        ms = float(self._status.Eval(context)[1])
         return min(int(math.ceil(1e-3 * ms / self._h - 1e-9)), self._n - 1)
 
     def _Initialize(self, context, discrete_state):
