@@ -137,14 +137,13 @@ class LinearMpc:
             solver = "osqp"
         self._solver_name = solver
         self._solver = ClarabelSolver() if solver == "clarabel" else OsqpSolver()
-        self._options = SolverOptions()
-        if solver == "osqp":
-            sid = OsqpSolver.id()
-            self._options.SetOption(sid, "polishing", 0)
-            self._options.SetOption(sid, "eps_abs", float(tolerance))
-            self._options.SetOption(sid, "eps_rel", float(tolerance))
-            self._options.SetOption(sid, "max_iter", 20000)
-            self._options.SetOption(sid, "verbose", 0)
+        self._options = SolverOptions()  # OSQP's, whatever the solver: WithSolver("osqp") uses them too
+        sid = OsqpSolver.id()
+        self._options.SetOption(sid, "polishing", 0)
+        self._options.SetOption(sid, "eps_abs", float(tolerance))
+        self._options.SetOption(sid, "eps_rel", float(tolerance))
+        self._options.SetOption(sid, "max_iter", 20000)
+        self._options.SetOption(sid, "verbose", 0)
         # The constant pieces of the condensed cost.
         N, Nc = self.N, self.Nc
         self._Qbar = np.kron(np.eye(N), self.Q)
