@@ -77,9 +77,11 @@ def CompareSolvers(duration: float = 3.0, solvers=SOLVERS, repeats: int = 3) -> 
     out = {"qps": len(calls), "variables": calls[0][0].Nc * calls[0][0].nu if calls else 0, "solvers": {}}
     reference = {}
     for name in solvers:
-        times, iterations, plans = [], [], []
+        times, iterations, plans, copies = [], [], [], {}
         for k, (mpc, args, _) in enumerate(calls):
-            m = mpc.WithSolver(name)
+            if id(mpc) not in copies:  # one copy (one scratch program) per MPC, as in the loop
+                copies[id(mpc)] = mpc.WithSolver(name)
+            m = copies[id(mpc)]
             best = np.inf
             for _ in range(max(1, repeats)):
                 t0 = time.perf_counter()

@@ -345,8 +345,6 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     height = logs.state[6]
     slip = max(float(metrics.foot_slip(logs.contact_state, leg).max()) for leg in LEG_NAMES)
     sink = metrics.max_over_legs(logs.contact_state, "d")
-    leg_ms = logs.leg_status[1][logs.mpc_times > 0]
-    arm_ms = logs.arm_status[1][logs.mpc_times > 0]
     failed = (logs.leg_status[0] != 0) | (logs.arm_status[0] != 0)
     fallbacks = int(np.sum(logs.leg_status[0] != 0) + np.sum(logs.arm_status[0] != 0))
     # A status sample at t holds the result of the tick at t - T (discrete outputs are logged
@@ -363,8 +361,8 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
         settle_time=metrics.settle_time(t, logs.ee, target, SETTLE_TOLERANCE),
         trunk_tilt_max_deg=float(tilt), trunk_height_change=float(height[-1] - height[0]),
         foot_slip_max=slip, sinkage_max=sink,
-        mpc_solve_ms_p50=metrics.percentile(leg_ms, 50), mpc_solve_ms_p99=metrics.percentile(leg_ms, 99),
-        arm_mpc_solve_ms_p50=metrics.percentile(arm_ms, 50), arm_mpc_solve_ms_p99=metrics.percentile(arm_ms, 99),
+        mpc_solve_ms_p50=solve["leg"][0]["p50"], mpc_solve_ms_p99=solve["leg"][0]["p99"],
+        arm_mpc_solve_ms_p50=solve["arm"][0]["p50"], arm_mpc_solve_ms_p99=solve["arm"][0]["p99"],
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         mpc_fallbacks=fallbacks, first_fallback_time=first_fallback, saturation_ticks=int(logs.saturation_count),
         realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,

@@ -257,7 +257,6 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     speed_error = (mean_speed - commanded) / commanded if commanded > 0 else float("nan")
     tilt = float(np.degrees(metrics.trunk_tilt(state[0:4])).max())
     td = np.abs(wm.touchdown_errors(times, contact, schedule)) * 1e3
-    ms = logs["leg_status"].data()[1][logs["leg_status"].sample_times() > 0]
     solve = {k: metrics.solve_time_figures(logs[f"{k}_status"].sample_times(), logs[f"{k}_status"].data(),
                                            scenario.controller.leg.horizon.period) for k in ("leg", "arm")}
     if failure is None and tilt > SUCCESS_TILT_DEG:
@@ -278,7 +277,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         foot_slip_max=wm.foot_slip_per_stance(times, contact, cs), sinkage_max=metrics.max_over_legs(cs, "d"),
         touchdown_timing_error_ms={"p50": metrics.percentile(td, 50), "p99": metrics.percentile(td, 99)},
         ee_frame=walk.hold, ee_deviation_max=ee_max, ee_deviation_rms=ee_rms, ee_orientation_deviation_max_deg=ee_rot,
-        fell=fell, mpc_solve_ms_p50=metrics.percentile(ms, 50), mpc_solve_ms_p99=metrics.percentile(ms, 99),
+        fell=fell, mpc_solve_ms_p50=solve["leg"][0]["p50"], mpc_solve_ms_p99=solve["leg"][0]["p99"],
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)

@@ -22,8 +22,8 @@ one at a time this way). The factors and their sources:
 - `camera`: the gripper and the target seen in the trunk frame at 30 Hz, 33 ms latency, 1 mm
   noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target);
 - `compute`: each MPC's output applied `compute_latency` after the state it was computed from
-  (default 2 ms: the walking leg MPC's p99 solve time with daqp in `bench`, rounded up to the
-  plant step), or after each tick's own measured solve time (`compute_latency: measured`); the
+  (default 2 ms: the walking leg MPC's p99 solve time with daqp, scaled to an 11.5x-floor
+  machine and rounded up to the plant step), or after each tick's own measured solve time (`compute_latency: measured`); the
   fast loops (swing legs, impedance, whole-body command) are not delayed
   (systems.sensing.compute_latency).
 Joint torques are taken as commanded (the controllers do not read torque sensors).
@@ -43,8 +43,9 @@ from locosoil.systems.sensing.trunk_state_estimator import EstimatorParams
 
 PRESETS = ("ideal", "realistic")
 FACTORS = ("encoders", "estimator", "actuators", "model_error", "camera", "compute")
-# s: the controllers' output reaches the actuators this long after the state they read: the walking
-# leg MPC's p99 solve time in `bench` (daqp), rounded up to the plant step (README, "Real time").
+# s: each MPC's output reaches the robot this long after the state it read: the walking leg MPC's
+# p99 solve time with daqp (2.11-2.28 ms in `bench` on a machine whose plant-only floor is 9.76x,
+# 1.8-1.9 ms scaled to the 11.5x floor the targets are stated at), rounded up to the plant step.
 DEFAULT_COMPUTE_LATENCY = 0.002
 
 

@@ -121,15 +121,14 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
     MPC's forces): daqp's constraint tolerance."""
     import daqp
 
-    n = len(qp.g)
     fixed = qp.ub - qp.lb <= FIXED_TOLERANCE
     free = ~fixed
     x = np.where(fixed, qp.lb, 0.0)
     shift = qp.A[:, fixed] @ x[fixed]
     A = qp.A[:, free]
     lo, hi = qp.lo - shift, qp.hi - shift
-    touched = np.any(A != 0.0, axis=1) & (np.isfinite(lo) | np.isfinite(hi))
     untouched = ~np.any(A != 0.0, axis=1)
+    touched = ~untouched & (np.isfinite(lo) | np.isfinite(hi))
     if np.any(lo[untouched] > 1e-9 * (1 + np.abs(lo[untouched]))) or np.any(hi[untouched] < -1e-9 * (1 + np.abs(hi[untouched]))):
         return DaqpResult(x, False, -1, 0, (int(free.sum()), 0))  # a row of fixed variables alone fails
     A, lo, hi = A[touched], lo[touched], hi[touched]

@@ -258,21 +258,17 @@ class LinearMpc:
             if self._has_output:
                 n = self.N * self.ny
                 self._output = prog.AddLinearConstraint(model.Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
-            self._prog, self._U, self._loaded, self._general_loaded = prog, U, model, None
+            self._prog, self._U, self._loaded = prog, U, model
         if self._loaded is not model:
             self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu), 0.0, True)
             if self._output is not None:
                 n = self.N * self.ny
                 self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
             self._loaded = model
-        # Per-solve data, loaded when its values differ from what the program holds.
-        if self._general is not None and not (self._general_loaded is not None
-                                              and np.array_equal(self._general_loaded[0], G_u)
-                                              and np.array_equal(self._general_loaded[1], g_u)):
+        if self._general is not None:  # per-solve data (the leg MPC's torque rows change every tick)
             G = np.kron(np.eye(self.Nc), G_u)
             g = np.tile(g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
-            self._general_loaded = (np.array(G_u), np.array(g_u))
         return self._prog
 
     def _Feasible(self, model, U, lo, hi, G_u, g_u, lb=None, ub=None) -> bool:

@@ -2,8 +2,8 @@
 robot whose MPC solves in its own thread while the fast loops (swing legs, impedance, whole-body
 command) run on.
 
-Every plant step h it pushes the MPC's command into a ring of the last `max_steps` + 1 commands
-(discrete state) and outputs the one from n steps ago:
+Every plant step h it pushes the MPC's command into a ring of the last n + 1 commands (discrete
+state; `max_steps` + 1 when measured) and outputs the one from n steps ago:
 - fixed latency L (s): n = ceil(L / h - 1e-9), the same every step (deterministic);
 - measured: n = ceil(solve / h) for the MPC's last solve time (its `status` input, [status,
   solve ms, linearizations]), capped at `max_steps`: each tick's own wall time, so a run is not
@@ -22,14 +22,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 class ComputeLatency(LeafSystem):
     """Args: n (the command's size), time_step h (s), latency (s, >= 0) or "measured", max_steps
-    (the ring's length less one: the longest delay, in plant steps)."""
+    (measured: the ring's length less one, the longest delay in plant steps)."""
 
     def __init__(self, n: int, time_step: float, latency, max_steps: int = 200):
         super().__init__()
         self._na, self._h = int(n), float(time_step)
         self._measured = latency == "measured"
         self._fixed = 0 if self._measured else int(math.ceil(float(latency) / self._h - 1e-9))
-        self._n = int(max(max_steps, self._fixed)) + 1  # ring slots
+        self._n = (int(max_steps) if self._measured else self._fixed) + 1  # ring slots
         self._input = self.DeclareVectorInputPort("command", self._na)
         if self._measured:
             self._status = self.DeclareVectorInputPort("status", 3)
