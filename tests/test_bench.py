@@ -19,7 +19,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
                  "--soil-steps", "50", "--profile", "--solvers", "--json", str(path)]) == 0
     out = capsys.readouterr().out
     assert "(a) floor" in out and "sand" in out and "cases/min" in out and "peer floor" in out
-    assert "wall time by entry point" in out and "controller tick" in out
+    assert "wall time by method (exclusive)" in out and "controller tick" in out
     b = json.loads(path.read_text())
     for key in ("time_step", "floor_realtime_factor", "terrains", "osf_model_us", "sweep_cases_per_minute",
                 "case_peak_memory_mb"):
@@ -48,12 +48,15 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
     assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}
     assert r["soil_step_us"]["per_step_us"] > 0 and b["case_peak_memory_mb"] > 50
     assert r["soil_step_reference_us"]["per_step_us"] > 0
-    # The profile's entries and the C++ rest add up to the wall time it measured.
-    p = b["profile"]
-    assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9
-    assert {row["entry"] for row in p["rows"]} >= {"soil: per-step update (kernel, mobility refresh)",
-                                                  "leg MPC: tick (OSF, model, QP)"}
-    assert all(row["us_per_step"] >= 0 for row in p["rows"] if not row["entry"].startswith("Drake"))
+    # Each profile's methods and the C++ rest add up to the wall time it measured, and it saw the
+    # systems each loop runs (the walking loop's swing legs and fast arm impedance too).
+    for key, must in (("profile", {"SoilContactForce._Step", "LegForceMpc._Tick", "ArmMotionMpc._Tick"}),
+                      ("profile_walking", {"SoilContactForce._Step", "LegForceMpc._Tick",
+                                           "SwingLegController._Update", "ArmImpedance._Update"})):
+        p = b[key]
+        assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9, key
+        assert {row["entry"] for row in p["rows"]} >= must, key
+        assert all(row["us_per_step"] > 0 for row in p["rows"] if not row["entry"].startswith("Drake")), key
     assert set(b["walking"]) == {"trot", "pace", "walk"}
     for gait, w in b["walking"].items():
         assert w["realtime_factor"] > 0 and not w["fell"], gait

@@ -7,7 +7,8 @@ import pytest
 from pydrake.solvers import MathematicalProgram
 
 from locosoil.systems.control.dense_qp import DenseQp, SolveDaqp, daqp_available
-from locosoil.systems.control.linear_mpc import STATUS_OPTIMAL, LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.control.condensed_model import zoh_discretize
+from locosoil.systems.control.linear_mpc import STATUS_OPTIMAL, LinearMpc, MpcHorizon
 
 pytestmark = pytest.mark.skipif(not daqp_available(), reason="daqp is the `fast` extra")
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from locosoil.systems.control.linear_mpc import (
-    STATUS_FALLBACK, STATUS_OPTIMAL, LinearMpc, MpcHorizon, zoh_discretize)
+from locosoil.systems.control.condensed_model import zoh_discretize
+from locosoil.systems.control.linear_mpc import STATUS_FALLBACK, STATUS_OPTIMAL, LinearMpc, MpcHorizon
 
 T = 0.02
 
@@ -148,3 +148,46 @@ def test_the_fallback_plan_respects_this_calls_bounds():
                         u_min=np.array([[-5.0], [0.0], [-5.0]]), u_max=np.array([[5.0], [0.0], [5.0]]))
     assert sol.status == STATUS_FALLBACK
     np.testing.assert_array_equal(sol.plan, [[2.0], [0.0], [3.0]])
+
+
+@pytest.mark.parametrize("full_Q, identity_C, with_D", [(False, True, False), (True, False, True)])
+def test_condensed_matrices_equal_the_stacked_prediction(full_Q, identity_C, with_D):
+    """Condense's shortcuts (Qbar's blocks used one by one, no C products when y = x, the constant
+    Hessian part formed once) against the dense definitions: Gam and Phi from simulating the model
+    move by move, H = Gam' Qbar Gam + Dd' Rbar Dd + Rubar with Qbar the dense block diagonal. Same
+    arithmetic to rounding: 1e-9 relative."""
+    rng = np.random.default_rng(3)
+    nx, nu, N, Nc = 4, 2, 6, 3
+    ny = nx if identity_C else 3
+    A = np.eye(nx) + 0.05 * rng.normal(size=(nx, nx))
+    B = rng.normal(size=(nx, nu))
+    C = np.eye(nx) if identity_C else rng.normal(size=(ny, nx))
+    D = rng.normal(size=(ny, nu)) if with_D else None
+    L = rng.normal(size=(ny, ny))
+    Q = L @ L.T + np.eye(ny) if full_Q else rng.uniform(1.0, 5.0, ny)
+    mpc = LinearMpc(nx, nu, ny, MpcHorizon(T, N, Nc), Q=Q, R=rng.uniform(0.1, 1.0, nu), Ru=0.3)
+    m = mpc.Condense(A, B, C, D)
+    # Reference: outputs y[1..N] of moves U (move k: min(k, Nc - 1)) by simulation, column by column.
+    Dm = np.zeros((ny, nu)) if D is None else D
+
+    def outputs(x0, U):
+        x, ys = x0, []
+        for k in range(N):
+            x = A @ x + B @ U[min(k, Nc - 1)]
+            ys.append(C @ x + Dm @ U[min(k + 1, Nc - 1)])
+        return np.concatenate(ys)
+
+    Gam = np.column_stack([outputs(np.zeros(nx), np.eye(Nc * nu)[j].reshape(Nc, nu)) for j in range(Nc * nu)])
+    Phi = np.column_stack([outputs(np.eye(nx)[j], np.zeros((Nc, nu))) for j in range(nx)])
+    Qbar = np.kron(np.eye(N), np.diag(Q) if np.ndim(Q) == 1 else Q)
+    Dd = np.eye(Nc * nu) - np.eye(Nc * nu, k=-nu)
+    Rbar = np.kron(np.eye(Nc), np.diag(mpc.R))
+    reps = np.ones(Nc)
+    reps[-1] = N - Nc + 1
+    H = Gam.T @ Qbar @ Gam + Dd.T @ Rbar @ Dd + np.kron(np.diag(reps), np.diag(mpc.Ru))
+    for got, want in ((m.Gam, Gam), (m.Phi, Phi), (m.GamTQ, Gam.T @ Qbar), (m.H, H)):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+    c, low = m.H_factor
+    U = np.triu(c) if not low else np.tril(c).T
+    np.testing.assert_allclose(U.T @ U, H, rtol=1e-9, atol=1e-9 * np.abs(H).max())
+    assert not m.H.flags.writeable and not m.Gam.flags.writeable  # shared by Contexts: read-only

@@ -141,7 +141,8 @@ def test_closed_loop_spectral_radius_predicts_a_perturbations_decay():
 
 def test_mpc_feedback_gains_reproduce_the_solvers_first_move(rng):
     """MpcFeedback's linear law is the MPC itself when no constraint binds (to 1e-9)."""
-    from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+    from locosoil.systems.control.condensed_model import zoh_discretize
+    from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 
     A_c = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-2.0, -1.0, -0.5]])
     A, B = zoh_discretize(A_c, np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), 0.02)

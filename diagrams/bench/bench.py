@@ -252,7 +252,7 @@ class BenchConfig:
     sweep_duration: float = 2.0  # s per sweep case
     soil_steps: int = 3000
     repeats: int = 2  # RTF figures: the fastest of this many runs
-    profile: bool = False  # also the per-entry profile of one closed-loop second (bench_profile)
+    profile: bool = False  # also the per-method profiles of the reach and the walking trot (bench_profile)
     solvers: bool = False  # also the solver comparison on the walking leg MPC's QPs (bench_solvers)
 
 
@@ -287,7 +287,7 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
     out["bekker_soil_step_us"] = {t: SoilStepMicroseconds(t, config.soil_steps) for t in BEKKER_BENCH_SOILS}
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
-    from locosoil.diagrams.bench.bench_profile import ProfileClosedLoop, TickMicroseconds
+    from locosoil.diagrams.bench.bench_profile import ProfileLoop, TickMicroseconds
     from locosoil.diagrams.bench.bench_solvers import CompareSolvers, WalkingRows
 
     out["ticks"] = TickMicroseconds(config.terrains[0] if config.terrains else "sand")
@@ -297,8 +297,9 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         note("solvers: the walking leg MPC's QPs of a trot on sand, solved by each ...")
         out["solvers"] = CompareSolvers(max(config.duration, 1.5))
     if config.profile:
-        note("profile of one closed-loop second ...")
-        out["profile"] = ProfileClosedLoop(config.terrains[0] if config.terrains else "sand")
+        note("profile of a reach second and a walking trot's 2 s ...")
+        out["profile"] = ProfileLoop("reach", config.terrains[0] if config.terrains else "sand")
+        out["profile_walking"] = ProfileLoop("walking trot 0.5 m/s", "sand", duration=2.0)
     if config.sweep_cases > 0:
         note(f"sweep throughput, {config.sweep_cases} cases x {config.sweep_duration:g} s, 1 and 2 workers ...")
         # The fastest of `repeats` for each pool size, as for the real-time factors.
@@ -368,4 +369,5 @@ def FormatBench(b: dict) -> str:
         from locosoil.diagrams.bench.bench_profile import FormatProfile
 
         lines.append(FormatProfile(b["profile"]))
+        lines.append(FormatProfile(b["profile_walking"]))
     return "\n".join(lines)

@@ -1,101 +1,136 @@
-"""Where a closed-loop second goes (`locosoil bench --profile`), and what one controller tick
-costs against the plant work of its period.
+"""Where a loop's second goes (`locosoil bench --profile`: the reach and the walking trot), and what
+one controller tick costs against the plant work of its period.
 
-`ProfileClosedLoop` times every Python callback the simulator calls (wall clock, one timer pair
-per call, wrapped around the systems' methods while the diagram is built and run: the soil's
-per-step update and its output, each MPC's tick and latch, the end-effector output, the
-saturation counter); what is left of the wall time is Drake's C++ (the plant's step, the
-framework, the C++ systems, the loggers). Unlike cProfile it does not slow the Python it
-measures, so the shares are the run's own.
+`ProfileLoop` times every Python method of every locosoil system in the diagram (wall clock, one
+timer pair per call, wrapped on the systems' classes while the diagram is built and run: the
+simulator holds the bound methods it was given at construction), each method's time exclusive of
+the wrapped methods it calls (a tick that Evals an input port is not charged for the upstream
+output it computes); what is left of the wall time is Drake's C++ (the plant's step, the framework,
+the C++ systems, the loggers). The timers add about 0.5 us a call; unlike cProfile they do not
+slow the Python they measure, so the shares are the run's own.
 """
 
 import contextlib
 import functools
+import inspect
 import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.diagrams.builders.closed_loop import DEFAULT_TARGET, FixScenarioInputs, MakeClosedLoop
 from locosoil.diagrams.scenario.schema import Scenario
 
-def _EntryPoints():
-    """(label, class, method) of the Python callbacks the simulator calls in a closed loop."""
-    from locosoil.systems.control.arm_motion_mpc import ArmMotionMpc
-    from locosoil.systems.scene.end_effector_position import EndEffectorPosition
-    from locosoil.systems.control.leg_force_mpc import LegForceMpc
-    from locosoil.systems.soil.soil_contact_force import SoilContactForce
-    from locosoil.systems.control.whole_body_command import SaturationCounter
+CPP_ENTRY = "Drake C++ (plant step, framework, C++ systems, loggers)"
 
-    return (("soil: per-step update (kernel, mobility refresh)", SoilContactForce, "_Step"),
-            ("soil: contact_state output (loggers)", SoilContactForce, "_CalcKernelSolution"),
-            ("leg MPC: tick (OSF, model, QP)", LegForceMpc, "_OnTick"),
-            ("arm MPC: tick (OSF, model, QP)", ArmMotionMpc, "_OnTick"),
-            ("leg MPC: latch", LegForceMpc, "_OnLatch"),
-            ("arm MPC: latch", ArmMotionMpc, "_OnLatch"),
-            ("end-effector output (logger)", EndEffectorPosition, "_Calc"),
-            ("saturation counter", SaturationCounter, "_Count"))
+
+def _LocosoilClasses(diagram) -> list:
+    """The classes (and their locosoil base classes) of the diagram's Python systems, recursively."""
+    found = []
+
+    def visit(system):
+        for sub in system.GetSystems():
+            for cls in type(sub).__mro__:
+                if cls.__module__.startswith("locosoil.") and cls not in found:
+                    found.append(cls)
+            if hasattr(sub, "GetSystems"):
+                visit(sub)
+
+    visit(diagram)
+    return found
+
+
+def _ClassName(cls) -> str:
+    """The class's name, a template instantiation's without its parameters
+    (SoilContactForce_[float]'s is SoilContactForce)."""
+    return cls.__name__.split("_\U0001d4e3")[0]
 
 
 @contextlib.contextmanager
-def _Timed(entries, totals):
-    """Wraps each entry's method on its class while the diagram is built and run (the
-    simulator holds the bound methods it was given at construction); restores them after."""
-    saved = []
-    for label, cls, name in entries:
-        original = cls.__dict__.get(name)
-        f = getattr(cls, name)
+def _Timed(classes, totals):
+    """Wraps every function defined on each class (dunder methods aside) while open, charging each
+    call's time, less that of the wrapped calls inside it, to "Class.method"; restores them after."""
+    saved, stack = [], []
+    for cls in classes:
+        for name, f in list(vars(cls).items()):
+            if not inspect.isfunction(f) or name.startswith("__"):
+                continue
+            label = f"{_ClassName(cls)}.{name}"
+            totals.setdefault(label, 0.0)
 
-        def timed(self, *args, _f=f, _label=label, **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return _f(self, *args, **kwargs)
-            finally:
-                totals[_label] += time.perf_counter() - t0
+            def timed(*args, _f=f, _label=label, **kwargs):
+                t0 = time.perf_counter()
+                stack.append(0.0)
+                try:
+                    return _f(*args, **kwargs)
+                finally:
+                    dt = time.perf_counter() - t0
+                    totals[_label] += dt - stack.pop()
+                    if stack:
+                        stack[-1] += dt
 
-        saved.append((cls, name, original))
-        setattr(cls, name, functools.wraps(f)(timed))
+            saved.append((cls, name, f))
+            setattr(cls, name, functools.wraps(f)(timed))
     try:
         yield
     finally:
-        for cls, name, original in saved:
-            if original is None:
-                delattr(cls, name)
-            else:
-                setattr(cls, name, original)
+        for cls, name, f in saved:
+            setattr(cls, name, f)
 
 
-def ProfileClosedLoop(terrain: str = "sand", duration: float = 1.0, settle: float = 0.5) -> dict:
-    """Per entry: us per plant step and share of the wall time, over `duration` s of a settled
-    reach on `terrain`; "Drake C++ (plant step, framework, C++ systems, loggers)" is the rest."""
-    s = Scenario(terrain=terrain, duration=settle + duration, target=list(DEFAULT_TARGET))
-    entries = _EntryPoints()
-    totals = {label: 0.0 for label, _, _ in entries}
-    with _Timed(entries, totals):
-        diagram, info, _ = MakeClosedLoop(s)
+def _ReachLoop(terrain, duration):
+    s = Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET))
+    diagram, info, _ = MakeClosedLoop(s)
+    return diagram, info, lambda sim: FixScenarioInputs(diagram, sim.get_mutable_context(), s)
+
+
+def _WalkingLoop(terrain, duration, gait="trot", speed=0.5):
+    from locosoil.diagrams.builders.walking import MakeWalkingLoop, WalkPlan
+
+    walk, _ = WalkPlan(gait, speed, duration=duration)
+    diagram, info, _, _ = MakeWalkingLoop(Scenario(terrain=terrain, duration=duration), walk)
+    return diagram, info, lambda sim: None
+
+
+LOOPS = {"reach": _ReachLoop, "walking trot 0.5 m/s": _WalkingLoop}
+
+
+def ProfileLoop(loop: str = "reach", terrain: str = "sand", duration: float = 1.0, settle: float = 0.5) -> dict:
+    """Per method: us per plant step and share of the wall time, over `duration` s of `loop`
+    (LOOPS) on `terrain` after `settle` s; CPP_ENTRY is the rest."""
+    make = LOOPS[loop]
+    classes = _LocosoilClasses(make(terrain, settle + duration)[0])
+    totals = {}
+    with _Timed(classes, totals):
+        diagram, info, fix = make(terrain, settle + duration)
         sim = Simulator(diagram)
-        FixScenarioInputs(diagram, sim.get_mutable_context(), s)
-        sim.AdvanceTo(settle)
-        for k in totals:
-            totals[k] = 0.0
-        t0 = time.perf_counter()
-        sim.AdvanceTo(settle + duration)
-        wall = time.perf_counter() - t0
+        fix(sim)
+        with OneBlasThread():
+            sim.AdvanceTo(settle)
+            for k in totals:
+                totals[k] = 0.0
+            t0 = time.perf_counter()
+            sim.AdvanceTo(settle + duration)
+            wall = time.perf_counter() - t0
     steps = duration / info.time_step
     python = sum(totals.values())
-    rows = [{"entry": k, "us_per_step": v / steps * 1e6, "share": v / wall} for k, v in totals.items()]
-    rows.append({"entry": "Drake C++ (plant step, framework, C++ systems, loggers)",
-                 "us_per_step": (wall - python) / steps * 1e6, "share": (wall - python) / wall})
+    rows = [{"entry": k, "us_per_step": v / steps * 1e6, "share": v / wall} for k, v in totals.items() if v > 0]
+    rows.append({"entry": CPP_ENTRY, "us_per_step": (wall - python) / steps * 1e6, "share": (wall - python) / wall})
     rows.sort(key=lambda r: -r["share"])
-    return {"terrain": terrain, "seconds": duration, "wall_s": wall, "us_per_step": wall / steps * 1e6,
+    return {"loop": loop, "terrain": terrain, "seconds": duration, "wall_s": wall, "us_per_step": wall / steps * 1e6,
             "realtime_factor": duration / wall, "rows": rows}
 
 
-def FormatProfile(p: dict) -> str:
-    lines = [f"profile: {p['seconds']:g} s of a settled reach on {p['terrain']}, {p['us_per_step']:.1f} us per "
-             f"plant step (real-time factor {p['realtime_factor']:.2f}); wall time by entry point:"]
-    for r in p["rows"]:
+def FormatProfile(p: dict, top: int = 12) -> str:
+    lines = [f"profile: {p['seconds']:g} s of a settled {p['loop']} on {p['terrain']}, {p['us_per_step']:.1f} us per "
+             f"plant step (real-time factor {p['realtime_factor']:.2f}, profiled); wall time by method (exclusive):"]
+    for r in p["rows"][:top]:
         lines.append(f"  {r['share'] * 100:6.1f} %  {r['us_per_step']:7.1f} us/step  {r['entry']}")
+    rest = p["rows"][top:]
+    if rest:
+        lines.append(f"  {sum(r['share'] for r in rest) * 100:6.1f} %  {sum(r['us_per_step'] for r in rest):7.1f} "
+                     f"us/step  {len(rest)} other methods")
     return "\n".join(lines)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
@@ -289,30 +290,31 @@ def SimulateReach(scenario: Scenario, meshcat=None):
     if scenario.visualize and meshcat is not None:
         simulator.set_target_realtime_rate(scenario.realtime_rate)
     t0 = time.perf_counter()  # from Initialize: a paced run's clock starts there
-    simulator.Initialize()
-    plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
-    failure = None
-    # Advance in chunks to stop a diverging run early, keeping the partial log.
-    t, chunk = 0.0, 0.25
-    root = simulator.get_context()
-    while t < scenario.duration - 1e-12:
-        t_next = min(t + chunk, scenario.duration)
-        try:
-            simulator.AdvanceTo(t_next)
-        except RuntimeError as e:  # e.g. the contact solver failing on a diverged state
-            failure = f"simulation error at t = {root.get_time():.4f} s: {str(e).splitlines()[0]}"
-            break
-        t = t_next
-        x = plant.GetPositions(plant.GetMyContextFromRoot(root))
-        if not np.all(np.isfinite(x)):
-            failure = f"non-finite state at t = {_first_bad_time(loggers['state'].FindLog(root)):.4f} s"
-            break
-        if x[6] < FALL_HEIGHT:
-            log = loggers["state"].FindLog(root)
-            low = np.nonzero(log.data()[6] < FALL_HEIGHT)[0]
-            t_fall = float(log.sample_times()[low[0]]) if len(low) else t
-            failure = f"trunk on the ground (height < {FALL_HEIGHT} m) at t = {t_fall:.3f} s"
-            break
+    with OneBlasThread():
+        simulator.Initialize()
+        plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
+        failure = None
+        # Advance in chunks to stop a diverging run early, keeping the partial log.
+        t, chunk = 0.0, 0.25
+        root = simulator.get_context()
+        while t < scenario.duration - 1e-12:
+            t_next = min(t + chunk, scenario.duration)
+            try:
+                simulator.AdvanceTo(t_next)
+            except RuntimeError as e:  # e.g. the contact solver failing on a diverged state
+                failure = f"simulation error at t = {root.get_time():.4f} s: {str(e).splitlines()[0]}"
+                break
+            t = t_next
+            x = plant.GetPositions(plant.GetMyContextFromRoot(root))
+            if not np.all(np.isfinite(x)):
+                failure = f"non-finite state at t = {_first_bad_time(loggers['state'].FindLog(root)):.4f} s"
+                break
+            if x[6] < FALL_HEIGHT:
+                log = loggers["state"].FindLog(root)
+                low = np.nonzero(log.data()[6] < FALL_HEIGHT)[0]
+                t_fall = float(log.sample_times()[low[0]]) if len(low) else t
+                failure = f"trunk on the ground (height < {FALL_HEIGHT} m) at t = {t_fall:.3f} s"
+                break
     wall = time.perf_counter() - t0
     log = {k: v.FindLog(root) for k, v in loggers.items()}
     xs = log["state"]

@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.dynamics.linearization import LinearModel, LinearizeSystem
 from locosoil.diagrams.builders.stand import BuildStandingLoop
 from locosoil.diagrams.builders.station import MakeStation
@@ -32,7 +33,8 @@ def StandingEquilibrium(scenario, settle: float = EQUILIBRIUM_SETTLE) -> Equilib
 
     diagram, _, _ = BuildStandingLoop(dataclasses.replace(scenario, duration=settle, target=None))
     sim = Simulator(diagram)
-    sim.AdvanceTo(settle)
+    with OneBlasThread():
+        sim.AdvanceTo(settle)
     root = sim.get_context()
     station = diagram.GetSubsystemByName("station")
     plant = station.GetSubsystemByName("plant")

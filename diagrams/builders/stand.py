@@ -16,6 +16,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import AddLoggers, MakeStation, StationInfo
@@ -108,8 +109,9 @@ def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
     if scenario.visualize and meshcat is not None:
         simulator.set_target_realtime_rate(scenario.realtime_rate)
     t0 = time.perf_counter()  # from Initialize: a paced run's clock starts there
-    simulator.Initialize()
-    simulator.AdvanceTo(scenario.duration)
+    with OneBlasThread():
+        simulator.Initialize()
+        simulator.AdvanceTo(scenario.duration)
     wall = time.perf_counter() - t0
     root = simulator.get_context()
     xs = loggers["state"].FindLog(root)

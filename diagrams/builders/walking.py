@@ -16,6 +16,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder
 
+from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
                                           MakeControllerPlant)
@@ -205,17 +206,18 @@ def SimulateWalk(diagram, loggers, duration: float):
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure, t = None, 0.0
     wall0 = time.perf_counter()
-    while t < duration - 1e-12 and failure is None:
-        t = min(t + 0.25, duration)
-        try:
-            sim.AdvanceTo(t)
-        except RuntimeError as e:
-            failure = f"simulation error at t = {sim.get_context().get_time():.3f} s: {str(e).splitlines()[0]}"
-            break
-        x = plant.GetPositions(plant.GetMyContextFromRoot(sim.get_context()))
-        tilt = np.degrees(float(metrics.trunk_tilt(np.asarray(x[0:4])[:, None])[0]))
-        if not np.all(np.isfinite(x)) or x[6] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
-            failure = f"fell at t = {t:.2f} s (trunk height {x[6]:.3f} m, tilt {tilt:.1f} deg)"
+    with OneBlasThread():
+        while t < duration - 1e-12 and failure is None:
+            t = min(t + 0.25, duration)
+            try:
+                sim.AdvanceTo(t)
+            except RuntimeError as e:
+                failure = f"simulation error at t = {sim.get_context().get_time():.3f} s: {str(e).splitlines()[0]}"
+                break
+            x = plant.GetPositions(plant.GetMyContextFromRoot(sim.get_context()))
+            tilt = np.degrees(float(metrics.trunk_tilt(np.asarray(x[0:4])[:, None])[0]))
+            if not np.all(np.isfinite(x)) or x[6] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
+                failure = f"fell at t = {t:.2f} s (trunk height {x[6]:.3f} m, tilt {tilt:.1f} deg)"
     wall = time.perf_counter() - wall0
     root = sim.get_context()
     return plant, root, {k: v.FindLog(root) for k, v in loggers.items()}, failure, wall

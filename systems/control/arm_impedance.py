@@ -41,6 +41,7 @@ class ArmImpedance(LeafSystem):
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()  # scratch, overwritten before every use
         self._frame = plant.GetFrameByName(END_EFFECTOR)
+        self._world, self._origin = plant.world_frame(), np.zeros(3)
         self._nq = plant.num_positions()
         self._vi = np.array([plant.GetJointByName(arm_joint_name(j)).velocity_start() for j in MOVING])
         self._rows = np.array([ARM_JOINTS.index(j) for j in MOVING])
@@ -56,8 +57,8 @@ class ArmImpedance(LeafSystem):
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         p_WE = self._frame.CalcPoseInWorld(ctx).translation()
-        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, self._frame, np.zeros(3),
-                                                    plant.world_frame(), plant.world_frame())
+        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, self._frame, self._origin,
+                                                    self._world, self._world)
         v_WE = J @ x[self._nq:]
         F = self._p.kp * (np.asarray(p_WT) - p_WE) + self._p.kd * (np.asarray(v_WT) - v_WE)
         tau = np.zeros(len(ARM_JOINTS))

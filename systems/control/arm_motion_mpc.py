@@ -31,7 +31,8 @@ import numpy as np
 
 from locosoil.models.robots.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.control.condensed_model import zoh_discretize
+from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 
 

@@ -41,7 +41,8 @@ from pydrake.math import RotationMatrix
 from locosoil.models.robots.robot import LEG_JOINTS, LEG_NAMES, effort_limits, foot_frame_name, leg_joint_name
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon, zoh_discretize
+from locosoil.systems.control.condensed_model import zoh_discretize
+from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 

@@ -32,9 +32,9 @@ import time
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
-from scipy.linalg import cho_factor
-from scipy.linalg.lapack import dpotrs
+from scipy.linalg.lapack import dpotrf, dpotrs
 
+from locosoil.systems.control.condensed_model import CondensedModel, _frozen, _sealed
 from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, daqp_available
 
 STATUS_OPTIMAL = 0
@@ -58,49 +58,6 @@ class MpcSolution:
     cost: float
     method: str = None  # "unconstrained", "osqp", "clarabel" or "daqp": what gave the plan; None: fallback
     iterations: int = 0  # the solver's iterations (0: unconstrained or fallback)
-
-
-def _frozen(a):
-    a = np.array(a, float)
-    a.setflags(write=False)
-    return a
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class CondensedModel:
-    """The condensed prediction of one model (A, B, C, D): outputs over the horizon
-    y = Phi x0 + Gam U + W w, cost 1/2 U' H U + g' U with g = GamTQ e - DdTR E - Rubar U_ref.
-    Immutable (read-only arrays), so Contexts holding it may share it: a deep copy is itself."""
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    Phi: np.ndarray
-    Gam: np.ndarray
-    W: np.ndarray
-    H: np.ndarray
-    H_factor: tuple  # scipy's cho_factor of H
-    GamTQ: np.ndarray
-    DdTR: np.ndarray
-    Rubar: np.ndarray
-
-    def __deepcopy__(self, memo):
-        return self
-
-    def __copy__(self):
-        return self
-
-
-def zoh_discretize(A_c: np.ndarray, B_c: np.ndarray, T: float):
-    """Zero-order-hold discretization (exact, by the matrix exponential of [[A, B], [0, 0]])."""
-    from scipy.linalg import expm
-
-    n, m = B_c.shape
-    blk = np.zeros((n + m, n + m))
-    blk[:n, :n], blk[:n, n:] = A_c, B_c
-    E = expm(blk * T)
-    return E[:n, :n], E[:n, n:]
 
 
 class LinearMpc:
@@ -152,6 +109,12 @@ class LinearMpc:
         reps = np.ones(Nc)
         reps[-1] = N - Nc + 1  # moves after Nc repeat the last: its reference term counts N - Nc + 1 times
         self._Rubar = np.kron(np.diag(reps), np.diag(self.Ru))
+        # The model-independent part of the Hessian and the rate term's map, formed once: they cost
+        # two (Nc nu)^3 products per condensing (0.4 ms of the walking leg MPC's 1 ms, single-threaded).
+        self._DdTR = _frozen(self._Dd.T @ self._Rbar)
+        self._H_const = self._DdTR @ self._Dd + self._Rubar
+        self._Rubar = _frozen(self._Rubar)
+        self._Q_diag = np.diag(self.Q) if np.count_nonzero(self.Q - np.diag(np.diag(self.Q))) == 0 else None
         self._U_lb, self._U_ub = np.tile(self.u_min, Nc), np.tile(self.u_max, Nc)
         n = N * ny
         self._y_lo = np.tile(self.y_min, N) if self.y_min is not None else np.full(n, -np.inf)
@@ -177,28 +140,41 @@ class LinearMpc:
         Phi = np.zeros((N * ny, nx))
         Gam = np.zeros((N * ny, Nc * nu))
         Wmat = np.zeros((N * ny, nx))
-        Ax = np.eye(nx)
+        eye = np.eye(nx)
+        Ax = eye
         Sx = np.zeros((nx, Nc * nu))  # d x[k] / d U
         Sw = np.zeros((nx, nx))  # d x[k] / d w
+        full_state = C.shape == (nx, nx) and np.array_equal(C, eye)  # y = x (both MPCs): no C products
         for k in range(N):
             move = min(k, Nc - 1)
             Sx = A @ Sx
             Sx[:, move * nu:(move + 1) * nu] += B
-            Sw = A @ Sw + np.eye(nx)
+            Sw = A @ Sw + eye
             Ax = A @ Ax
             rows = slice(k * ny, (k + 1) * ny)
-            Phi[rows] = C @ Ax
-            Gam[rows] = C @ Sx
-            Wmat[rows] = C @ Sw
+            if full_state:
+                Phi[rows], Gam[rows], Wmat[rows] = Ax, Sx, Sw
+            else:
+                Phi[rows], Gam[rows], Wmat[rows] = C @ Ax, C @ Sx, C @ Sw
             nxt = min(k + 1, Nc - 1)  # y[k+1] = C x[k+1] + D u[k+1]
-            Gam[rows, nxt * nu:(nxt + 1) * nu] += D
-        H = Gam.T @ self._Qbar @ Gam + self._Dd.T @ self._Rbar @ self._Dd + self._Rubar
+            if D.any():
+                Gam[rows, nxt * nu:(nxt + 1) * nu] += D
+        # Qbar = blkdiag(Q, ..., Q): Gam' Qbar is Gam' scaled by Q's diagonal (or by Q per block),
+        # never the dense (N ny)^2 product.
+        if self._Q_diag is not None:
+            GamTQ = Gam.T * np.tile(self._Q_diag, N)
+        else:
+            GamTQ = (self.Q.T @ Gam.reshape(N, ny, -1)).reshape(N * ny, -1).T  # (Qbar' Gam)'
+        H = GamTQ @ Gam + self._H_const
         H = 0.5 * (H + H.T)
-        c, low = cho_factor(H)
+        c, info = dpotrf(H, lower=False, clean=False)  # LAPACK's Cholesky (cho_factor less its checks)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"Condense: the condensed Hessian is not positive definite (dpotrf info {info})")
+        low = False
         return CondensedModel(
-            A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_frozen(Phi), Gam=_frozen(Gam),
-            W=_frozen(Wmat), H=_frozen(H), H_factor=(_frozen(c), low), GamTQ=_frozen(Gam.T @ self._Qbar),
-            DdTR=_frozen(self._Dd.T @ self._Rbar), Rubar=_frozen(self._Rubar))
+            A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_sealed(Phi), Gam=_sealed(Gam),
+            W=_sealed(Wmat), H=_sealed(H), H_factor=(_sealed(c), low), GamTQ=_sealed(np.ascontiguousarray(GamTQ)),
+            DdTR=self._DdTR, Rubar=self._Rubar)
 
     def SetModel(self, A, B, C, D=None):
         """Convenience layer: condenses (A, B, C, D) and keeps it for `Solve`."""
@@ -252,6 +228,7 @@ class LinearMpc:
             self._general = None
             if self.G_u is not None:  # the constructor's G_u fixes the row count
                 rows = self.Nc * len(self.g_u)
+                self._G_blocks = np.zeros((rows, len(U)))  # scratch: the program copies what it is given
                 self._general = prog.AddLinearConstraint(np.zeros((rows, len(U))), np.full(rows, -np.inf),
                                                          np.zeros(rows), U)
             self._output = None
@@ -266,7 +243,10 @@ class LinearMpc:
                 self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
             self._loaded = model
         if self._general is not None:  # per-solve data (the leg MPC's torque rows change every tick)
-            G = np.kron(np.eye(self.Nc), G_u)
+            G = self._G_blocks  # blkdiag(G_u, ..., G_u), its diagonal blocks overwritten (np.kron: 8x the time)
+            r, nu = G_u.shape
+            for j in range(self.Nc):
+                G[j * r:(j + 1) * r, j * nu:(j + 1) * nu] = G_u
             g = np.tile(g_u, self.Nc)
             self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
         return self._prog
@@ -336,7 +316,8 @@ class LinearMpc:
                 U_free = np.where(fixed, lb, 0.0)
                 f = ~fixed
                 rhs = -(g[f] + model.H[np.ix_(f, fixed)] @ U_free[fixed])
-                c, low = cho_factor(model.H[np.ix_(f, f)])
+                c, info = dpotrf(model.H[np.ix_(f, f)], lower=False, clean=False)
+                low = False
                 U_free[f], info = dpotrs(c, rhs, lower=low)
             else:
                 c, low = model.H_factor

@@ -22,7 +22,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.systems.control.linear_mpc import CondensedModel, LinearMpc
+from locosoil.systems.control.condensed_model import CondensedModel
+from locosoil.systems.control.linear_mpc import LinearMpc
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -25,14 +25,16 @@ window], the held torques and contact flags.
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
-from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, leg_jacobian_world, rotation_from_quaternion
+from locosoil.systems.multibody.leg_kinematics import LegChain, leg_jacobian_world, rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
+from locosoil.systems.soil.soil_kernel import foot_kinematics_kernel
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
 
 N_FEET = len(LEG_NAMES)
@@ -69,6 +71,11 @@ class SwingLegController(LeafSystem):
             self._p.below_ground = BELOW_GROUND[schedule.params.gait]
         self._schedule, self._command = schedule, command
         self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+        # The feet's kinematics by the soil's compiled kernel (the same formulas as
+        # leg_kinematics.foot_kinematics, ~15x cheaper from here); `_fk` is its scratch output.
+        self._fk_args = (np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains]),
+                         np.array([c.qi for c in self._chains], np.int64), np.array([c.vi for c in self._chains], np.int64))
+        self._fk = np.zeros((N_FEET, 9))
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
@@ -87,10 +94,11 @@ class SwingLegController(LeafSystem):
         tau = self._mpc.Eval(context).copy()
         feet = context.get_discrete_state(self._feet).CopyToVector()
         contact = np.ones(N_FEET)
-        P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
+        foot_kinematics_kernel(x, self._nq, *self._fk_args, self._fk)
+        P, U = self._fk[:, 3:6].tolist(), self._fk[:, 6:9].tolist()
         R_WB = rotation_from_quaternion(x[0:4])
         v_trunk = x[self._nq + 3:self._nq + 6]
-        yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0])
+        yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = schedule.stance_duration()
         ground = -schedule.params.touchdown_depth
         for i, leg in enumerate(LEG_NAMES):
@@ -113,7 +121,8 @@ class SwingLegController(LeafSystem):
             v_cmd, _ = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)
             c = self._chains[i]
             p_hip = np.asarray(x[4:7]) + R_WB @ np.asarray(c.p_BH)
-            p_hip_td = p_hip + np.r_[v_cmd, 0.0] * max(t1 - t, 0.0)
+            ahead = max(t1 - t, 0.0)
+            p_hip_td = p_hip + np.array([v_cmd[0] * ahead, v_cmd[1] * ahead, 0.0])
             xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
                                   schedule.params.max_step)
             p1 = (xy[0], xy[1], -schedule.params.touchdown_depth - p.below_ground)

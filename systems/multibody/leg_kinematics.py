@@ -96,8 +96,11 @@ def leg_jacobian_world(chain, x, nq, R_WB) -> np.ndarray:
 
 
 def rotation_from_quaternion(q) -> np.ndarray:
-    """R (3 x 3) of a quaternion (w, x, y, z), normalized here."""
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    """R (3 x 3) of a quaternion (w, x, y, z), normalized here (in plain floats: numpy's scalar
+    arithmetic costs ~10x more, and this runs several times a plant step while walking)."""
+    w, x, y, z = (float(v) for v in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

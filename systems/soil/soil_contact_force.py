@@ -63,7 +63,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.multibody.autodiff_linalg import value_of
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
-from locosoil.systems.soil.soil_kernel import soil_step, update_anchors
+from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility, reference_forces
 from locosoil.systems.soil.soil_law import SoilLaw
 
@@ -231,7 +231,7 @@ def SoilContactForce_(T):
             """The flat mobility terms: the state's when valid, else from x (explicit: unread zeros)."""
             if self._stateful_mobility:
                 mob = context.get_discrete_state(self._mobility_index).CopyToVector()
-                if value_of(mob[0]) == 1.0:
+                if (mob[0] if self._float else value_of(mob[0])) == 1.0:
                     return mob
             return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
 
@@ -252,7 +252,7 @@ def SoilContactForce_(T):
             if not self._stateful_mobility:
                 return None
             stored = context.get_discrete_state(self._mobility_index).get_value()
-            changed = released or any((sol.out[i, 5] < 0.0) != (stored[-4 + i] > 0.5) for i in range(4))
+            changed = released or contact_set_changed(sol.out, stored)
             if not (changed or (scheduled and round(context.get_time() / self._h) % self._refresh == 0)):
                 return None
             mob = self.CalcMobility(self._state_port.Eval(context))

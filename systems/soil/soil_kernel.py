@@ -301,3 +301,15 @@ def update_anchors(out, slipping, anchors, K_H, new):
             dx, dy = nx - anchors[3 * i], ny - anchors[3 * i + 1]
             new[3 * i + 2] = anchors[3 * i + 2] + (dx * dx + dy * dy) ** 0.5
             new[3 * i], new[3 * i + 1] = nx, ny
+
+
+@njit(cache=True)
+def contact_set_changed(out, mob):
+    """Whether a foot entered or left the soil since the mobility terms `mob` were computed:
+    its penetration now (out[i, 5] < 0: below the surface) against the flags those terms stored
+    (mob's last four entries, 1: below)."""
+    n = mob.shape[0]
+    for i in range(4):
+        if (out[i, 5] < 0.0) != (mob[n - 4 + i] > 0.5):
+            return True
+    return False
