@@ -51,3 +51,17 @@ def chromium():
     if os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
         pytest.fail("chromium is not installed (.ci/run installs it)")
     pytest.skip("chromium is not installed")
+
+
+@pytest.fixture()
+def example_robot_data():
+    """example-robot-data's install root (the `robots` extra, which the README's commands install);
+    the test is skipped without it (failed under LOCOSOIL_REQUIRE_TOOLS)."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.distribution("example-robot-data").locate_file("")
+    except importlib.metadata.PackageNotFoundError:
+        if os.environ.get("LOCOSOIL_REQUIRE_TOOLS"):
+            pytest.fail("example-robot-data is not installed (the `robots` extra; `make` installs it)")
+        pytest.skip("example-robot-data is not installed")

@@ -23,7 +23,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.models.soils.terrains import TERRAIN_NAMES, SoilParameters, terrain
 from locosoil.diagrams.scenario.soils import ResolveSoil, SoilOverrides, load_terrain_file  # noqa: F401 (re-exported)
 from locosoil.diagrams.scenario.realism import Realism, ValidateRealism
-from locosoil.diagrams.scenario.yaml_files import check_yaml_fields, read_yaml_file, yaml_error
+from locosoil.models.yaml_files import check_yaml_fields, read_yaml_file, yaml_error
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpcParams
 from locosoil.systems.control.leg_force_mpc import LegForceMpcParams
 from locosoil.systems.control.whole_body_command import WholeBodyCommandParams

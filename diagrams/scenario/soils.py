@@ -19,7 +19,7 @@ from pydrake.common.yaml import yaml_load_typed
 from locosoil.models.soils.bekker import BEKKER_FIELDS, BEKKER_NAMES, BekkerParameters, bekker_terrain
 from locosoil.models.errors import ParameterError
 from locosoil.models.soils.terrains import TERRAIN_NAMES, SoilParameters, terrain
-from locosoil.diagrams.scenario.yaml_files import check_yaml_fields, read_yaml_file
+from locosoil.models.yaml_files import check_yaml_fields, read_yaml_file
 
 SOIL_MODELS = ("spring_damper", "bekker")
 SPRING_DAMPER_FIELDS = ("K_N", "B_N", "K_H", "B_H", "law", "n", "friction", "lambda_N", "damping_reference_depth")

@@ -41,7 +41,11 @@ def check_yaml_fields(data, schema, path: str = "", label: str = "", kind: str =
         if key not in fields:
             raise ParameterError(f"{label}{where} is an unknown {kind} field: allowed {', '.join(fields)}"
                                  + (f" under {path[:-1]}" if path else ""))
-        ftype = fields[key].type
+        ftype = _Resolved(schema, fields[key])
+        container = _Container(ftype)
+        if container is not None:
+            _CheckContainer(label, where, value, *container, kind)
+            continue
         sub = next((t for t in (ftype, *getattr(ftype, "__args__", ())) if dataclasses.is_dataclass(t)), None)
         if sub is not None:
             if not isinstance(value, dict) and value is not None:
@@ -53,6 +57,49 @@ def check_yaml_fields(data, schema, path: str = "", label: str = "", kind: str =
         elif value is not None:
             try:
                 check_yaml_type(where, value, ftype)
+            except ParameterError as e:
+                raise ParameterError(f"{label}{e}") from None
+
+
+def _Resolved(schema, field):
+    """The field's type, evaluated when the schema's module uses postponed annotations."""
+    if isinstance(field.type, str):
+        import typing
+
+        return typing.get_type_hints(schema)[field.name]
+    return field.type
+
+
+def _Container(ftype):
+    """("list" | "dict", element type) of a List[...] / Dict[str, ...] field (Optional or not) whose
+    elements are dataclasses, strings or numbers; None otherwise (a list of numbers is a scalar's)."""
+    for t in (ftype, *getattr(ftype, "__args__", ())):
+        origin = getattr(t, "__origin__", None)
+        if origin in (list, dict):
+            element = t.__args__[-1]
+            if origin is dict or dataclasses.is_dataclass(element) or element is str:
+                return ("list" if origin is list else "dict"), element
+    return None
+
+
+def _CheckContainer(label, where, value, shape, element, kind):
+    if value is None:
+        return
+    if shape == "list" and not isinstance(value, list):
+        raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a list")
+    if shape == "dict" and not isinstance(value, dict):
+        raise ParameterError(f"{label}{where} = {value!r} is out of range: allowed a mapping")
+    items = enumerate(value) if shape == "list" else value.items()
+    for k, item in items:
+        at = f"{where}[{k}]" if shape == "list" else f"{where}.{k}"
+        if dataclasses.is_dataclass(element):
+            if not isinstance(item, dict):
+                raise ParameterError(f"{label}{at} = {item!r} is out of range: allowed a mapping of "
+                                     f"{', '.join(f.name for f in dataclasses.fields(element))}")
+            check_yaml_fields(item, element, at + ".", label, kind)
+        else:
+            try:
+                check_yaml_type(at, item, element)
             except ParameterError as e:
                 raise ParameterError(f"{label}{e}") from None
 

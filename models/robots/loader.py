@@ -1,0 +1,261 @@
+"""A robot spec (models/robots/spec.py) into a MultibodyPlant, checked against its URDF, and the
+figures `locosoil robots` lists.
+
+`AddRobotFromSpec(plant, spec)` resolves the URDF (a file beside the spec, or inside an installed
+distribution such as example-robot-data) and its `package://` folders, adds it (and the arm's URDF,
+welded at the mount), adds the actuators, effort limits and damping the URDF lacks, and sets the
+standing pose as the plant's default (the floating body at the origin). Every name the spec gives is looked up in the
+plant first: one that the URDF does not have is a ParameterError naming the field and listing what
+the URDF does have.
+
+`RobotFacts(spec)`: mass (kg), degrees of freedom, standing height (m: the floating body above the
+ground with the feet's spheres touching z = 0 in the standing pose), arm reach (m: the largest
+distance from the arm's first joint to the end-effector point over ARM_REACH_SAMPLES seeded samples
+of its joint limits), source and license.
+"""
+
+import contextlib
+import importlib.metadata
+import logging
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from locosoil.models.errors import ParameterError
+from locosoil.models.robots.spec import RobotSpec
+
+ARM_REACH_SAMPLES = 4096
+ARM_REACH_SEED = 0
+
+
+def _Root(distribution, spec: RobotSpec, field: str) -> Path:
+    """The folder a path starts from: the distribution's install root, or the spec's folder."""
+    if distribution is None:
+        return Path(spec.spec_dir)
+    try:
+        return Path(importlib.metadata.distribution(distribution).locate_file(""))
+    except importlib.metadata.PackageNotFoundError:
+        raise ParameterError(f"robot {spec.name}: {field}.distribution = {distribution!r} is not installed: "
+                             f"allowed an installed distribution (pip install {distribution}; "
+                             "the `robots` extra installs example-robot-data)") from None
+
+
+def ResolveUrdf(spec: RobotSpec, field: str = "urdf") -> tuple:
+    """(URDF path, {package name: folder}) of the spec's `field` ("urdf" or "arm_urdf")."""
+    source = getattr(spec, field)
+    path = _Root(source.distribution, spec, field) / source.path
+    if not path.is_file():
+        raise ParameterError(f"robot {spec.name}: {field}.path = {source.path!r} does not exist (looked at {path})")
+    packages = {}
+    for i, p in enumerate(source.packages):
+        folder = _Root(p.distribution if p.distribution is not None else source.distribution, spec,
+                       f"{field}.packages[{i}]") / p.path
+        if not folder.is_dir():
+            raise ParameterError(f"robot {spec.name}: {field}.packages[{i}].path = {p.path!r} is not a folder "
+                                 f"(looked at {folder})")
+        packages[p.name] = str(folder)
+    return path, packages
+
+
+@contextlib.contextmanager
+def _QuietParser():
+    """Drake's parser warns about URDF contents it ignores (joint friction, a near-singular
+    inertia of a massless link); those are the models' own and are listed by `locosoil robots`
+    only through their effect. Errors still raise."""
+    log = logging.getLogger("drake")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def _ArmUrdfText(path: Path) -> str:
+    """The arm's URDF with any `world` link (and the joints to it) removed: it is welded at the mount."""
+    root = ET.parse(path).getroot()
+    for link in [e for e in root.findall("link") if e.get("name") == "world"]:
+        root.remove(link)
+    for joint in [e for e in root.findall("joint") if e.find("parent") is not None
+                  and e.find("parent").get("link") == "world"]:
+        root.remove(joint)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _Listing(names, limit: int = 40) -> str:
+    names = sorted(names)
+    return ", ".join(names[:limit]) + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+class RobotModel:
+    """What AddRobotFromSpec added: the model instances and the spec's names resolved in the plant."""
+
+    def __init__(self, spec: RobotSpec, instances: list):
+        self.spec = spec
+        self.instances = instances
+
+
+def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
+    bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
+    movable = {plant.get_joint(j).name() for i in instances for j in plant.GetJointIndices(i)
+               if plant.get_joint(j).num_velocities() == 1}
+
+    def need(name, field, universe, what):
+        if name not in universe:
+            raise ParameterError(f"robot {spec.name}: {field} = {name!r} is not a {what} of {urdf_name}: "
+                                 f"it has {_Listing(universe)}")
+
+    need(spec.floating_body, "floating_body", bodies, "body")
+    for leg, s in spec.legs.by_name().items():
+        for k, j in enumerate(s.joints):
+            need(j, f"legs.{leg}.joints[{k}]", movable, "one-DoF joint")
+        need(s.foot.body, f"legs.{leg}.foot.body", bodies, "body")
+    for k, j in enumerate(spec.arm.joints):
+        need(j, f"arm.joints[{k}]", movable, "one-DoF joint")
+    for k, j in enumerate(spec.arm.locked):
+        need(j, f"arm.locked[{k}]", movable, "one-DoF joint")
+    need(spec.arm.end_effector.body, "arm.end_effector.body", bodies, "body")
+    for j in spec.standing:
+        need(j, f"standing.{j}", movable, "one-DoF joint")
+    for field in ("effort_limits", "damping"):
+        values = getattr(spec, field)
+        for j in (values.values if values is not None else {}):
+            need(j, f"{field}.values.{j}", movable, "one-DoF joint")
+    for j in (spec.actuators.joints if spec.actuators is not None else []):
+        need(j, f"actuators.joints.{j}", movable, "one-DoF joint")
+
+
+def AddRobotFromSpec(plant, spec: RobotSpec) -> RobotModel:
+    """Adds the robot to `plant` (not yet finalized); see the module docstring."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+    from pydrake.multibody.parsing import Parser
+
+    path, packages = ResolveUrdf(spec, "urdf")
+    parser = Parser(plant)
+    for name, folder in packages.items():
+        if not parser.package_map().Contains(name):
+            parser.package_map().Add(name, folder)
+    with _QuietParser():
+        instances = list(parser.AddModels(str(path)))
+        if spec.arm_urdf is not None:
+            arm_path, arm_packages = ResolveUrdf(spec, "arm_urdf")
+            for name, folder in arm_packages.items():
+                if not parser.package_map().Contains(name):
+                    parser.package_map().Add(name, folder)
+            arm = list(parser.AddModelsFromString(_ArmUrdfText(arm_path), "urdf"))
+            base_bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
+            if spec.mount.parent not in base_bodies:
+                raise ParameterError(f"robot {spec.name}: mount.parent = {spec.mount.parent!r} is not a body of "
+                                     f"{path.name}: it has {_Listing(base_bodies)}")
+            arm_bodies = {plant.get_body(b).name() for i in arm for b in plant.GetBodyIndices(i)}
+            if spec.mount.child not in arm_bodies:
+                raise ParameterError(f"robot {spec.name}: mount.child = {spec.mount.child!r} is not a body of "
+                                     f"{arm_path.name}: it has {_Listing(arm_bodies)}")
+            X_PC = RigidTransform(RollPitchYaw(spec.mount.rpy), spec.mount.xyz)
+            plant.WeldFrames(_Body(plant, spec.mount.parent, instances).body_frame(),
+                             _Body(plant, spec.mount.child, arm).body_frame(), X_PC)
+            instances += arm
+    _CheckNames(plant, spec, instances, path.name if spec.arm_urdf is None else f"{path.name} + {arm_path.name}")
+    _AddActuation(plant, spec, instances)
+    for name, q in spec.standing.items():
+        _Joint(plant, name, instances).set_default_angle(q)
+    for name in spec.arm.locked:
+        joint = _Joint(plant, name, instances)
+        joint.set_position_limits([spec.standing.get(name, 0.0)], [spec.standing.get(name, 0.0)])
+    return RobotModel(spec, instances)
+
+
+def _Body(plant, name, instances):
+    for i in instances:
+        if plant.HasBodyNamed(name, i):
+            return plant.GetBodyByName(name, i)
+    raise KeyError(name)
+
+
+def _Joint(plant, name, instances):
+    for i in instances:
+        if plant.HasJointNamed(name, i):
+            return plant.GetJointByName(name, i)
+    raise KeyError(name)
+
+
+def _AddActuation(plant, spec: RobotSpec, instances):
+    """Actuators for the spec's `actuators.joints` that the URDF lacks; the spec's effort limits
+    and damping on every joint it names."""
+    actuated = {plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()}
+    limits = spec.effort_limits.values if spec.effort_limits is not None else {}
+    for name in (spec.actuators.joints if spec.actuators is not None else []):
+        if name not in actuated:
+            joint = _Joint(plant, name, instances)
+            effort = limits.get(name, math.inf)
+            plant.AddJointActuator(f"{name}_actuator", joint, effort)
+    for a in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(a)
+        if actuator.joint().name() in limits:
+            actuator.set_effort_limit(limits[actuator.joint().name()])
+    for name, d in (spec.damping.values.items() if spec.damping is not None else []):
+        _Joint(plant, name, instances).set_default_damping(d)
+
+
+def StandingPlant(spec: RobotSpec, time_step: float = 0.0):
+    """(plant, context, model) of the robot alone, finalized, in its standing pose with the floating
+    body at the origin (the feet below it)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(time_step)
+    model = AddRobotFromSpec(plant, spec)
+    plant.Finalize()
+    return plant, plant.CreateDefaultContext(), model
+
+
+def FootPositions(plant, context, spec: RobotSpec, model: RobotModel) -> np.ndarray:
+    """p_WF (4 x 3, m, LEG_ORDER) of the feet's points (the spheres' centres) at the context."""
+    world = plant.world_frame()
+    out = []
+    for leg in spec.legs.by_name().values():
+        body = _Body(plant, leg.foot.body, model.instances)
+        out.append(plant.CalcPointsPositions(context, body.body_frame(), np.asarray(leg.foot.offset, float),
+                                             world)[:, 0])
+    return np.array(out)
+
+
+def RobotFacts(spec: RobotSpec) -> dict:
+    """The figures `locosoil robots` lists (module docstring)."""
+    plant, ctx, model = StandingPlant(spec)
+    bodies = [plant.get_body(b) for i in model.instances for b in plant.GetBodyIndices(i)]
+    mass = float(sum(b.get_mass(ctx) for b in bodies))
+    feet = FootPositions(plant, ctx, spec, model)
+    radii = np.array([leg.foot.radius for leg in spec.legs.by_name().values()])
+    floating = _Body(plant, spec.floating_body, model.instances)
+    z_body = plant.EvalBodyPoseInWorld(ctx, floating).translation()[2]
+    stand_height = float(z_body - np.mean(feet[:, 2] - radii))
+    return {"name": spec.name, "description": spec.description, "mass_kg": mass,
+            "dof": plant.num_velocities(), "leg_joints": len(spec.leg_joints()), "arm_joints": len(spec.arm.joints),
+            "locked_joints": len(spec.arm.locked), "actuators": plant.num_actuators(),
+            "standing_height_m": stand_height, "arm_reach_m": ArmReach(plant, ctx, spec, model),
+            "source": spec.source, "license": spec.license}
+
+
+def ArmReach(plant, context, spec: RobotSpec, model: RobotModel) -> float:
+    """The largest distance (m) from the arm's first joint to the end-effector point over
+    ARM_REACH_SAMPLES seeded samples of the arm joints' limits (unbounded: +-pi)."""
+    rng = np.random.default_rng(ARM_REACH_SEED)
+    joints = [_Joint(plant, j, model.instances) for j in spec.arm.joints]
+    lo = np.array([j.position_lower_limits()[0] if math.isfinite(j.position_lower_limits()[0]) else -math.pi
+                   for j in joints])
+    hi = np.array([j.position_upper_limits()[0] if math.isfinite(j.position_upper_limits()[0]) else math.pi
+                   for j in joints])
+    ctx = context.Clone()
+    ee = _Body(plant, spec.arm.end_effector.body, model.instances)
+    offset = np.asarray(spec.arm.end_effector.offset, float)
+    world = plant.world_frame()
+    best = 0.0
+    for q in rng.uniform(lo, hi, size=(ARM_REACH_SAMPLES, len(joints))):
+        for j, v in zip(joints, q):
+            j.set_angle(ctx, v)
+        X_WJ = joints[0].frame_on_child().CalcPoseInWorld(ctx)
+        p = plant.CalcPointsPositions(ctx, ee.body_frame(), offset, world)[:, 0]
+        best = max(best, float(np.linalg.norm(p - X_WJ.translation())))
+    return best
