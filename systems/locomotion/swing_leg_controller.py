@@ -34,7 +34,7 @@ from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
 from locosoil.systems.multibody.leg_kinematics import LegChain, leg_jacobian_world, rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
-from locosoil.systems.soil.soil_kernel import foot_kinematics_kernel
+from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
 
 N_FEET = len(LEG_NAMES)
@@ -71,10 +71,9 @@ class SwingLegController(LeafSystem):
             self._p.below_ground = BELOW_GROUND[schedule.params.gait]
         self._schedule, self._command = schedule, command
         self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
-        # The feet's kinematics by the soil's compiled kernel (the same formulas as
-        # leg_kinematics.foot_kinematics, ~15x cheaper from here); `_fk` is its scratch output.
-        self._fk_args = (np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains]),
-                         np.array([c.qi for c in self._chains], np.int64), np.array([c.vi for c in self._chains], np.int64))
+        # The feet's kinematics, compiled (the legs as serial chains; ~15x cheaper from here than
+        # leg_kinematics.foot_kinematics in Python); `_fk` is its scratch output.
+        self._fk_args = SerialChainArrays(plant, PaperLegs(plant))
         self._fk = np.zeros((N_FEET, 9))
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
@@ -94,7 +93,7 @@ class SwingLegController(LeafSystem):
         tau = self._mpc.Eval(context).copy()
         feet = context.get_discrete_state(self._feet).CopyToVector()
         contact = np.ones(N_FEET)
-        foot_kinematics_kernel(x, self._nq, *self._fk_args, self._fk)
+        serial_foot_kinematics(x, self._nq, *self._fk_args, self._fk)
         P, U = self._fk[:, 3:6].tolist(), self._fk[:, 6:9].tolist()
         R_WB = rotation_from_quaternion(x[0:4])
         v_trunk = x[self._nq + 3:self._nq + 6]

@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from locosoil.systems.soil.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
-from locosoil.systems.soil.soil_kernel import (_generalized_force, foot_kinematics_kernel, njit, released_count,
+from locosoil.systems.multibody.serial_leg import serial_foot_kinematics, serial_generalized_force
+from locosoil.systems.soil.soil_kernel import (njit, released_count,
                                          solve_contact_forces)
 
 FOOT_FIELDS = 5  # per foot in `feet`
@@ -68,7 +69,7 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
                 feet_out, prints_out, t):
     """One step of the Bekker soil at state x (see the module docstring); fills the outputs and
     returns how many feet in the soil the implicit solve released."""
-    R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
+    R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
     k, n, K_e, Rd, c, tan_phi, K_j, radius, A = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7], law[8]
     b = A * Rd  # N s/m, the pad's damping (normal and horizontal)
     cap_n = (prints.shape[0] - 1) // PRINT_FIELDS
@@ -147,5 +148,5 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
             feet_out[o + 3] += move * jy
             feet_out[o + 4] += jn - j_max
             slipping[i] = True
-    _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+    serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
     return released_count(contact, active)

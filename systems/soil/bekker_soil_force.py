@@ -42,8 +42,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.soil.bekker_kernel import FOOT_FIELDS, PRINT_FIELDS, bekker_step
 from locosoil.systems.soil.bekker_law import BekkerLaw
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
-from locosoil.systems.multibody.leg_kinematics import LegChain
-from locosoil.systems.soil.soil_kernel import foot_kinematics_kernel
+from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_mobility
 
 MOBILITY_REFRESH_STEPS = 10
@@ -72,10 +71,7 @@ class BekkerSoilForce(LeafSystem):
         self._implicit = scheme == "implicit"
         self._ctx = plant.CreateDefaultContext()
         self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-        chains = [LegChain(plant, leg) for leg in LEG_NAMES]
-        self._chain = np.array([[*c.p_BH, c.l1, c.l2] for c in chains])
-        self._qi = np.array([c.qi for c in chains], np.int64)
-        self._vi = np.array([c.vi for c in chains], np.int64)
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, PaperLegs(plant))
         self._law_v = np.array(law.as_vector())
         self._B = plant.MakeActuationMatrix()
         self._nq, self._nv, na = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
@@ -191,7 +187,7 @@ class BekkerSoilForce(LeafSystem):
     def _Initialize(self, context, state):
         x = self._state_port.Eval(context)
         out = np.zeros((len(self._feet), 9))
-        foot_kinematics_kernel(x, self._nq, self._chain, self._qi, self._vi, out)
+        serial_foot_kinematics(x, self._nq, self._chain, self._qi, self._vi, out)
         feet, prints = initial_memory(self._law, out[:, 3:6], self._n_prints)
         mob = self.CalcMobility(x)
         ds = state.get_mutable_discrete_state()

@@ -63,6 +63,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.multibody.autodiff_linalg import value_of
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
+from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
 from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility, reference_forces
 from locosoil.systems.soil.soil_law import SoilLaw
@@ -221,9 +222,7 @@ def SoilContactForce_(T):
 
         def _KernelConstants(self):
             law = self._law
-            chain = np.array([[*c.p_BH, c.l1, c.l2] for c in self._chains])
-            qi = np.array([c.qi for c in self._chains], np.int64)
-            vi = np.array([c.vi for c in self._chains], np.int64)
+            chain, qi, vi = SerialChainArrays(self._plant, PaperLegs(self._plant))
             law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
             return chain, qi, vi, law_v
 

@@ -7,8 +7,8 @@ to 1e-12 (tests/test_soil_system.py).
 
 Layout of the arguments (LEG_NAMES order, 4 feet):
 - x: plant state [q (25); v (24)]; act: actuation (na); anchors: [a_x, a_y, slip] per foot (12);
-- chain: per foot [p_BH_x, p_BH_y, p_BH_z, l1, l2] (4 x 5); qi, vi: per foot the hip_roll,
-  hip_pitch and knee indices into q and v (4 x 3, int);
+- chain, qi, vi: the legs as serial chains (systems/multibody/serial_leg.py: any robot's three
+  revolute joints per leg, from the plant's joint origins and axes), and their indices into q, v;
 - law: [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields);
 - mob: the implicit scheme's mobility terms as SoilContactForce stores them, flat:
   [valid, W (12 x 12), J M^-1 B (12 x na), J M^-1 (tau_g - C v) (12)], row-major.
@@ -17,9 +17,11 @@ Outputs are written into `out` (4 x 9: force (N, world), p_WF (m), v_WF (m/s) pe
 (the anchors after the step); they may be views of Drake's state vectors (no copies).
 """
 
-import math
-
 import numpy as np
+
+# Called by their own names: numba calls a dispatcher bound to another global name through a
+# first-class function object, measured 6x slower (soil_step 16 us against 4 us).
+from locosoil.systems.multibody.serial_leg import serial_foot_kinematics, serial_generalized_force
 
 try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
     from numba import njit
@@ -53,46 +55,6 @@ def _normal(law, d, d_dot, loading):
     if nonlinear:
         return spring + damping * dn * d_dot, k + damping * ddn * d_dot, damping * dn
     return spring + damping * d_dot, k, damping
-
-
-@njit(cache=True)
-def foot_kinematics_kernel(x, nq, chain, qi, vi, out):
-    """p_WF and v_WF of the four feet into out[:, 3:6] and out[:, 6:9] (leg_kinematics)."""
-    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
-    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    R = np.empty((3, 3))
-    R[0, 0] = 1.0 - 2.0 * s * (qy * qy + qz * qz)
-    R[0, 1] = 2.0 * s * (qx * qy - qw * qz)
-    R[0, 2] = 2.0 * s * (qx * qz + qw * qy)
-    R[1, 0] = 2.0 * s * (qx * qy + qw * qz)
-    R[1, 1] = 1.0 - 2.0 * s * (qx * qx + qz * qz)
-    R[1, 2] = 2.0 * s * (qy * qz - qw * qx)
-    R[2, 0] = 2.0 * s * (qx * qz - qw * qy)
-    R[2, 1] = 2.0 * s * (qy * qz + qw * qx)
-    R[2, 2] = 1.0 - 2.0 * s * (qx * qx + qy * qy)
-    w = x[nq:nq + 3]
-    v = x[nq + 3:nq + 6]
-    for i in range(4):
-        l1, l2 = chain[i, 3], chain[i, 4]
-        qr, qa, qk = x[qi[i, 0]], x[qi[i, 1]], x[qi[i, 2]]
-        dr, da, dk = x[nq + vi[i, 0]], x[nq + vi[i, 1]], x[nq + vi[i, 2]]
-        b = qa + qk
-        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
-        sr, cr = math.sin(qr), math.cos(qr)
-        sx = -l1 * sa - l2 * sb
-        sz = -l1 * ca - l2 * cb
-        dsx = sz * da - l2 * cb * dk
-        dsz = -sx * da + l2 * sb * dk
-        bx, by, bz = sx + chain[i, 0], -sr * sz + chain[i, 1], cr * sz + chain[i, 2]
-        dbx, dby, dbz = dsx, -cr * dr * sz - sr * dsz, -sr * dr * sz + cr * dsz
-        o0 = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
-        o1 = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
-        o2 = R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
-        out[i, 3], out[i, 4], out[i, 5] = x[4] + o0, x[5] + o1, x[6] + o2
-        out[i, 6] = v[0] + w[1] * o2 - w[2] * o1 + R[0, 0] * dbx + R[0, 1] * dby + R[0, 2] * dbz
-        out[i, 7] = v[1] + w[2] * o0 - w[0] * o2 + R[1, 0] * dbx + R[1, 1] * dby + R[1, 2] * dbz
-        out[i, 8] = v[2] + w[0] * o1 - w[1] * o0 + R[2, 0] * dbx + R[2, 1] * dby + R[2, 2] * dbz
-    return R
 
 
 @njit(cache=True)
@@ -131,7 +93,7 @@ def _solve(A, b):
 def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, slipping, tau, anchors_out):
     """One evaluation of the soil force at state x (see the module docstring): fills out,
     slipping, tau and anchors_out; returns how many feet in the soil the solve released."""
-    R = foot_kinematics_kernel(x, nq, chain, qi, vi, out)
+    R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
     KH, BH, mu = law[4], law[5], law[6]
     gh = -h * KH - BH
     F0 = np.zeros(12)
@@ -179,7 +141,7 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
                 fx, fy = fx * s, fy * s
                 slipping[i] = True
             out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
-    _generalized_force(x, nq, chain, qi, vi, R, out, tau)
+    serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
     update_anchors(out, slipping, anchors, law[4], anchors_out)
     return released_count(contact, active)
 
@@ -250,40 +212,6 @@ def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
             if contact[i]:
                 out[i, 0], out[i, 1], out[i, 2] = F0[3 * i], F0[3 * i + 1], F0[3 * i + 2]
     return active
-
-
-@njit(cache=True)
-def _generalized_force(x, nq, chain, qi, vi, R, out, tau):
-    """tau = sum_i J_i^T f_i, J_i the translational Jacobian (world, w.r.t. v) of foot i's point:
-    v_F = v_WB + w_WB x (p_WF - p_WB) + R_WB (dp_BF/dq_leg) q_leg_dot."""
-    for j in range(tau.shape[0]):
-        tau[j] = 0.0
-    for i in range(4):
-        f0, f1, f2 = out[i, 0], out[i, 1], out[i, 2]
-        if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
-            continue
-        r0, r1, r2 = out[i, 3] - x[4], out[i, 4] - x[5], out[i, 5] - x[6]
-        tau[0] += r1 * f2 - r2 * f1  # (p_WF - p_WB) x f, on w_WB
-        tau[1] += r2 * f0 - r0 * f2
-        tau[2] += r0 * f1 - r1 * f0
-        tau[3] += f0
-        tau[4] += f1
-        tau[5] += f2
-        l1, l2 = chain[i, 3], chain[i, 4]
-        qr, qa, qk = x[qi[i, 0]], x[qi[i, 1]], x[qi[i, 2]]
-        b = qa + qk
-        sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
-        sr, cr = math.sin(qr), math.cos(qr)
-        sx = -l1 * sa - l2 * sb
-        sz = -l1 * ca - l2 * cb
-        # d(p_BF)/dq in the trunk frame: hip_roll, hip_pitch, knee.
-        cols = ((0.0, -cr * sz, -sr * sz), (sz, sr * sx, -cr * sx), (-l2 * cb, -sr * l2 * sb, cr * l2 * sb))
-        for c in range(3):
-            dx, dy, dz = cols[c]
-            wx = R[0, 0] * dx + R[0, 1] * dy + R[0, 2] * dz
-            wy = R[1, 0] * dx + R[1, 1] * dy + R[1, 2] * dz
-            wz = R[2, 0] * dx + R[2, 1] * dy + R[2, 2] * dz
-            tau[vi[i, c]] += wx * f0 + wy * f1 + wz * f2
 
 
 @njit(cache=True)
