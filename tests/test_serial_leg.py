@@ -15,7 +15,7 @@ from locosoil.systems.multibody.serial_leg import (
 
 def _legs(plant, spec):
     floating = plant.GetBodyByName(spec.floating_body)
-    return [(floating, s.joints, plant.GetBodyByName(s.foot.body), s.foot.offset)
+    return [(floating, s.joints, plant.GetBodyByName(s.foot.body), s.foot.offset, s.foot.radius)
             for s in spec.legs.by_name().values()]
 
 
@@ -36,17 +36,18 @@ def _check(plant, ctx, legs, rng, states=5):
         np.testing.assert_allclose(R, legs[0][0].EvalPoseInWorld(ctx).rotation().matrix(), atol=1e-12)  # R_WB
         f = rng.normal(size=(len(legs), 3)) * 100.0
         tau_drake = np.zeros(nv)
-        for i, (_, _, body, offset) in enumerate(legs):
+        for i, (_, _, body, offset, *radius) in enumerate(legs):
             p = np.asarray(offset, float)
             p_W = plant.CalcPointsPositions(ctx, body.body_frame(), p, world)[:, 0]
             J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p, world, world)
-            np.testing.assert_allclose(out[i, 3:6], p_W, atol=1e-12)
+            # The foot's lowest point (its sphere's centre less the radius), the centre's velocity.
+            np.testing.assert_allclose(out[i, 3:6], p_W - [0.0, 0.0, radius[0] if radius else 0.0], atol=1e-12)
             np.testing.assert_allclose(out[i, 6:9], J @ x[nq:], atol=1e-12)
             tau_drake += J.T @ f[i]
         out[:, 0:3] = f
         tau = np.zeros(nv)
         serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
-        np.testing.assert_allclose(tau, tau_drake, atol=1e-10)  # N m: forces of ~100 N
+        np.testing.assert_allclose(tau, tau_drake, atol=1e-10)  # N m: forces of ~100 N, at the centres
 
 
 def test_the_paper_robots_legs_match_drake(robot_plant, rng):

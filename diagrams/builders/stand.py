@@ -20,9 +20,12 @@ from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import AddLoggers, MakeStation, StationInfo
+from locosoil.models.errors import ParameterError
+from locosoil.models.robots.loader import FootPoints, RobotModelIn, RobotScales
 from locosoil.models.robots.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
+from locosoil.models.robots.spec import DEFAULT_ROBOT, LoadRobotSpec
 from locosoil.systems.soil.contact_state import contact_field
-from locosoil.systems.control.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
+from locosoil.systems.control.joint_pd_controller import JointPdController, JointPdParams, RobotPdGains, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
 MAX_TILT_DEG = 10.0  # deg, a stand that tilts more has failed
@@ -41,18 +44,31 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
     """
     params = params or JointPdParams()
     builder = DiagramBuilder()
-    station, info = MakeStation(scenario, meshcat=meshcat)
+    robot = None if scenario.robot == DEFAULT_ROBOT else LoadRobotSpec(scenario.robot)
+    station, info = MakeStation(scenario, meshcat=meshcat, robot=robot)
     builder.AddSystem(station)
     plant = station.GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
-    tau_ff, _ = StaticBalance(plant, context)
-    q0 = RobotGeometry().standing_positions()
-    if scenario.target is not None:  # the arm to the target by inverse kinematics
-        for joint, angle in zip(("arm_base_yaw", "arm_shoulder_pitch", "arm_elbow"),
-                                ArmInverseKinematics(scenario.target)):
-            q0[joint] = angle
-    q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
-    pd = builder.AddSystem(JointPdController(plant, params, tau_ff))
+    if robot is None:
+        tau_ff, _ = StaticBalance(plant, context)
+        q0 = RobotGeometry().standing_positions()
+        if scenario.target is not None:  # the arm to the target by inverse kinematics
+            for joint, angle in zip(("arm_base_yaw", "arm_shoulder_pitch", "arm_elbow"),
+                                    ArmInverseKinematics(scenario.target)):
+                q0[joint] = angle
+        q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
+        gains = None
+    else:  # another robot: its spec's standing pose, the gain rule (RobotPdGains)
+        if scenario.target is not None:
+            raise ParameterError(f"target with robot {robot.name!r}: the arm's inverse kinematics are the paper "
+                                 "robot's so far; allowed no target")
+        model = RobotModelIn(plant, robot)
+        legs = FootPoints(plant, robot, model)
+        tau_ff, _ = StaticBalance(plant, context, [(leg[2].body_frame(), leg[3]) for leg in legs])
+        q_d = np.array([robot.standing[plant.get_joint_actuator(a).joint().name()]
+                        for a in plant.GetJointActuatorIndices()])
+        gains = RobotPdGains(plant, robot, RobotScales(plant, context, robot, model), params)
+    pd = builder.AddSystem(JointPdController(plant, params, tau_ff, gains))
     pd.set_name("joint_pd_controller")
     desired = builder.AddSystem(ConstantVectorSource(q_d))
     desired.set_name("standing_pose")
@@ -94,6 +110,7 @@ class StandResult:
     ee_error_abs: list = None  # m per axis vs scenario.target, when one is set
     soil_model: str = "spring_damper"  # or "bekker"
     foot_radius: float = None  # m, the Bekker pad's radius (None: the spring-damper's point foot)
+    robot: str = DEFAULT_ROBOT  # the robot spec's name or file (models/robots/)
     success: bool = True  # finite, tilt <= MAX_TILT_DEG, every foot within the legs' sinkage bound
     failure: str = ""  # why not, in one line
 
@@ -118,6 +135,9 @@ def RunStand(scenario: Scenario, meshcat=None) -> StandResult:
     cs = loggers["contact_state"].FindLog(root)
     result = SummarizeStand(info, scenario.duration, wall, xs.sample_times(), xs.data(), cs.data(),
                             scenario.controller.leg.max_sinkage)
+    result.robot = scenario.robot
+    if scenario.robot != DEFAULT_ROBOT:  # the end effector's log is the paper robot's (its frame's name)
+        return result
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     times = xs.sample_times()
     last = xs.data()[:, times >= times[-1] - SETTLE_WINDOW]

@@ -31,7 +31,9 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.diagrams.scenario.soils import is_bekker
+from locosoil.models.robots.loader import AddRobotFromSpec, FootPoints
 from locosoil.models.robots.robot import END_EFFECTOR, LEG_NAMES, TRUNK, AddRobot, RobotGeometry, foot_frame_name
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.models.errors import ParameterError
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.soil import bekker_law
@@ -72,16 +74,29 @@ def _foot_effective_mass(geometry: RobotGeometry) -> float:
     return float(foot_effective_masses(plant, plant.CreateDefaultContext(), feet).min())
 
 
-def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None) -> StationInfo:
+def _SpecMasses(robot) -> tuple:
+    """(total mass (kg), smallest foot effective mass (kg)) of a robot spec's robot, standing."""
+    from locosoil.models.robots.loader import FootPoints, StandingPlant
+    from locosoil.systems.soil.soil_reference import foot_effective_masses
+
+    plant, ctx, model = StandingPlant(robot)
+    feet = [(leg[2].body_frame(), leg[3]) for leg in FootPoints(plant, robot, model)]
+    mass = sum(plant.get_body(b).get_mass(ctx) for i in model.instances for b in plant.GetBodyIndices(i))
+    return float(mass), float(foot_effective_masses(plant, ctx, feet).min())
+
+
+def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None, robot=None) -> StationInfo:
     """Soil, law and step of a scenario; refuses an explicit step beyond the stability bound.
+    `robot`: a RobotSpec of another robot than the paper's (its mass and feet), or None.
 
     Raises:
         ParameterError: a bad soil field, or scenario.time_step beyond the explicit bound.
     """
     g = geometry or RobotGeometry()
     soil = ResolveSoil(scenario)
-    ref_depth = soil.static_sinkage(g.total_mass * GRAVITY / 4.0)
-    m_eff = _foot_effective_mass(g)
+    mass, m_eff = _SpecMasses(robot) if robot is not None else (g.total_mass, None)
+    ref_depth = soil.static_sinkage(mass * GRAVITY / 4.0)
+    m_eff = m_eff if m_eff is not None else _foot_effective_mass(g)
     if is_bekker(soil):
         law = bekker_law.BekkerLaw.FromParameters(soil)
         bound = bekker_law.explicit_step_bound(law, m_eff)
@@ -113,7 +128,7 @@ def _round_down(h: float) -> float:
 
 def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None,
                 soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None,
-                soil_use_kernel: bool = True):
+                soil_use_kernel: bool = True, robot=None):
     """Builds the station Diagram for `scenario`.
 
     Args:
@@ -125,13 +140,19 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         soil_fixed_anchors: SoilContactForce's fixed_anchors (12), or None: with them the soil
             has no state and the station's only state is the plant's (also for `Linearize`).
         soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).
+        robot: a RobotSpec (models/robots/spec.py) of another robot than the paper's: its plant
+            from its URDF, standing with its feet on z = 0, on a spring-damper soil (the Bekker
+            soil, a payload and a push are the paper robot's so far); None: the paper's robot.
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
         "soil") and its StationInfo.
     """
     g = geometry or RobotGeometry()
-    info = ResolveStation(scenario, g)
+    if robot is None and scenario.robot != DEFAULT_ROBOT:
+        raise ParameterError(f"robot = {scenario.robot!r}: only `stand` builds another robot yet; allowed "
+                             f"{DEFAULT_ROBOT} here")
+    info = ResolveStation(scenario, g, robot)
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(
         time_step=info.time_step,
@@ -141,10 +162,18 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
     bekker = is_bekker(info.soil)
-    instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
-    if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
-        AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
-    plant.Finalize()
+    legs = None
+    if robot is not None:
+        _RefuseForSpecRobot(scenario, robot, bekker)
+        model = AddRobotFromSpec(plant, robot)
+        plant.Finalize()
+        legs = FootPoints(plant, robot, model)
+        _StandOnGround(plant, robot, model, scenario.initial_trunk_xyz)
+    else:
+        instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
+        if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
+            AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
+        plant.Finalize()
     if bekker:
         if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
             raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
@@ -154,7 +183,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme))
     else:
         soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
-                                                  soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel))
+                                                  soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel,
+                                                  legs))
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
     # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
@@ -190,6 +220,29 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     diagram = builder.Build()
     diagram.set_name("station")
     return diagram, info
+
+
+def _RefuseForSpecRobot(scenario, robot, bekker: bool):
+    """What another robot's station does not have yet, as bad input."""
+    for field, value, ok in (("terrain", scenario.terrain, not bekker), ("payload", scenario.payload,
+                             scenario.payload == 0.0), ("push.impulse", scenario.push.impulse, scenario.push.impulse == 0.0)):
+        if not ok:
+            raise ParameterError(f"{field} = {value!r} with robot {robot.name!r}: the Bekker soil, a payload and a "
+                                 "push are built for the paper's robot only so far; allowed a spring-damper "
+                                 "terrain, payload 0, no push")
+
+
+def _StandOnGround(plant, robot, model, trunk_xyz):
+    """The floating body's default pose: level, at (x, y) = 0 and the height that puts the feet's
+    lowest points on z = 0 in the standing pose (or at `trunk_xyz`)."""
+    from pydrake.math import RigidTransform
+
+    from locosoil.models.robots.loader import StandingHeight
+
+    body = plant.GetBodyByName(robot.floating_body)
+    xyz = trunk_xyz if trunk_xyz is not None else (
+        0.0, 0.0, StandingHeight(plant, plant.CreateDefaultContext(), robot, model))
+    plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(np.asarray(xyz, float)))
 
 
 def PutDownAtStaticSinkage(plant, law) -> np.ndarray:

@@ -27,7 +27,7 @@ def _scenario(args, defaults=None):
         raise ParameterError("--scenario-file and --scenario-name go together")
     s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario(),
                      validate=False)
-    for flag, field in (("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
+    for flag, field in (("robot", "robot"), ("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
                         ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate"), ("payload", "payload")):
         value = getattr(args, flag, None)
         if value is not None:
@@ -125,7 +125,7 @@ def cmd_stand(args):
     if not s.realism.is_ideal():
         raise ParameterError(f"--realism {s.realism.preset!r}: stand is the PD baseline on the exact state: allowed ideal")
     r = RunStand(s, meshcat=_live_meshcat(s))
-    print(f"standing baseline on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
+    print(f"standing baseline of {r.robot} on {r.terrain}: {r.duration:g} s at h = {r.time_step * 1e3:g} ms "
           f"({r.scheme} soil), real-time factor {r.realtime_factor:.2f}")
     closed = "closed form (mm)" if r.soil_model == "bekker" else "load/K_N (mm)"
     print(f"{'foot':<13}{'load (N)':>10}{'sinkage (mm)':>14}{closed:>17}{'diff (%)':>10}")

@@ -38,6 +38,9 @@ class _Parser(argparse.ArgumentParser):
 
 def _scenario_args(p: argparse.ArgumentParser, duration: float):
     """The flags that set Scenario fields; each overrides the scenario only when passed."""
+    p.add_argument("--robot", default=None, metavar="NAME|FILE.yaml",
+                   help="a built-in robot (locosoil robots) or a robot spec file (scenario: robot; default paper; "
+                        "only stand builds another robot yet)")
     p.add_argument("--terrain", default=None,
                    help=f"one of {', '.join(TERRAIN_NAMES)}, or a YAML file of soil fields (scenario: terrain)")
     p.add_argument("--duration", type=float, default=None,

@@ -83,6 +83,8 @@ class ControllerConfig:
 class Scenario:
     """One simulation case. Units SI; the world frame has z up, origin on the undeformed ground."""
 
+    robot: str = "paper"  # a built-in robot (models/robots/<name>.yaml) or a robot spec file; only
+    # `stand` builds another robot than the paper's so far
     terrain: str = "sand"  # a Table I or Bekker catalogue name, or a YAML file of SoilOverrides fields
     soil: SoilOverrides = dataclasses.field(default_factory=SoilOverrides)  # overrides
     soil_scheme: str = "implicit"  # "implicit" (backward-Euler soil) or "explicit"
@@ -120,6 +122,10 @@ def _vector(field: str, v, n: int = 3, unit: str = "m"):
 
 def ValidateScenario(s: Scenario) -> None:
     """Raises ParameterError naming the first field outside its range."""
+    if s.robot != "paper":
+        from locosoil.models.robots.spec import LoadRobotSpec
+
+        LoadRobotSpec(s.robot)  # a wrong name, a missing file or a broken field: one line
     ResolveSoil(s)
     if s.soil_scheme not in ("implicit", "explicit"):
         raise ParameterError(f"soil_scheme = {s.soil_scheme!r} is unknown: allowed implicit, explicit")

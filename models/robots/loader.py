@@ -73,14 +73,25 @@ def _QuietParser():
         log.setLevel(level)
 
 
-def _ArmUrdfText(path: Path) -> str:
-    """The arm's URDF with any `world` link (and the joints to it) removed: it is welded at the mount."""
+def _UrdfText(path: Path, arm: bool = False) -> str:
+    """The URDF as locosoil adds it: without its <collision> geometry (the soil system is the only
+    contact, and Drake takes convex hulls of .obj, .vtk and .gltf meshes only, not the Unitree
+    models' .stl), its relative mesh paths made absolute; an arm's without any `world` link (and
+    the joints to it): it is welded at the mount."""
     root = ET.parse(path).getroot()
-    for link in [e for e in root.findall("link") if e.get("name") == "world"]:
-        root.remove(link)
-    for joint in [e for e in root.findall("joint") if e.find("parent") is not None
-                  and e.find("parent").get("link") == "world"]:
-        root.remove(joint)
+    for link in root.findall("link"):
+        for collision in link.findall("collision"):
+            link.remove(collision)
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name and "://" not in name and not Path(name).is_absolute():
+            mesh.set("filename", str((path.parent / name).resolve()))
+    if arm:
+        for link in [e for e in root.findall("link") if e.get("name") == "world"]:
+            root.remove(link)
+        for joint in [e for e in root.findall("joint") if e.find("parent") is not None
+                      and e.find("parent").get("link") == "world"]:
+            root.remove(joint)
     return ET.tostring(root, encoding="unicode")
 
 
@@ -95,6 +106,16 @@ class RobotModel:
     def __init__(self, spec: RobotSpec, instances: list):
         self.spec = spec
         self.instances = instances
+
+
+def RobotModelIn(plant, spec: RobotSpec) -> RobotModel:
+    """The RobotModel of a plant built by AddRobotFromSpec (its model instances: all but the world's
+    and the default one)."""
+    from pydrake.multibody.tree import ModelInstanceIndex
+
+    instances = [ModelInstanceIndex(i) for i in range(2, plant.num_model_instances())
+                 if plant.GetBodyIndices(ModelInstanceIndex(i))]
+    return RobotModel(spec, instances)
 
 
 def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
@@ -138,13 +159,13 @@ def AddRobotFromSpec(plant, spec: RobotSpec) -> RobotModel:
         if not parser.package_map().Contains(name):
             parser.package_map().Add(name, folder)
     with _QuietParser():
-        instances = list(parser.AddModels(str(path)))
+        instances = list(parser.AddModelsFromString(_UrdfText(path), "urdf"))
         if spec.arm_urdf is not None:
             arm_path, arm_packages = ResolveUrdf(spec, "arm_urdf")
             for name, folder in arm_packages.items():
                 if not parser.package_map().Contains(name):
                     parser.package_map().Add(name, folder)
-            arm = list(parser.AddModelsFromString(_ArmUrdfText(arm_path), "urdf"))
+            arm = list(parser.AddModelsFromString(_UrdfText(arm_path, arm=True), "urdf"))
             base_bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
             if spec.mount.parent not in base_bodies:
                 raise ParameterError(f"robot {spec.name}: mount.parent = {spec.mount.parent!r} is not a body of "
@@ -226,16 +247,22 @@ def RobotFacts(spec: RobotSpec) -> dict:
     plant, ctx, model = StandingPlant(spec)
     bodies = [plant.get_body(b) for i in model.instances for b in plant.GetBodyIndices(i)]
     mass = float(sum(b.get_mass(ctx) for b in bodies))
-    feet = FootPositions(plant, ctx, spec, model)
-    radii = np.array([leg.foot.radius for leg in spec.legs.by_name().values()])
-    floating = _Body(plant, spec.floating_body, model.instances)
-    z_body = plant.EvalBodyPoseInWorld(ctx, floating).translation()[2]
-    stand_height = float(z_body - np.mean(feet[:, 2] - radii))
+    stand_height = StandingHeight(plant, ctx, spec, model)
     return {"name": spec.name, "description": spec.description, "mass_kg": mass,
             "dof": plant.num_velocities(), "leg_joints": len(spec.leg_joints()), "arm_joints": len(spec.arm.joints),
             "locked_joints": len(spec.arm.locked), "actuators": plant.num_actuators(),
             "standing_height_m": stand_height, "arm_reach_m": ArmReach(plant, ctx, spec, model),
             "source": spec.source, "license": spec.license}
+
+
+def StandingHeight(plant, context, spec: RobotSpec, model: RobotModel) -> float:
+    """The floating body's height (m) above the feet's lowest points (their spheres' bottoms),
+    at the context's configuration (the standing pose by default)."""
+    feet = FootPositions(plant, context, spec, model)
+    radii = np.array([leg.foot.radius for leg in spec.legs.by_name().values()])
+    floating = _Body(plant, spec.floating_body, model.instances)
+    z_body = plant.EvalBodyPoseInWorld(context, floating).translation()[2]
+    return float(z_body - np.mean(feet[:, 2] - radii))
 
 
 def ArmReach(plant, context, spec: RobotSpec, model: RobotModel) -> float:
@@ -259,3 +286,33 @@ def ArmReach(plant, context, spec: RobotSpec, model: RobotModel) -> float:
         p = plant.CalcPointsPositions(ctx, ee.body_frame(), offset, world)[:, 0]
         best = max(best, float(np.linalg.norm(p - X_WJ.translation())))
     return best
+
+
+def RobotScales(plant, context, spec: RobotSpec, model: RobotModel) -> dict:
+    """The sizes the gain rule scales by: mass (kg), leg_length (m: a leg's second joint to its foot
+    point with the leg straight, the mean of the four), arm_mass (kg: the bodies outboard of the arm's
+    first joint), arm_reach (m, ArmReach)."""
+    ctx = context.Clone()
+    bodies = [plant.get_body(b) for i in model.instances for b in plant.GetBodyIndices(i)]
+    lengths = []
+    for leg in spec.legs.by_name().values():
+        joints = [_Joint(plant, j, model.instances) for j in leg.joints]
+        for j in joints:
+            j.set_angle(ctx, 0.0)
+        hip = joints[1].frame_on_child().CalcPoseInWorld(ctx).translation()
+        foot = plant.CalcPointsPositions(ctx, _Body(plant, leg.foot.body, model.instances).body_frame(),
+                                         np.asarray(leg.foot.offset, float), plant.world_frame())[:, 0]
+        lengths.append(float(np.linalg.norm(foot - hip)))
+    first = _Joint(plant, spec.arm.joints[0], model.instances)
+    outboard = set(int(b) for b in plant.GetBodiesKinematicallyAffectedBy([first.index()]))
+    arm_mass = float(sum(b.get_mass(context) for b in bodies if int(b.index()) in outboard))
+    return {"mass": float(sum(b.get_mass(context) for b in bodies)), "leg_length": float(np.mean(lengths)),
+            "arm_mass": arm_mass, "arm_reach": ArmReach(plant, context, spec, model)}
+
+
+def FootPoints(plant, spec: RobotSpec, model: RobotModel) -> list:
+    """(floating Body, joint names, foot Body, foot point (m), radius (m)) per leg (LEG_ORDER): the
+    legs as systems.multibody.serial_leg and the soil take them."""
+    floating = _Body(plant, spec.floating_body, model.instances)
+    return [(floating, list(leg.joints), _Body(plant, leg.foot.body, model.instances),
+             np.asarray(leg.foot.offset, float), float(leg.foot.radius)) for leg in spec.legs.by_name().values()]

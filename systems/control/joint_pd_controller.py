@@ -43,23 +43,20 @@ class JointPdParams:
     wrist_kd: float = 0.5  # N m s/rad
 
 
-def StaticBalance(plant, plant_context):
+def StaticBalance(plant, plant_context, feet=None):
     """Joint torques (N m, actuation order) and foot forces (N, 4 x 3, world) that hold the robot
     still at the context's configuration: 0 = tau_g + B tau + J_c^T F_c, least-norm F_c.
+    `feet`: (Frame, point in it) per foot; default the paper robot's foot frames.
 
     The six floating-base rows fix F_c (least norm among the solutions); the joint rows then give
     tau. Returns (tau, F_c).
     """
     world = plant.world_frame()
-    J = np.vstack(
-        [
-            plant.CalcJacobianTranslationalVelocity(
-                plant_context, JacobianWrtVariable.kV, plant.GetFrameByName(foot_frame_name(leg)),
-                np.zeros(3), world, world,
-            )
-            for leg in LEG_NAMES
-        ]
-    )
+    if feet is None:
+        feet = [(plant.GetFrameByName(foot_frame_name(leg)), np.zeros(3)) for leg in LEG_NAMES]
+    J = np.vstack([plant.CalcJacobianTranslationalVelocity(plant_context, JacobianWrtVariable.kV, frame,
+                                                           np.asarray(p, float), world, world)
+                   for frame, p in feet])
     tau_g = plant.CalcGravityGeneralizedForces(plant_context)
     B = plant.MakeActuationMatrix()
     unactuated = np.where(~B.any(axis=1))[0]  # the floating base's six velocities
@@ -74,20 +71,29 @@ class JointPdController(LeafSystem):
 
     Args:
         plant: the finalized plant (read for joint indices and limits only).
-        params: gains.
+        params: gains (the paper robot's joint groups).
         feedforward: tau_ff (N m, actuation order), e.g. from StaticBalance.
+        gains: another robot's (kp, kd) per actuator (actuation order; RobotPdGains), in place of
+            `params`; the joints are then the plant's actuated joints in actuation order.
     """
 
-    def __init__(self, plant, params: JointPdParams, feedforward):
+    def __init__(self, plant, params: JointPdParams, feedforward, gains=None):
         super().__init__()
-        self._qi, self._vi = actuated_joint_indices(plant)
+        if gains is None:
+            self._qi, self._vi = actuated_joint_indices(plant)
+            n = len(ACTUATED_JOINTS)
+            kp = np.full(n, params.leg_kp)
+            kd = np.full(n, params.leg_kd)
+            n_leg = n - len(ARM_JOINTS)
+            kp[n_leg: n_leg + 3], kd[n_leg: n_leg + 3] = params.arm_kp, params.arm_kd
+            kp[n_leg + 3:], kd[n_leg + 3:] = params.wrist_kp, params.wrist_kd
+        else:
+            joints = [plant.get_joint_actuator(a).joint() for a in plant.GetJointActuatorIndices()]
+            self._qi = np.array([j.position_start() for j in joints])
+            self._vi = np.array([j.velocity_start() for j in joints])
+            kp, kd = (np.asarray(g, float) for g in gains)
+            n = len(joints)
         nq, nv = plant.num_positions(), plant.num_velocities()
-        n = len(ACTUATED_JOINTS)
-        kp = np.full(n, params.leg_kp)
-        kd = np.full(n, params.leg_kd)
-        n_leg = n - len(ARM_JOINTS)
-        kp[n_leg: n_leg + 3], kd[n_leg: n_leg + 3] = params.arm_kp, params.arm_kd
-        kp[n_leg + 3:], kd[n_leg + 3:] = params.wrist_kp, params.wrist_kd
         self._kp, self._kd = kp, kd
         self._ff = np.asarray(feedforward, dtype=float).copy()
         self._limit = effort_limits(plant)
@@ -102,3 +108,30 @@ class JointPdController(LeafSystem):
         q, v = x[self._qi], x[self._nq + self._vi]
         tau = self._ff + self._kp * (q_d - q) - self._kd * v
         output.set_value(np.clip(tau, -self._limit, self._limit))
+
+
+# The gain rule for any robot (issue 22): each gain is the paper robot's (JointPdParams) scaled by
+# the load its joint holds, kp ~ the weight it carries times its lever, and kd by the paper's
+# kd / kp ratio: legs kp = leg_kp (m g / 4) l_leg / (m g / 4 l_leg)_paper, the arm's first three
+# joints and its wrist kp = arm_kp (or wrist_kp) (m_arm g r_arm) / (m_arm g r_arm)_paper.
+PAPER_SCALES = {"mass": 75.0, "leg_length": 0.8, "arm_mass": 5.0, "arm_reach": 1.8}  # kg, m (Table II)
+
+
+def RobotPdGains(plant, spec, scales: dict, params: JointPdParams = JointPdParams()) -> tuple:
+    """(kp, kd) per actuator, in actuation order, for the robot of `spec` by the rule above.
+    `scales`: {"mass" (kg), "leg_length" (m, hip to foot, straight), "arm_mass" (kg, outboard of
+    the arm's first joint), "arm_reach" (m)} (models.robots.loader.RobotScales)."""
+    p = PAPER_SCALES
+    leg = (scales["mass"] * scales["leg_length"]) / (p["mass"] * p["leg_length"])
+    arm = (scales["arm_mass"] * scales["arm_reach"]) / (p["arm_mass"] * p["arm_reach"])
+    groups = {j: (params.leg_kp * leg, params.leg_kd * leg) for j in spec.leg_joints()}
+    groups.update({j: (params.arm_kp * arm, params.arm_kd * arm) for j in spec.arm.joints[:3]})
+    groups.update({j: (params.wrist_kp * arm, params.wrist_kd * arm) for j in spec.arm.joints[3:]})
+    kp, kd = [], []
+    for a in plant.GetJointActuatorIndices():
+        name = plant.get_joint_actuator(a).joint().name()
+        if name not in groups:
+            raise ValueError(f"actuated joint {name!r} is neither a leg's nor the arm's in the spec")
+        kp.append(groups[name][0])
+        kd.append(groups[name][1])
+    return np.array(kp), np.array(kd)

@@ -13,8 +13,12 @@ In world, with the floating base's q = [qw qx qy qz p_WB ...], v = [w_WB v_WB ..
 and the generalized force of a world force f at F is
     tau_base = [(p_WF - p_WB) x f; f],  tau_leg = (R_WB J)^T f.
 
+A foot of radius rho (a sphere centred on F) meets the ground at its lowest point: the kinematics
+report p_WF - rho e_z with the centre's velocity, and its force acts at the centre (the moment
+arm rho of a horizontal force on the shank is left out: <= rho |f_xy|).
+
 Layout of `chain` (4 x CHAIN_WIDTH per leg, LEG order): per joint k, R_k (9, row-major), p_k (3)
-and a_k (3); then p_F (3). `qi`, `vi` (4 x 3, int): the joints' indices into q and v.
+and a_k (3); then p_F (3) and rho (m). `qi`, `vi` (4 x 3, int): the joints' indices into q and v.
 tests/test_serial_leg.py checks it against Drake's kinematics on the paper's robot, the B1 + Z1 and
 the Go2 + Z1 to 1e-12.
 """
@@ -30,7 +34,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 JOINT_WIDTH = 15  # R (9), p (3), axis (3)
-CHAIN_WIDTH = 3 * JOINT_WIDTH + 3
+CHAIN_WIDTH = 3 * JOINT_WIDTH + 4  # the joints, p_F (3), the foot's radius
 
 
 def _Inverse(R, p):
@@ -46,10 +50,10 @@ def _Pose(X):
     return np.array(X.rotation().matrix()), np.array(X.translation())
 
 
-def SerialLegChain(plant, floating_body, joints, foot_body, p_CF) -> tuple:
+def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float = 0.0) -> tuple:
     """(chain row (CHAIN_WIDTH), q indices (3), v indices (3)) of the leg whose three revolute
     `joints` (names, trunk outwards) lead from `floating_body` (a Body) to the point p_CF (m) of
-    `foot_body` (a Body); welds on the way are folded in. ValueError when the path from the foot
+    `foot_body` (a Body), a foot of `radius` (m) centred there; welds on the way are folded in. ValueError when the path from the foot
     to the floating body holds another joint that moves, or not these three."""
     from pydrake.multibody.tree import JointIndex
 
@@ -86,13 +90,13 @@ def SerialLegChain(plant, floating_body, joints, foot_body, p_CF) -> tuple:
         vi.append(joint.velocity_start())
         pending = X_MC
     R, p = pending
-    row += list(p + R @ np.asarray(p_CF, float))
+    row += list(p + R @ np.asarray(p_CF, float)) + [float(radius)]
     return np.array(row), qi, vi
 
 
 def SerialChainArrays(plant, legs) -> tuple:
     """(chain (n x CHAIN_WIDTH), qi (n x 3), vi (n x 3)) of `legs`: (floating Body, joint names,
-    foot Body, p_CF) per leg."""
+    foot Body, p_CF[, radius]) per leg."""
     rows = [SerialLegChain(plant, *leg) for leg in legs]
     return (np.array([r[0] for r in rows]), np.array([r[1] for r in rows], np.int64),
             np.array([r[2] for r in rows], np.int64))
@@ -194,7 +198,8 @@ def leg_jacobian_body(x, chain, qi, i, J):
 
 @njit(cache=True)
 def serial_foot_kinematics(x, nq, chain, qi, vi, out):
-    """p_WF and v_WF of each leg's foot into out[:, 3:6] and out[:, 6:9]; returns R_WB."""
+    """p_WF (the foot's lowest point) and v_WF (its centre's velocity) of each leg's foot into
+    out[:, 3:6] and out[:, 6:9]; returns R_WB."""
     R = trunk_rotation(x)
     wx, wy, wz = x[nq], x[nq + 1], x[nq + 2]
     J = np.empty((3, 3))
@@ -207,7 +212,7 @@ def serial_foot_kinematics(x, nq, chain, qi, vi, out):
         b0 = J[0, 0] * q0 + J[0, 1] * q1 + J[0, 2] * q2
         b1 = J[1, 0] * q0 + J[1, 1] * q1 + J[1, 2] * q2
         b2 = J[2, 0] * q0 + J[2, 1] * q1 + J[2, 2] * q2
-        out[i, 3], out[i, 4], out[i, 5] = x[4] + o0, x[5] + o1, x[6] + o2
+        out[i, 3], out[i, 4], out[i, 5] = x[4] + o0, x[5] + o1, x[6] + o2 - chain[i, CHAIN_WIDTH - 1]
         out[i, 6] = x[nq + 3] + wy * o2 - wz * o1 + R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
         out[i, 7] = x[nq + 4] + wz * o0 - wx * o2 + R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
         out[i, 8] = x[nq + 5] + wx * o1 - wy * o0 + R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
@@ -216,7 +221,8 @@ def serial_foot_kinematics(x, nq, chain, qi, vi, out):
 
 @njit(cache=True)
 def serial_generalized_force(x, nq, chain, qi, vi, R, out, tau):
-    """tau = sum_i J_i^T f_i for the world forces f_i = out[i, 0:3] at the feet out[i, 3:6]."""
+    """tau = sum_i J_i^T f_i for the world forces f_i = out[i, 0:3] at the feet's centres (out[i, 3:6]
+    raised by the radius)."""
     for j in range(tau.shape[0]):
         tau[j] = 0.0
     J = np.empty((3, 3))
@@ -224,7 +230,7 @@ def serial_generalized_force(x, nq, chain, qi, vi, R, out, tau):
         f0, f1, f2 = out[i, 0], out[i, 1], out[i, 2]
         if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
             continue
-        r0, r1, r2 = out[i, 3] - x[4], out[i, 4] - x[5], out[i, 5] - x[6]
+        r0, r1, r2 = out[i, 3] - x[4], out[i, 4] - x[5], out[i, 5] + chain[i, CHAIN_WIDTH - 1] - x[6]  # the centre
         tau[0] += r1 * f2 - r2 * f1  # (p_WF - p_WB) x f, on w_WB
         tau[1] += r2 * f0 - r0 * f2
         tau[2] += r0 * f1 - r1 * f0

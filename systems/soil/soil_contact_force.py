@@ -63,9 +63,10 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.multibody.autodiff_linalg import value_of
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
-from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
+from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
-from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility, reference_forces
+from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility
+from locosoil.systems.soil.soil_reference_path import ReferencePath
 from locosoil.systems.soil.soil_law import SoilLaw
 
 SCHEMES = ("implicit", "explicit")
@@ -74,7 +75,7 @@ MOBILITY_REFRESH_STEPS = 10  # the implicit scheme's mobility terms are recomput
 
 @TemplateSystem.define("SoilContactForce_", T_list=[float, AutoDiffXd])
 def SoilContactForce_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(ReferencePath, LeafSystem_[T]):
         """Foot-ground reaction of the deformable terrain; see the module docstring.
 
         Args:
@@ -87,6 +88,10 @@ def SoilContactForce_(T):
                 at initialization); 0: no such state, they are computed from the current state at
                 every evaluation (the exact scheme, which `Linearize` needs).
             use_kernel: False runs the float system on the reference path too (tests compare).
+            legs: the feet of another robot than the paper's: per leg (LEG_NAMES order) the
+                floating Body, its three joint names, the foot's Body, the foot point in it (m)
+                and the foot's radius (m) (serial_leg.SerialChainArrays); None: the paper's.
+                Another robot's soil runs the kernel path only (float, anchors in the state).
 
         Hot path: one compiled `soil_step` per plant step. Scalar types: float and AutoDiffXd; the
         AutoDiffXd instance runs the reference path on an AutoDiffXd copy of the plant (build
@@ -95,8 +100,9 @@ def SoilContactForce_(T):
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
                        mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, fixed_anchors=None,
-                       use_kernel: bool = True, converter=None):
+                       use_kernel: bool = True, legs=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
+            self._legs = legs
             if scheme not in SCHEMES:
                 raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
             if not (time_step > 0.0 and math.isfinite(time_step)):
@@ -129,10 +135,19 @@ def SoilContactForce_(T):
                 self._plant_T = plant.ToAutoDiffXd()
                 self._ctx_T = self._plant_T.CreateDefaultContext()
                 self._feet_T = [self._plant_T.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-            self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-            self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
-            self._bodies = [f.body().index() for f in self._feet]
-            self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in self._feet]
+            if legs is None:
+                frames = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+                self._feet = frames  # the Jacobians' points: the foot frames' origins
+                self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+                self._bodies = [f.body().index() for f in frames]
+                self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in frames]
+            else:
+                if not (self._float and self._use_kernel and fixed_anchors is None):
+                    raise ValueError("another robot's soil (legs) runs the float kernel path only")
+                self._feet = [(leg[2].body_frame(), np.asarray(leg[3], float)) for leg in legs]
+                self._chains = None  # the reference path is the paper robot's
+                self._bodies = [leg[2].index() for leg in legs]
+                self._p_BF = [np.asarray(leg[3], float) for leg in legs]
             self._B = plant.MakeActuationMatrix()
             self._nq, self._nv = plant.num_positions(), plant.num_velocities()
             self._na = plant.num_actuators()
@@ -206,7 +221,7 @@ def SoilContactForce_(T):
         def CalcMobility(self, x):
             """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
             at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
-            P, _ = foot_kinematics(self._chains, list(x), self._nq, self._sin, self._cos)
+            P = self._FootPoints(x)
             below = [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in P]
             if self._float:
                 return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), below]
@@ -222,7 +237,7 @@ def SoilContactForce_(T):
 
         def _KernelConstants(self):
             law = self._law
-            chain, qi, vi = SerialChainArrays(self._plant, PaperLegs(self._plant))
+            chain, qi, vi = SerialChainArrays(self._plant, self._legs or PaperLegs(self._plant))
             law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
             return chain, qi, vi, law_v
 
@@ -298,9 +313,18 @@ def SoilContactForce_(T):
             ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
             ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
 
+        def _FootPoints(self, x):
+            """The feet's contact points p_WF (per foot [x, y, z], m) at plant state x."""
+            if self._chains is not None:
+                return foot_kinematics(self._chains, list(x), self._nq, self._sin, self._cos)[0]
+            chain, qi, vi, _ = self._kernel_args
+            out = np.zeros((len(self._feet), 9))
+            serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
+            return out[:, 3:6].tolist()
+
         def _InitializeKernel(self, context, state):
             x = self._state_port.Eval(context)
-            P, _ = foot_kinematics(self._chains, x.tolist(), self._nq)
+            P = self._FootPoints(x)
             anchors = np.array([v for p in P for v in (p[0], p[1], 0.0)])
             ds = state.get_mutable_discrete_state()
             ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
@@ -312,32 +336,6 @@ def SoilContactForce_(T):
                       self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
                       self._scratch_anchors)
             ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
-
-        def _CalcGeneralizedForces(self, context, output):
-            """The reference path's generalized force: J^T f through Drake's Jacobians."""
-            sol = self._solution.Eval(context)
-            x = self._state_port.Eval(context)
-            if self._float:
-                self._plant.SetPositionsAndVelocities(self._ctx, x)
-                J = self._FeetJacobian(self._ctx)
-                f = np.array(sol.force, float).ravel()
-            else:
-                self._plant_T.SetPositionsAndVelocities(self._ctx_T, x)
-                J = feet_jacobian(self._plant_T, self._ctx_T, self._feet_T, floating=False)
-                f = np.array([v for fi in sol.force for v in fi], dtype=object)
-            output.SetFromVector(J.T.dot(f))
-
-        def _CalcSolution(self, context, abstract):
-            sol = abstract.get_mutable_value()
-            x_np = self._state_port.Eval(context)
-            if self._fixed_anchors is not None:
-                anchors = self._fixed_anchors
-            else:
-                anchors = context.get_discrete_state(self._anchor_index).CopyToVector().tolist()
-            sol.p, sol.u = foot_kinematics(self._chains, x_np.tolist(), self._nq, self._sin, self._cos)
-            sol.force, sol.slipping = reference_forces(
-                self._law, self._h, self._implicit, sol.p, sol.u, anchors,
-                lambda: self._Mobility(context, x_np), lambda: self._actuation_port.Eval(context), self._float)
 
         def _CalcSpatialForces(self, context, output):
             sol = self._solution.Eval(context)
@@ -354,44 +352,9 @@ def SoilContactForce_(T):
                 y += [-p[2], -u[2], *sol.force[i], *p]
             output.SetFromVector(y if self._float else np.array(y, dtype=object))
 
-        def _InitializeAnchors(self, context, discrete_state):
-            sol = self._solution.Eval(context)
-            a = discrete_state.get_mutable_vector(self._anchor_index)
-            for i in range(len(self._feet)):
-                a.SetAtIndex(3 * i, sol.p[i][0])
-                a.SetAtIndex(3 * i + 1, sol.p[i][1])
-                a.SetAtIndex(3 * i + 2, 0.0 * sol.p[i][0])
-            if self._stateful_mobility:
-                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                    self.CalcMobility(self._state_port.Eval(context)))
-
-        def _UpdateAnchors(self, context, discrete_state):
-            # Drake hands the update a copy of the current discrete state: only changes are written.
-            sol = self._solution.Eval(context)
-            P, slipping = sol.p, sol.slipping
-            moved = [i for i in range(len(P)) if P[i][2] >= 0.0 or slipping[i]]
-            if moved:
-                old = context.get_discrete_state(self._anchor_index).CopyToVector()
-                a = discrete_state.get_mutable_vector(self._anchor_index)
-                for i in moved:
-                    p = P[i]
-                    if p[2] >= 0.0:  # airborne: the anchor follows the foot, ready for touchdown
-                        a.SetAtIndex(3 * i, p[0])
-                        a.SetAtIndex(3 * i + 1, p[1])
-                    else:  # slipping: the spring alone gives the capped force
-                        fx, fy = sol.force[i][0], sol.force[i][1]
-                        nx, ny = p[0] + fx / self._law.K_H, p[1] + fy / self._law.K_H
-                        dx, dy = nx - old[3 * i], ny - old[3 * i + 1]
-                        a.SetAtIndex(3 * i + 2, old[3 * i + 2] + (dx * dx + dy * dy) ** 0.5)
-                        a.SetAtIndex(3 * i, nx)
-                        a.SetAtIndex(3 * i + 1, ny)
-            if self._stateful_mobility and round(value_of(context.get_time()) / self._h) % self._refresh == 0:
-                discrete_state.get_mutable_vector(self._mobility_index).SetFromVector(
-                    self.CalcMobility(self._state_port.Eval(context)))
-
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._plant, other._law, other._h, other._scheme, other._refresh_arg,
-                            other._fixed_anchors, other._use_kernel, converter=converter)
+                            other._fixed_anchors, other._use_kernel, other._legs, converter=converter)
 
     return Impl
 

@@ -51,11 +51,15 @@ class SoilSolution:
 
 def feet_jacobian(plant, ctx, feet, floating: bool = True) -> np.ndarray:
     """J (3 n x nv): the feet points' translational Jacobians w.r.t. v, world frame (float, or
-    AutoDiffXd with floating=False and an AutoDiffXd plant)."""
+    AutoDiffXd with floating=False and an AutoDiffXd plant); `feet`: Frames (their origins) or
+    (Frame, point in it) pairs."""
     world = plant.world_frame()
-    p = np.zeros(3) if floating else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
-    return np.vstack([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, p, world, world)
-                      for f in feet])
+    p0 = np.zeros(3) if floating else np.array([AutoDiffXd(0.0)] * 3, dtype=object)
+    rows = []
+    for f in feet:  # a Frame (its origin) or (Frame, the point in it)
+        frame, p = f if isinstance(f, tuple) else (f, p0)
+        rows.append(plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, p, world, world))
+    return np.vstack(rows)
 
 
 def foot_effective_masses(plant, ctx, feet) -> np.ndarray:

@@ -1,0 +1,71 @@
+"""Another robot than the paper's standing on the soil (issue 22's first target): the Unitree
+B1 + Z1 and Go2 + Z1, built from their specs, stand on every Table I soft soil with each foot's
+sinkage within 1 % of the closed form of its own load; the gain rule gives the paper robot its
+own gains back; what is not built for them yet is refused in one line."""
+
+import numpy as np
+import pytest
+
+from locosoil.diagrams.builders.stand import RunStand
+from locosoil.diagrams.cli.main import main
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.models.robots.loader import RobotFacts, RobotScales, StandingPlant
+from locosoil.models.robots.spec import LoadRobotSpec
+from locosoil.models.soils.terrains import SOFT_TERRAINS
+from locosoil.systems.control.joint_pd_controller import JointPdParams, RobotPdGains
+
+GRAVITY = 9.81
+
+
+@pytest.mark.parametrize("robot", ["b1_z1", "go2_z1"])
+@pytest.mark.parametrize("terrain", SOFT_TERRAINS)
+def test_a_unitree_robot_stands_at_the_closed_form_sinkage(robot, terrain, example_robot_data):
+    r = RunStand(Scenario(robot=robot, terrain=terrain, duration=1.5))
+    assert r.success and r.finite and r.robot == robot, r.failure
+    mass = RobotFacts(LoadRobotSpec(robot))["mass_kg"]
+    # The feet carry the weight (the soil's vertical forces sum to m g: 0.1 % for the settling).
+    assert sum(r.foot_load.values()) == pytest.approx(mass * GRAVITY, rel=1e-3)
+    for leg, d in r.sinkage.items():
+        # The issue's bar: each foot's sinkage within 1 % of (load / K_N)^(1/n) of its load
+        # (measured: 5e-4 or better).
+        assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01), leg
+    assert r.trunk_tilt_max_deg < 0.5  # level: measured 0.01 deg or less
+    assert r.foot_slip_max < 1e-3  # m: measured 0.04 mm or less
+
+
+def test_the_gain_rule_gives_the_paper_robot_its_own_gains():
+    spec = LoadRobotSpec("paper")
+    plant, ctx, model = StandingPlant(spec)
+    kp, kd = RobotPdGains(plant, spec, RobotScales(plant, ctx, spec, model))
+    p = JointPdParams()
+    want_kp = [p.leg_kp] * 12 + [p.arm_kp] * 3 + [p.wrist_kp] * 3
+    want_kd = [p.leg_kd] * 12 + [p.arm_kd] * 3 + [p.wrist_kd] * 3
+    # The arm's reach is sampled (1.79999997 m against 1.8): 2e-8 relative.
+    np.testing.assert_allclose(kp, want_kp, rtol=1e-7)
+    np.testing.assert_allclose(kd, want_kd, rtol=1e-7)
+
+
+def test_the_gains_scale_with_the_robot(example_robot_data):
+    """Go2 + Z1: legs by (m l) against the paper's (75 kg, 0.8 m), the arm by (m_arm r_arm)."""
+    spec = LoadRobotSpec("go2_z1")
+    plant, ctx, model = StandingPlant(spec)
+    s = RobotScales(plant, ctx, spec, model)
+    kp, _ = RobotPdGains(plant, spec, s)
+    names = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()]
+    leg = kp[names.index("FL_thigh_joint")]
+    assert leg == pytest.approx(3000.0 * s["mass"] * s["leg_length"] / (75.0 * 0.8), rel=1e-12)
+    assert s["leg_length"] == pytest.approx(0.426, abs=1e-6)  # thigh 0.213 + calf 0.213 (go2.urdf)
+    assert kp[names.index("joint1")] == pytest.approx(600.0 * s["arm_mass"] * s["arm_reach"] / (5.0 * 1.8), rel=1e-12)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["reach", "--robot", "go2_z1"], "robot = 'go2_z1': only `stand` builds another robot yet; allowed paper here"),
+    (["stand", "--robot", "b1_z1", "--terrain", "dry_sand"], "terrain = 'dry_sand' with robot 'b1_z1': the Bekker soil"),
+    (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
+     "target with robot 'b1_z1': the arm's inverse"),
+    (["stand", "--robot", "anymal"], "robot 'anymal' is not a built-in robot: allowed paper, b1_z1, go2_z1"),
+])
+def test_what_another_robot_lacks_yet_is_one_line(args, message, capsys, example_robot_data):
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and err.count("\n") == 0
