@@ -13,10 +13,10 @@ import pytest
 from locosoil.diagrams.cli.main import main
 
 
-def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
+def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     path = tmp_path / "bench.json"
     assert main(["bench", "--terrains", "sand", "--duration", "0.1", "--sweep-cases", "2", "--repeats", "1",
-                 "--soil-steps", "50", "--profile", "--solvers", "--json", str(path)]) == 0
+                 "--soil-steps", "50", "--profile", "--solvers", "--robot", "go2_z1", "--json", str(path)]) == 0
     out = capsys.readouterr().out
     assert "(a) floor" in out and "sand" in out and "cases/min" in out and "peer floor" in out
     assert "wall time by method (exclusive)" in out and "controller tick" in out
@@ -57,6 +57,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys):
         assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9, key
         assert {row["entry"] for row in p["rows"]} >= must, key
         assert all(row["us_per_step"] > 0 for row in p["rows"] if not row["entry"].startswith("Drake")), key
+    assert set(b["robots"]) == {"paper", "go2_z1"} and all(v > 0 for v in b["robots"].values())
     assert set(b["walking"]) == {"trot", "pace", "walk"}
     for gait, w in b["walking"].items():
         assert w["realtime_factor"] > 0 and not w["fell"], gait

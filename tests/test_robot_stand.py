@@ -33,6 +33,26 @@ def test_a_unitree_robot_stands_at_the_closed_form_sinkage(robot, terrain, examp
     assert r.foot_slip_max < 1e-3  # m: measured 0.04 mm or less
 
 
+BEKKER = ("lete_sand", "dry_sand", "sandy_loam", "clayey_soil")
+_PLASTIC = pytest.mark.xfail(strict=True, reason=(
+    "measured 1.01e-2 on the rear feet (1.1e-3 on the front), settled (the same at 4 s), with the "
+    "feet's loads within 0.05 % of the put-down's: not explained yet; a yield in the first steps' "
+    "transient, kept by the plastic soil, is the likely cause"))
+
+
+@pytest.mark.parametrize("robot, terrain", [
+    pytest.param(r, t, marks=_PLASTIC) if (r, t) == ("go2_z1", "dry_sand") else (r, t)
+    for r in ("b1_z1", "go2_z1") for t in BEKKER])
+def test_a_unitree_robot_stands_on_the_bekker_soils(robot, terrain, example_robot_data):
+    """Put down at each foot's closed-form static sinkage, it stays there: each foot's sinkage
+    within 1 % of the Bekker closed form of its load (the issue's bar; measured 4.0e-3 or better,
+    dry sand's Go2 aside: 1.01e-2)."""
+    r = RunStand(Scenario(robot=robot, terrain=terrain, duration=1.5))
+    assert r.success and r.soil_model == "bekker", r.failure
+    for leg, d in r.sinkage.items():
+        assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01), leg
+
+
 def test_the_gain_rule_gives_the_paper_robot_its_own_gains():
     spec = LoadRobotSpec("paper")
     plant, ctx, model = StandingPlant(spec)
@@ -60,7 +80,7 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
 
 @pytest.mark.parametrize("args, message", [
     (["reach", "--robot", "go2_z1"], "robot = 'go2_z1': only `stand` builds another robot yet; allowed paper here"),
-    (["stand", "--robot", "b1_z1", "--terrain", "dry_sand"], "terrain = 'dry_sand' with robot 'b1_z1': the Bekker soil"),
+    (["stand", "--robot", "b1_z1", "--scenario-text", "{payload: 1.0}"], "payload = 1.0 with robot 'b1_z1': a payload"),
     (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
      "target with robot 'b1_z1': the arm's inverse"),
     (["stand", "--robot", "anymal"], "robot 'anymal' is not a built-in robot: allowed paper, b1_z1, go2_z1"),

@@ -80,10 +80,10 @@ def _FloorOnce(duration: float, time_step: float) -> float:
     return _rtf(diagram, duration)[0]
 
 
-def StandRealtimeFactor(terrain: str, duration: float, repeats: int = 1) -> float:
-    """(b): station + PD baseline (the standing loop, with its loggers)."""
+def StandRealtimeFactor(terrain: str, duration: float, repeats: int = 1, robot: str = "paper") -> float:
+    """(b): station + PD baseline (the standing loop, with its loggers) of `robot` (a spec)."""
     def once():
-        diagram, _, _ = BuildStandingLoop(Scenario(terrain=terrain, duration=duration))
+        diagram, _, _ = BuildStandingLoop(Scenario(robot=robot, terrain=terrain, duration=duration))
         return _rtf(diagram, duration)[0], None
     return _best(once, repeats)[0]
 
@@ -254,6 +254,7 @@ class BenchConfig:
     repeats: int = 2  # RTF figures: the fastest of this many runs
     profile: bool = False  # also the per-method profiles of the reach and the walking trot (bench_profile)
     solvers: bool = False  # also the solver comparison on the walking leg MPC's QPs (bench_solvers)
+    robots: tuple = ()  # also the standing loop's RTF on sand of these robots (specs), beside the paper's
 
 
 def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
@@ -296,6 +297,10 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
     if config.solvers:
         note("solvers: the walking leg MPC's QPs of a trot on sand, solved by each ...")
         out["solvers"] = CompareSolvers(max(config.duration, 1.5))
+    if config.robots:
+        note(f"robots: the standing loop on sand of paper, {', '.join(config.robots)} ...")
+        out["robots"] = {r: StandRealtimeFactor("sand", config.duration, config.repeats, r)
+                         for r in ("paper", *config.robots)}
     if config.profile:
         note("profile of a reach second and a walking trot's 2 s ...")
         out["profile"] = ProfileLoop("reach", config.terrains[0] if config.terrains else "sand")
@@ -365,6 +370,9 @@ def FormatBench(b: dict) -> str:
                      f"{s['speedup']:.2f}x; pool start-up {st.get('1', float('nan')):.1f} / "
                      f"{st.get('2', float('nan')):.1f} s")
     lines.append(f"peak memory of one case: {b['case_peak_memory_mb']:.0f} MB")
+    if "robots" in b:
+        lines.append("standing loop (b) on sand per robot: " + ", ".join(
+            f"{r} {v:.2f}x ({v / b['floor_realtime_factor']:.2f} of the paper robot's floor)" for r, v in b["robots"].items()))
     if "profile" in b:
         from locosoil.diagrams.bench.bench_profile import FormatProfile
 

@@ -141,8 +141,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
             has no state and the station's only state is the plant's (also for `Linearize`).
         soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).
         robot: a RobotSpec (models/robots/spec.py) of another robot than the paper's: its plant
-            from its URDF, standing with its feet on z = 0, on a spring-damper soil (the Bekker
-            soil, a payload and a push are the paper robot's so far); None: the paper's robot.
+            from its URDF, standing with its feet on z = 0 (on a Bekker soil, put down at their
+            static sinkage); a payload and a push are the paper robot's so far; None: the paper's.
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
@@ -164,7 +164,7 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     bekker = is_bekker(info.soil)
     legs = None
     if robot is not None:
-        _RefuseForSpecRobot(scenario, robot, bekker)
+        _RefuseForSpecRobot(scenario, robot)
         model = AddRobotFromSpec(plant, robot)
         plant.Finalize()
         legs = FootPoints(plant, robot, model)
@@ -179,8 +179,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
             raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
                                  "hysteresis with no linearization; allowed a spring-damper terrain")
         if scenario.initial_trunk_xyz is None:
-            PutDownAtStaticSinkage(plant, info.law)
-        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme))
+            PutDownAtStaticSinkage(plant, info.law, legs)
+        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme, legs=legs))
     else:
         soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
                                                   soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel,
@@ -222,14 +222,13 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     return diagram, info
 
 
-def _RefuseForSpecRobot(scenario, robot, bekker: bool):
+def _RefuseForSpecRobot(scenario, robot):
     """What another robot's station does not have yet, as bad input."""
-    for field, value, ok in (("terrain", scenario.terrain, not bekker), ("payload", scenario.payload,
-                             scenario.payload == 0.0), ("push.impulse", scenario.push.impulse, scenario.push.impulse == 0.0)):
+    for field, value, ok in (("payload", scenario.payload, scenario.payload == 0.0),
+                             ("push.impulse", scenario.push.impulse, scenario.push.impulse == 0.0)):
         if not ok:
-            raise ParameterError(f"{field} = {value!r} with robot {robot.name!r}: the Bekker soil, a payload and a "
-                                 "push are built for the paper's robot only so far; allowed a spring-damper "
-                                 "terrain, payload 0, no push")
+            raise ParameterError(f"{field} = {value!r} with robot {robot.name!r}: a payload and a push are built "
+                                 "for the paper's robot only so far; allowed payload 0, no push")
 
 
 def _StandOnGround(plant, robot, model, trunk_xyz):
@@ -245,23 +244,28 @@ def _StandOnGround(plant, robot, model, trunk_xyz):
     plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(np.asarray(xyz, float)))
 
 
-def PutDownAtStaticSinkage(plant, law) -> np.ndarray:
+def PutDownAtStaticSinkage(plant, law, legs=None) -> np.ndarray:
     """Moves the finalized plant's default trunk pose (height, roll, pitch) so that each foot
     stands at the closed-form Bekker sinkage of its own load in the static balance of the default
-    pose (least-norm foot forces); returns those sinkages (m, LEG_NAMES order)."""
+    pose (least-norm foot forces); returns those sinkages (m, LEG_NAMES order). `legs`: another
+    robot's (SoilContactForce's), the contact at each foot's lowest point; None: the paper's."""
     from pydrake.math import RigidTransform, RollPitchYaw
 
     ctx = plant.CreateDefaultContext()
-    _, F = StaticBalance(plant, ctx)
+    if legs is None:
+        trunk = plant.GetBodyByName(TRUNK)
+        feet = [(plant.GetFrameByName(foot_frame_name(leg)), np.zeros(3), 0.0) for leg in LEG_NAMES]
+    else:
+        trunk = legs[0][0]
+        feet = [(leg[2].body_frame(), np.asarray(leg[3], float), leg[4]) for leg in legs]
+    _, F = StaticBalance(plant, ctx, [(f, p) for f, p, _ in feet])
     target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
-    trunk = plant.GetBodyByName(TRUNK)
-    feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
     X0 = plant.GetFreeBodyPose(ctx, trunk)
 
     def residual(u):  # u = (dz, roll, pitch)
         X = RigidTransform(RollPitchYaw(u[1], u[2], 0.0), X0.translation() + [0.0, 0.0, u[0]])
         plant.SetFreeBodyPose(ctx, trunk, X)
-        z = [plant.CalcPointsPositions(ctx, f, np.zeros(3), plant.world_frame())[2, 0] for f in feet]
+        z = [plant.CalcPointsPositions(ctx, f, p, plant.world_frame())[2, 0] - rho for f, p, rho in feet]
         return np.array(z) + target, X
 
     u = np.zeros(3)

@@ -382,7 +382,7 @@ def cmd_bench(args):
         raise ParameterError(f"--repeats = {args.repeats} is out of range: allowed an integer >= 1")
     config = BenchConfig(duration=args.duration, terrains=terrains, sweep_cases=args.sweep_cases,
                          sweep_duration=min(2.0, args.duration), soil_steps=args.soil_steps, repeats=args.repeats,
-                         profile=args.profile, solvers=args.solvers)
+                         profile=args.profile, solvers=args.solvers, robots=tuple(args.robot or ()))
     result = RunBench(config)
     print(FormatBench(result))
     _write_json(args.json, result)

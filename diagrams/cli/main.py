@@ -198,6 +198,8 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--sweep-cases", type=int, default=8, help="cases per sweep-throughput figure (0: skip)")
     p.add_argument("--soil-steps", type=int, default=3000, help="steps of the soil micro-benchmark")
     p.add_argument("--repeats", type=int, default=2, help="real-time factors: the fastest of this many runs")
+    p.add_argument("--robot", nargs="+", default=None, metavar="NAME|FILE.yaml",
+                   help="also the standing loop's real-time factor on sand of these robots, beside the paper's")
     p.add_argument("--profile", action="store_true",
                    help="also print where one closed-loop second goes (wall time per Python entry point, C++ rest)")
     p.add_argument("--solvers", action="store_true",

@@ -58,10 +58,12 @@ class BekkerSoilForce(LeafSystem):
         time_step: the plant's step h (s).
         scheme: "implicit" or "explicit".
         capacity: footprints kept (the oldest are overwritten).
+        legs: another robot's feet (SoilContactForce's `legs`); None: the paper robot's. The pad
+            under each foot is the soil's (BekkerParameters.foot_radius), whatever the foot.
     """
 
     def __init__(self, plant, law: BekkerLaw, time_step: float, scheme: str = "implicit",
-                 capacity: int = FOOTPRINT_CAPACITY):
+                 capacity: int = FOOTPRINT_CAPACITY, legs=None):
         super().__init__()
         if scheme not in ("implicit", "explicit"):
             raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed implicit, explicit")
@@ -70,8 +72,12 @@ class BekkerSoilForce(LeafSystem):
         self._plant, self._law, self._h = plant, law, float(time_step)
         self._implicit = scheme == "implicit"
         self._ctx = plant.CreateDefaultContext()
-        self._feet = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
-        self._chain, self._qi, self._vi = SerialChainArrays(plant, PaperLegs(plant))
+        if legs is None:  # the paper robot's foot frames (their origins)
+            frames = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
+            self._feet = [(f.body().body_frame(), f.GetFixedPoseInBodyFrame().translation()) for f in frames]
+        else:  # another robot's (SoilContactForce's `legs`)
+            self._feet = [(leg[2].body_frame(), np.asarray(leg[3], float)) for leg in legs]
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or PaperLegs(plant))
         self._law_v = np.array(law.as_vector())
         self._B = plant.MakeActuationMatrix()
         self._nq, self._nv, na = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
@@ -98,9 +104,9 @@ class BekkerSoilForce(LeafSystem):
             prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()})
         self.DeclareStateOutputPort("generalized_forces", self._tau_index)
         forces = [ExternallyAppliedSpatialForce() for _ in range(n)]
-        for f, frame in zip(forces, self._feet):
+        for f, (frame, p) in zip(forces, self._feet):
             f.body_index = frame.body().index()
-            f.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
+            f.p_BoBq_B = p
         self._forces = forces
         self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(list(forces)),
                                        self._CalcSpatialForces, prerequisites_of_calc={self._solution.ticket()})
