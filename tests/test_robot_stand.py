@@ -34,19 +34,11 @@ def test_a_unitree_robot_stands_at_the_closed_form_sinkage(robot, terrain, examp
 
 
 BEKKER = ("lete_sand", "dry_sand", "sandy_loam", "clayey_soil")
-_PLASTIC = pytest.mark.xfail(strict=True, reason=(
-    "measured 1.01e-2 on the rear feet (1.1e-3 on the front), settled (the same at 4 s), with the "
-    "feet's loads within 0.05 % of the put-down's: not explained yet; a yield in the first steps' "
-    "transient, kept by the plastic soil, is the likely cause"))
-
-
-@pytest.mark.parametrize("robot, terrain", [
-    pytest.param(r, t, marks=_PLASTIC) if (r, t) == ("go2_z1", "dry_sand") else (r, t)
-    for r in ("b1_z1", "go2_z1") for t in BEKKER])
+@pytest.mark.parametrize("robot, terrain", [(r, t) for r in ("b1_z1", "go2_z1") for t in BEKKER])
 def test_a_unitree_robot_stands_on_the_bekker_soils(robot, terrain, example_robot_data):
     """Put down at each foot's closed-form static sinkage, it stays there: each foot's sinkage
-    within 1 % of the Bekker closed form of its load (the issue's bar; measured 4.0e-3 or better,
-    dry sand's Go2 aside: 1.01e-2)."""
+    within 1 % of the Bekker closed form of its load (the issue's bar; measured 3e-4 or better:
+    the put-down's loads are those of the pose it finds, PUT_DOWN_ITERATIONS)."""
     r = RunStand(Scenario(robot=robot, terrain=terrain, duration=1.5))
     assert r.success and r.soil_model == "bekker", r.failure
     for leg, d in r.sinkage.items():

@@ -258,24 +258,33 @@ def PutDownAtStaticSinkage(plant, law, legs=None) -> np.ndarray:
     else:
         trunk = legs[0][0]
         feet = [(leg[2].body_frame(), np.asarray(leg[3], float), leg[4]) for leg in legs]
-    _, F = StaticBalance(plant, ctx, [(f, p) for f, p, _ in feet])
-    target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
     X0 = plant.GetFreeBodyPose(ctx, trunk)
 
-    def residual(u):  # u = (dz, roll, pitch)
+    def residual(u, target):  # u = (dz, roll, pitch)
         X = RigidTransform(RollPitchYaw(u[1], u[2], 0.0), X0.translation() + [0.0, 0.0, u[0]])
         plant.SetFreeBodyPose(ctx, trunk, X)
         z = [plant.CalcPointsPositions(ctx, f, p, plant.world_frame())[2, 0] - rho for f, p, rho in feet]
         return np.array(z) + target, X
 
     u = np.zeros(3)
-    for _ in range(4):  # Gauss-Newton; the residual is nearly linear in u
-        r, X = residual(u)
-        J = np.column_stack([(residual(u + 1e-6 * e)[0] - r) / 1e-6 for e in np.eye(3)])
-        u -= np.linalg.lstsq(J, r, rcond=None)[0]
-    _, X = residual(u)
+    for _ in range(PUT_DOWN_ITERATIONS):  # the loads of the pose found, then the pose of those loads
+        residual(u, 0.0)
+        _, F = StaticBalance(plant, ctx, [(f, p) for f, p, _ in feet])
+        target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
+        for _ in range(4):  # Gauss-Newton; the residual is nearly linear in u
+            r, X = residual(u, target)
+            J = np.column_stack([(residual(u + 1e-6 * e, target)[0] - r) / 1e-6 for e in np.eye(3)])
+            u -= np.linalg.lstsq(J, r, rcond=None)[0]
+    _, X = residual(u, target)
     plant.SetDefaultFloatingBaseBodyPose(trunk, X)
     return target
+
+
+# Rounds of (the static loads at the pose, the pose at those loads' sinkage): the pitch the
+# put-down gives moves the loads between the feet. Measured, the settled sinkage against the closed
+# form of each foot's load: one round (the loads of the unpitched pose) 1.0e-2 for Go2 + Z1 on dry
+# sand, 3.9e-3 for the paper robot; three rounds 4.1e-5 and 3.1e-5.
+PUT_DOWN_ITERATIONS = 3
 
 
 def AddPayload(plant, instance, mass: float):
