@@ -64,6 +64,13 @@ class ProgramQpReader:
         if len(self._quadratic) + len(self._linear) != costs or len(self._boxes) + len(self._rows) != constraints:
             raise ValueError("DenseQp: the program has a cost or constraint that is not a QP's")
         self._n = prog.num_vars()
+        # Each row binding's place in A (its rows, its columns): A is filled block by block.
+        self._row_slices, start = [], 0
+        for e, _ in self._rows:
+            m = e.num_constraints()
+            self._row_slices.append(slice(start, start + m))
+            start += m
+        self._m = start
 
     @staticmethod
     def _Indices(prog, binding):
@@ -82,19 +89,13 @@ class ProgramQpReader:
         lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
         for e, i in self._boxes:
             lb[i], ub[i] = np.maximum(lb[i], e.lower_bound()), np.minimum(ub[i], e.upper_bound())
-        blocks, lows, highs = [], [], []
-        for e, i in self._rows:
-            a = e.GetDenseA()
-            if not isinstance(i, slice):
-                full = np.zeros((a.shape[0], n))
-                full[:, i] = a
-                a = full
-            blocks.append(a)
-            lows.append(e.lower_bound())
-            highs.append(e.upper_bound())
-        A = np.vstack(blocks) if blocks else np.zeros((0, n))
-        lo = np.concatenate(lows) if lows else np.zeros(0)
-        hi = np.concatenate(highs) if highs else np.zeros(0)
+        A, lo, hi = np.zeros((self._m, n)), np.empty(self._m), np.empty(self._m)
+        for (e, i), rows in zip(self._rows, self._row_slices):
+            if isinstance(i, slice):
+                A[rows] = e.GetDenseA()
+            else:
+                A[rows, i] = e.GetDenseA()
+            lo[rows], hi[rows] = e.lower_bound(), e.upper_bound()
         return DenseQp(0.5 * (H + H.T), g, lb, ub, A, lo, hi)
 
 
@@ -124,7 +125,8 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
     fixed = qp.ub - qp.lb <= FIXED_TOLERANCE
     free = ~fixed
     x = np.where(fixed, qp.lb, 0.0)
-    shift = qp.A[:, fixed] @ x[fixed]
+    held = x[fixed].any()  # fixed at nonzero values (a swing foot's force is held at zero: not)
+    shift = qp.A[:, fixed] @ x[fixed] if held else 0.0
     A = qp.A[:, free]
     lo, hi = qp.lo - shift, qp.hi - shift
     untouched = ~np.any(A != 0.0, axis=1)
@@ -133,7 +135,7 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
         return DaqpResult(x, False, -1, 0, (int(free.sum()), 0))  # a row of fixed variables alone fails
     A, lo, hi = A[touched], lo[touched], hi[touched]
     H = np.ascontiguousarray(qp.H[np.ix_(free, free)])
-    f = qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed]
+    f = qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed] if held else qp.g[free]
     bu = np.clip(np.concatenate([qp.ub[free], hi]), -DAQP_INFINITY, DAQP_INFINITY)
     bl = np.clip(np.concatenate([qp.lb[free], lo]), -DAQP_INFINITY, DAQP_INFINITY)
     sense = np.zeros(len(bu), dtype=np.int32)

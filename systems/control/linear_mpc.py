@@ -227,10 +227,12 @@ class LinearMpc:
             self._box = prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
             self._general = None
             if self.G_u is not None:  # the constructor's G_u fixes the row count
-                rows = self.Nc * len(self.g_u)
-                self._G_blocks = np.zeros((rows, len(U)))  # scratch: the program copies what it is given
-                self._general = prog.AddLinearConstraint(np.zeros((rows, len(U))), np.full(rows, -np.inf),
-                                                         np.zeros(rows), U)
+                # One binding per move, on that move's inputs: G_u u_j <= g_u (its coefficients, the
+                # same for every move, updated per solve: 10 small updates cost a third of one
+                # block-diagonal (Nc r) x (Nc nu) update, measured).
+                r, nu = len(self.g_u), self.nu
+                self._general = [prog.AddLinearConstraint(np.zeros((r, nu)), np.full(r, -np.inf), np.zeros(r),
+                                                          U[j * nu:(j + 1) * nu]) for j in range(self.Nc)]
             self._output = None
             if self._has_output:
                 n = self.N * self.ny
@@ -243,12 +245,9 @@ class LinearMpc:
                 self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
             self._loaded = model
         if self._general is not None:  # per-solve data (the leg MPC's torque rows change every tick)
-            G = self._G_blocks  # blkdiag(G_u, ..., G_u), its diagonal blocks overwritten (np.kron: 8x the time)
-            r, nu = G_u.shape
-            for j in range(self.Nc):
-                G[j * r:(j + 1) * r, j * nu:(j + 1) * nu] = G_u
-            g = np.tile(g_u, self.Nc)
-            self._general.evaluator().UpdateCoefficients(G, np.full(len(g), -np.inf), g)
+            lo = np.full(len(g_u), -np.inf)
+            for binding in self._general:
+                binding.evaluator().UpdateCoefficients(G_u, lo, g_u)
         return self._prog
 
     def _Feasible(self, model, U, lo, hi, G_u, g_u, lb=None, ub=None) -> bool:
