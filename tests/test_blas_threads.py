@@ -16,13 +16,18 @@ def _blas_threads():
 def test_every_blas_runs_one_thread_inside_and_its_own_count_after(monkeypatch):
     import scipy.linalg  # noqa: F401  (its BLAS loaded before the count is taken)
 
+    from threadpoolctl import threadpool_limits
+
     monkeypatch.delenv("LOCOSOIL_BLAS_THREADS", raising=False)
-    before = _blas_threads()
-    with OneBlasThread():
-        inside = _blas_threads()
-        np.ones((200, 200)) @ np.ones((200, 200))  # BLAS still works
+    with threadpool_limits(limits=2, user_api="blas"):  # two outside, whatever the machine set
+        before = _blas_threads()
+        with OneBlasThread():
+            inside = _blas_threads()
+            np.ones((200, 200)) @ np.ones((200, 200))  # BLAS still works
+        after = _blas_threads()
+    assert set(before.values()) == {2}
     assert len(inside) >= 2 and set(inside.values()) == {1}  # numpy's and scipy's
-    assert _blas_threads() == before
+    assert after == before
 
 
 def test_the_thread_count_can_be_asked_for(monkeypatch):

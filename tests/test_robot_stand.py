@@ -3,6 +3,8 @@ B1 + Z1 and Go2 + Z1, built from their specs, stand on every Table I soft soil w
 sinkage within 1 % of the closed form of its own load; the gain rule gives the paper robot its
 own gains back; what is not built for them yet is refused in one line."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -68,6 +70,14 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
     assert leg == pytest.approx(3000.0 * s["mass"] * s["leg_length"] / (75.0 * 0.8), rel=1e-12)
     assert s["leg_length"] == pytest.approx(0.426, abs=1e-6)  # thigh 0.213 + calf 0.213 (go2.urdf)
     assert kp[names.index("joint1")] == pytest.approx(600.0 * s["arm_mass"] * s["arm_reach"] / (5.0 * 1.8), rel=1e-12)
+    # The arm's mass outboard of joint1, from z1.urdf itself: every link's but link00 (its base).
+    import xml.etree.ElementTree as ET
+    from locosoil.models.robots.loader import ResolveUrdf
+
+    root = ET.parse(ResolveUrdf(spec, "arm_urdf")[0]).getroot()
+    outboard = sum(float(link.find("inertial/mass").get("value")) for link in root.findall("link")
+                   if link.get("name") not in ("world", "link00") and link.find("inertial/mass") is not None)
+    assert s["arm_mass"] == pytest.approx(outboard, rel=1e-12)
 
 
 @pytest.mark.parametrize("args, message", [
@@ -76,8 +86,18 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
     (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
      "target with robot 'b1_z1': the arm's inverse"),
     (["stand", "--robot", "anymal"], "robot 'anymal' is not a built-in robot: allowed paper, b1_z1, go2_z1"),
+    (["stand", "--robot", "SPEC:floating_body: base=>floating_body: trunk"],
+     "robot b1_z1: floating_body = 'trunk' is not the URDF's free base: allowed base"),
+    (["stand", "--robot", "SPEC:[FL_hip_joint, FL_thigh_joint, FL_calf_joint]=>[FL_thigh_joint, FL_hip_joint, FL_calf_joint]"],
+     "robot b1_z1: legs.front_left.joints = ['FL_thigh_joint', 'FL_hip_joint', 'FL_calf_joint']: the path from"),
 ])
-def test_what_another_robot_lacks_yet_is_one_line(args, message, capsys, example_robot_data):
+def test_what_another_robot_lacks_yet_is_one_line(args, message, capsys, example_robot_data, tmp_path):
+    if args[-1].startswith("SPEC:"):  # a copy of b1_z1.yaml with one edit (old=>new), its URDF the same
+        old, new = args[-1][5:].split("=>")
+        text = (Path(LoadRobotSpec("b1_z1").spec_dir) / "b1_z1.yaml").read_text()
+        assert old in text
+        (tmp_path / "b1_z1.yaml").write_text(text.replace(old, new, 1))
+        args = args[:-1] + [str(tmp_path / "b1_z1.yaml")]
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and err.count("\n") == 0

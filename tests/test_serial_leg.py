@@ -3,14 +3,19 @@ the paper's robot and on the two Unitree robots, whose legs have hip offsets and
 the way: foot positions, velocities and J^T f to 1e-12 at random states (the same arithmetic up to
 rounding: the errors measured are 2e-16 to 7e-16)."""
 
+import hashlib
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from locosoil.models.robots.loader import StandingPlant
 from locosoil.models.robots.spec import LoadRobotSpec
+from locosoil.systems.multibody import serial_leg
 from locosoil.systems.multibody.serial_leg import (
-    PaperLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics, serial_generalized_force)
+    FlushStaleCallers, PaperLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics, serial_generalized_force)
 
 
 def _legs(plant, spec):
@@ -67,4 +72,20 @@ def test_a_leg_named_with_the_wrong_joints_is_refused(robot_plant):
                                          r"'front_left_knee'\], not at the leg's joints"):
         SerialLegChain(robot_plant, trunk, [joints[0], joints[2], joints[1]], foot, offset)
     with pytest.raises(ValueError, match="is not below"):
+        SerialLegChain(robot_plant, trunk, joints, robot_plant.world_body(), offset)
+    with pytest.raises(ValueError, match=r"front_left_shank is not the plant's free base at q\[0:7\]"):
         SerialLegChain(robot_plant, foot, joints, trunk, offset)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="without numba nothing is cached")
+def test_a_changed_serial_leg_empties_its_callers_cache():
+    """numba would keep soil_step compiled against the old kinematics (its cache sees its own file
+    only): a stamp that does not match serial_leg.py's digest empties the cache and is rewritten."""
+    from locosoil.systems.soil.soil_kernel import soil_step
+
+    folder = Path(soil_step._cache.cache_path)
+    stamp = folder / "soil_step.serial_leg.sha256"
+    stamp.write_text("compiled against another serial_leg.py")
+    FlushStaleCallers(soil_step)
+    assert stamp.read_text() == hashlib.sha256(Path(serial_leg.__file__).read_bytes()).hexdigest()
+    assert soil_step._cache._cache_file._load_index() == {}  # no compiled overload kept: it recompiles

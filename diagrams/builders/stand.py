@@ -65,8 +65,12 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
         model = RobotModelIn(plant, robot)
         legs = FootPoints(plant, robot, model)
         tau_ff, _ = StaticBalance(plant, context, [(leg[2].body_frame(), leg[3]) for leg in legs])
-        q_d = np.array([robot.standing[plant.get_joint_actuator(a).joint().name()]
-                        for a in plant.GetJointActuatorIndices()])
+        actuated = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()]
+        missing = [j for j in actuated if j not in robot.standing]
+        if missing:
+            raise ParameterError(f"robot {robot.name}: standing has no value for the actuated joint(s) "
+                                 f"{', '.join(missing)}: allowed a position for every actuated joint")
+        q_d = np.array([robot.standing[j] for j in actuated])
         gains = RobotPdGains(plant, robot, RobotScales(plant, context, robot, model), params)
     pd = builder.AddSystem(JointPdController(plant, params, tau_ff, gains))
     pd.set_name("joint_pd_controller")

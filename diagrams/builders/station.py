@@ -168,6 +168,7 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         model = AddRobotFromSpec(plant, robot)
         plant.Finalize()
         legs = FootPoints(plant, robot, model)
+        _CheckLegs(plant, robot, legs)
         _StandOnGround(plant, robot, model, scenario.initial_trunk_xyz)
     else:
         instance = AddRobot(plant, g, scenario.initial_trunk_xyz)
@@ -231,9 +232,26 @@ def _RefuseForSpecRobot(scenario, robot):
                                  "for the paper's robot only so far; allowed payload 0, no push")
 
 
+def _CheckLegs(plant, robot, legs):
+    """The spec's floating body is the plant's free base (q[0:7], v[0:6], as the soil kernels read
+    it) and each leg's joints are its foot's chain to it: else one line naming the field."""
+    from locosoil.systems.multibody.serial_leg import SerialLegChain
+
+    body = legs[0][0]
+    if not (body.is_floating_base_body() and body.floating_positions_start() == 0 and body.floating_velocities_start_in_v() == 0):
+        free = [plant.get_body(b).name() for b in plant.GetFloatingBaseBodies()]
+        raise ParameterError(f"robot {robot.name}: floating_body = {robot.floating_body!r} is not the URDF's free "
+                             f"base: allowed {', '.join(free)}")
+    for name, leg in zip(robot.legs.by_name(), legs):
+        try:
+            SerialLegChain(plant, *leg)
+        except ValueError as e:
+            raise ParameterError(f"robot {robot.name}: legs.{name}.joints = {leg[1]}: {e}") from None
+
+
 def _StandOnGround(plant, robot, model, trunk_xyz):
-    """The floating body's default pose: level, at (x, y) = 0 and the height that puts the feet's
-    lowest points on z = 0 in the standing pose (or at `trunk_xyz`)."""
+    """The floating body's default pose: level, at (x, y) = 0 and the height that puts the mean of the
+    feet's lowest points on z = 0 in the standing pose (all four, for a level stance), or at `trunk_xyz`."""
     from pydrake.math import RigidTransform
 
     from locosoil.models.robots.loader import StandingHeight
@@ -246,8 +264,9 @@ def _StandOnGround(plant, robot, model, trunk_xyz):
 
 def PutDownAtStaticSinkage(plant, law, legs=None) -> np.ndarray:
     """Moves the finalized plant's default trunk pose (height, roll, pitch) so that each foot
-    stands at the closed-form Bekker sinkage of its own load in the static balance of the default
-    pose (least-norm foot forces); returns those sinkages (m, LEG_NAMES order). `legs`: another
+    stands at the closed-form Bekker sinkage of its own load in the static balance (least-norm foot
+    forces) of the pose found, PUT_DOWN_ITERATIONS rounds of loads and pose from the default pose;
+    returns those sinkages (m, LEG_NAMES order: the last round's targets). `legs`: another
     robot's (SoilContactForce's), the contact at each foot's lowest point; None: the paper's."""
     from pydrake.math import RigidTransform, RollPitchYaw
 

@@ -6,8 +6,8 @@ the static balance of eq. 2 with zero velocity and acceleration,
     0 = tau_g(q) + S^T tau + J_c(q)^T F_c,
 for the joint torques tau and the foot forces F_c of least norm (`StaticBalance`); with it the
 PD's error at the pose is zero up to the soil's sinkage. The desired joint positions come from
-the input port `desired_joint_positions` (18, ACTUATED_JOINTS order), so a caller can also move
-the arm with it.
+the input port `desired_joint_positions` (one per actuator, in actuation order: the paper robot's
+18 in ACTUATED_JOINTS order), so a caller can also move the arm with it.
 
 Ports: input `state` ([q; v] of the plant), `desired_joint_positions` (rad);
 output `actuation` (N m, the plant's actuation order).
@@ -21,6 +21,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from locosoil.models.errors import ParameterError
 from locosoil.models.robots.robot import (
     ACTUATED_JOINTS,
     ARM_JOINTS,
@@ -48,8 +49,8 @@ def StaticBalance(plant, plant_context, feet=None):
     still at the context's configuration: 0 = tau_g + B tau + J_c^T F_c, least-norm F_c.
     `feet`: (Frame, point in it) per foot; default the paper robot's foot frames.
 
-    The six floating-base rows fix F_c (least norm among the solutions); the joint rows then give
-    tau. Returns (tau, F_c).
+    The unactuated rows (the floating base's six, and a locked joint's) fix F_c (least norm among
+    the solutions); the joint rows then give tau. Returns (tau, F_c).
     """
     world = plant.world_frame()
     if feet is None:
@@ -59,7 +60,7 @@ def StaticBalance(plant, plant_context, feet=None):
                    for frame, p in feet])
     tau_g = plant.CalcGravityGeneralizedForces(plant_context)
     B = plant.MakeActuationMatrix()
-    unactuated = np.where(~B.any(axis=1))[0]  # the floating base's six velocities
+    unactuated = np.where(~B.any(axis=1))[0]  # the floating base's six velocities (and a locked joint's)
     F = np.linalg.lstsq(J[:, unactuated].T, -tau_g[unactuated], rcond=None)[0]
     tau_full = -(tau_g + J.T @ F)  # = B tau on the actuated rows
     tau = np.linalg.lstsq(B, tau_full, rcond=None)[0]
@@ -131,7 +132,8 @@ def RobotPdGains(plant, spec, scales: dict, params: JointPdParams = JointPdParam
     for a in plant.GetJointActuatorIndices():
         name = plant.get_joint_actuator(a).joint().name()
         if name not in groups:
-            raise ValueError(f"actuated joint {name!r} is neither a leg's nor the arm's in the spec")
+            raise ParameterError(f"robot {spec.name}: the actuated joint {name!r} is neither a leg's nor the "
+                                 "arm's: allowed actuators on legs.*.joints and arm.joints only")
         kp.append(groups[name][0])
         kd.append(groups[name][1])
     return np.array(kp), np.array(kd)

@@ -292,6 +292,8 @@ class LinearMpc:
             raise ValueError("SolveWith: G_u given to an MPC constructed without general constraints")
         G_u = self.G_u if G_u is None else np.array(G_u, float)
         g_u = self.g_u if g_u is None else np.array(g_u, float)
+        if G_u is not None and G_u.shape != self.G_u.shape:
+            raise ValueError(f"SolveWith: G_u is {G_u.shape}; the MPC was built for {self.G_u.shape} (rows fixed)")
         lb = self._U_lb if u_min is None else np.asarray(u_min, float).ravel()
         ub = self._U_ub if u_max is None else np.asarray(u_max, float).ravel()
         R_traj = np.broadcast_to(np.asarray(r, float), (self.N, self.ny)).ravel()
@@ -316,6 +318,8 @@ class LinearMpc:
                 f = ~fixed
                 rhs = -(g[f] + model.H[np.ix_(f, fixed)] @ U_free[fixed])
                 c, info = dpotrf(model.H[np.ix_(f, f)], lower=False, clean=False)
+                if info != 0:  # a principal block of H > 0 is positive definite: never
+                    raise np.linalg.LinAlgError(f"SolveWith: the free moves' Hessian is not positive definite ({info})")
                 low = False
                 U_free[f], info = dpotrs(c, rhs, lower=low)
             else:

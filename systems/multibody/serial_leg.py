@@ -23,7 +23,9 @@ tests/test_serial_leg.py checks it against Drake's kinematics on the paper's rob
 the Go2 + Z1 to 1e-12.
 """
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -35,6 +37,31 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 
 JOINT_WIDTH = 15  # R (9), p (3), axis (3)
 CHAIN_WIDTH = 3 * JOINT_WIDTH + 4  # the joints, p_F (3), the foot's radius
+
+
+def FlushStaleCallers(*dispatchers):
+    """Empties numba's on-disk cache of compiled functions in other files that call these kernels
+    (soil_kernel.soil_step, bekker_kernel.bekker_step) when this file changed since they were
+    cached: numba invalidates a cache when the cached function's own file changes, not when a
+    function it calls from another file does, and would run the old kinematics. A stamp of this
+    file's SHA-256 beside each cache records what it was compiled against."""
+    digest = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    for dispatcher in dispatchers:
+        cache = getattr(dispatcher, "_cache", None)
+        folder = getattr(cache, "cache_path", None)
+        if folder is None:  # without numba, or numba without caching: nothing is kept
+            continue
+        stamp = Path(folder) / f"{dispatcher.__name__}.serial_leg.sha256"
+        try:
+            if stamp.read_text() == digest:
+                continue
+        except OSError:
+            pass
+        cache.flush()
+        try:
+            stamp.write_text(digest)
+        except OSError:  # a read-only install: the stamp is written by whoever can
+            pass
 
 
 def _Inverse(R, p):
@@ -57,6 +84,9 @@ def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float 
     to the floating body holds another joint that moves, or not these three."""
     from pydrake.multibody.tree import JointIndex
 
+    if not (floating_body.is_floating_base_body() and floating_body.floating_positions_start() == 0
+            and floating_body.floating_velocities_start_in_v() == 0):
+        raise ValueError(f"{floating_body.name()} is not the plant's free base at q[0:7], v[0:6] (the kernels' trunk)")
     by_child = {}
     for j in range(plant.num_joints()):
         joint = plant.get_joint(JointIndex(j))

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from locosoil.systems.soil.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
-from locosoil.systems.multibody.serial_leg import serial_foot_kinematics, serial_generalized_force
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
 from locosoil.systems.soil.soil_kernel import (njit, released_count,
                                          solve_contact_forces)
 
@@ -150,3 +150,6 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
             slipping[i] = True
     serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
     return released_count(contact, active)
+
+
+FlushStaleCallers(bekker_step)  # its cache holds serial_leg's kernels compiled in (see there)

@@ -125,6 +125,8 @@ def SoilContactForce_(T):
             self._use_kernel = bool(use_kernel)
             # The kernel path: float, anchors in the state (see the module docstring).
             self._kernel = self._float and self._fixed_anchors is None and self._use_kernel
+            if legs is not None and not (self._float and self._use_kernel and fixed_anchors is None):
+                raise ValueError("another robot's soil (legs) runs the float kernel path only")
             self._ctx = plant.CreateDefaultContext()
             if self._float:
                 self._sin, self._cos = math.sin, math.cos
@@ -142,8 +144,6 @@ def SoilContactForce_(T):
                 self._bodies = [f.body().index() for f in frames]
                 self._p_BF = [f.GetFixedPoseInBodyFrame().translation() for f in frames]
             else:
-                if not (self._float and self._use_kernel and fixed_anchors is None):
-                    raise ValueError("another robot's soil (legs) runs the float kernel path only")
                 self._feet = [(leg[2].body_frame(), np.asarray(leg[3], float)) for leg in legs]
                 self._chains = None  # the reference path is the paper robot's
                 self._bodies = [leg[2].index() for leg in legs]

@@ -21,7 +21,7 @@ import numpy as np
 
 # Called by their own names: numba calls a dispatcher bound to another global name through a
 # first-class function object, measured 6x slower (soil_step 16 us against 4 us).
-from locosoil.systems.multibody.serial_leg import serial_foot_kinematics, serial_generalized_force
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
 
 try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
     from numba import njit
@@ -241,3 +241,6 @@ def contact_set_changed(out, mob):
         if (out[i, 5] < 0.0) != (mob[n - 4 + i] > 0.5):
             return True
     return False
+
+
+FlushStaleCallers(soil_step)  # its cache holds serial_leg's kernels compiled in (see there)
