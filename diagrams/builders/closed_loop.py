@@ -15,6 +15,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.schema import Scenario
@@ -274,6 +275,7 @@ class ReachResult:
     duration: float  # s
     success: bool
     failure: Optional[str] = None  # why the run stopped early, if it did
+    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)

@@ -25,6 +25,7 @@ from typing import Optional
 
 import numpy as np
 
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.walking import RunWalk, WalkSettings
 from locosoil.models.robots.robot import ArmInverseKinematics, RobotGeometry
@@ -159,6 +160,7 @@ class FetchResult:
     fell: bool
     success: bool  # no fall and every axis within ERROR_BAR
     failure: Optional[str] = None
+    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)

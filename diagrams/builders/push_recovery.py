@@ -15,6 +15,7 @@ from typing import Optional
 
 import numpy as np
 
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.analysis.outcome import metrics
 from locosoil.analysis.outcome import walking_metrics as wm
 from locosoil.diagrams.scenario.schema import Push, Scenario
@@ -47,6 +48,7 @@ class PushResult:
     mpc_solve_ms_p99: float
     realtime_factor: float
     failure: Optional[str] = None
+    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)

@@ -16,6 +16,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder
 
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
@@ -193,6 +194,7 @@ class WalkResult:
     duration: float  # s simulated
     success: bool
     failure: Optional[str] = None
+    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
