@@ -78,6 +78,15 @@ def _write_json(path, payload, provenance: bool = True):
         AtomicWrite(Path(path), json.dumps(payload, indent=2))
 
 
+def WriteCatalogue(path: str, payload: dict):
+    """A catalogue (not an outcome: no provenance) as JSON to `path`, or to stdout for '-'."""
+    if path == "-":
+        print(json.dumps(payload, indent=2))
+    else:
+        _write_json(path, payload, provenance=False)
+        print(f"wrote {path}")
+
+
 def cmd_terrains(args):
     from locosoil.models.soils.bekker import BEKKER_NAMES, bekker_row, bekker_terrain
     from locosoil.models.soils.terrains import terrain
@@ -89,11 +98,7 @@ def cmd_terrains(args):
                    "units": {"K_N": "N/m^n", "B_N": "N s/m", "K_H": "N/m", "B_H": "N s/m", "k_c": "N/m^(n+1)",
                              "k_phi": "N/m^(n+2)", "c": "Pa", "phi": "deg", "K_e": "Pa/m", "R": "Pa s/m",
                              "K_shear": "m", "foot_radius": "m"}}
-        if args.json == "-":
-            print(json.dumps(payload, indent=2))
-        else:
-            _write_json(args.json, payload, provenance=False)  # a catalogue, not an outcome
-            print(f"wrote {args.json}")
+        WriteCatalogue(args.json, payload)
         return 0
     print("spring-damper soils (the paper's Table I; eq. 3, --terrain NAME):")
     print(f"{'terrain':<14}{'E (kN/m^2)':>18}{'K_N (N/m)':>12}{'B_N (N s/m)':>13}{'K_H (N/m)':>12}{'B_H (N s/m)':>13}")

@@ -2,24 +2,18 @@
 source and license (models/robots/spec.py, models/robots/loader.py); a user's spec file is checked
 against its URDF the same way."""
 
-import json
-
 from locosoil.models.robots.loader import RobotFacts
 from locosoil.models.robots.spec import BuiltinRobotNames, LoadRobotSpec
 
 
 def cmd_robots(args):
-    from locosoil.diagrams.cli.commands import _write_json
+    from locosoil.diagrams.cli.commands import WriteCatalogue
 
     names = args.robot or BuiltinRobotNames()
     facts = [RobotFacts(LoadRobotSpec(n)) for n in names]
     if args.json:
         payload = {"robots": facts, "units": {"mass_kg": "kg", "standing_height_m": "m", "arm_reach_m": "m"}}
-        if args.json == "-":
-            print(json.dumps(payload, indent=2))
-        else:
-            _write_json(args.json, payload, provenance=False)  # a catalogue, not an outcome
-            print(f"wrote {args.json}")
+        WriteCatalogue(args.json, payload)
         return 0
     print(f"{'robot':<10}{'mass (kg)':>10}{'DoF':>5}{'legs+arm':>10}{'stand (m)':>11}{'reach (m)':>11}  source; license")
     for f in facts:
