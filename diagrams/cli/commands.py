@@ -2,7 +2,6 @@
 the outcome. `locosoil.diagrams.cli.main` parses the command line and calls them.
 """
 
-import dataclasses
 import json
 import sys
 import time
@@ -12,7 +11,7 @@ import numpy as np
 
 from locosoil.models.errors import ParameterError
 
-from locosoil.models.soils.terrains import TERRAIN_NAMES, terrain_row
+from locosoil.models.soils.terrains import TERRAIN_NAMES
 
 STAND_DURATION = 2.0  # s, `stand`'s default when neither the scenario nor --duration sets one
 REACH_DURATION = 5.0  # s, `reach`'s default (the paper's Table III runs)
@@ -76,50 +75,6 @@ def _write_json(path, payload, provenance: bool = True):
 
         payload = {**payload, **Provenance()} if provenance and isinstance(payload, dict) else payload
         AtomicWrite(Path(path), json.dumps(payload, indent=2))
-
-
-def WriteCatalogue(path: str, payload: dict):
-    """A catalogue (not an outcome: no provenance) as JSON to `path`, or to stdout for '-'."""
-    if path == "-":
-        print(json.dumps(payload, indent=2))
-    else:
-        _write_json(path, payload, provenance=False)
-        print(f"wrote {path}")
-
-
-def cmd_terrains(args):
-    from locosoil.models.soils.bekker import BEKKER_NAMES, bekker_row, bekker_terrain
-    from locosoil.models.soils.terrains import terrain
-
-    if args.json:
-        payload = {"spring_damper": {n: dataclasses.asdict(terrain(n)) | {"source": "paper Table I"}
-                                     for n in TERRAIN_NAMES},
-                   "bekker": {n: dataclasses.asdict(bekker_terrain(n)) for n in BEKKER_NAMES},
-                   "units": {"K_N": "N/m^n", "B_N": "N s/m", "K_H": "N/m", "B_H": "N s/m", "k_c": "N/m^(n+1)",
-                             "k_phi": "N/m^(n+2)", "c": "Pa", "phi": "deg", "K_e": "Pa/m", "R": "Pa s/m",
-                             "K_shear": "m", "foot_radius": "m"}}
-        WriteCatalogue(args.json, payload)
-        return 0
-    print("spring-damper soils (the paper's Table I; eq. 3, --terrain NAME):")
-    print(f"{'terrain':<14}{'E (kN/m^2)':>18}{'K_N (N/m)':>12}{'B_N (N s/m)':>13}{'K_H (N/m)':>12}{'B_H (N s/m)':>13}")
-    for name in TERRAIN_NAMES:
-        r = terrain_row(name)
-        e = r["youngs_modulus_min_kN_m2"]
-        if r["youngs_modulus_max_kN_m2"] != e:
-            e = f"{e}-{r['youngs_modulus_max_kN_m2']}"
-        print(f"{name:<14}{e:>18}{float(r['K_N']):>12.3g}{float(r['B_N']):>13.3g}"
-              f"{float(r['K_H']):>12.3g}{float(r['B_H']):>13.3g}")
-    print("\nbekker soils (Bekker-Wong pressure-sinkage, plastic footprints, Janosi-Hanamoto shear; "
-          "--terrain NAME):")
-    print(f"{'terrain':<13}{'n':>5}{'k_c (kN/m^(n+1))':>18}{'k_phi (kN/m^(n+2))':>20}{'c (kPa)':>9}"
-          f"{'phi (deg)':>10}{'K_e (Pa/m)':>11}{'R (Pa s/m)':>11}{'K (m)':>7}  source")
-    for name in BEKKER_NAMES:
-        r = bekker_row(name)
-        print(f"{name:<13}{float(r['n']):>5g}{float(r['k_c_kN']):>18g}{float(r['k_phi_kN']):>20g}"
-              f"{float(r['c_kPa']):>9g}{float(r['phi_deg']):>10g}{float(r['K_e']):>11.3g}{float(r['R']):>11.3g}"
-              f"{float(r['K_shear']):>7g}  {r['source']}")
-    print("bekker pad radius (Bekker's b): 0.05 m by default (soil: {foot_radius: ...})")
-    return 0
 
 
 def cmd_stand(args):

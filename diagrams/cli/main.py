@@ -23,7 +23,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from locosoil.diagrams.cli import commands as C  # noqa: E402
 from locosoil.diagrams.cli import commands_loco as L  # noqa: E402
-from locosoil.diagrams.cli import commands_robots as R  # noqa: E402
+from locosoil.diagrams.cli import commands_catalogues as K  # noqa: E402
 from locosoil.models.errors import ParameterError  # noqa: E402
 from locosoil.models.soils.terrains import SOFT_TERRAINS, TERRAIN_NAMES  # noqa: E402
 
@@ -74,12 +74,12 @@ def BuildParser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("terrains", help="print both soil catalogues (Table I and the Bekker soils)")
     p.add_argument("--json", default=None, help="write every entry's parameters (SI) as JSON here ('-': stdout)")
-    p.set_defaults(func=C.cmd_terrains)
+    p.set_defaults(func=K.cmd_terrains)
     p = sub.add_parser("robots", help="list the robot specs: mass, DoF, standing height, arm reach, source, license")
     p.add_argument("--robot", nargs="+", default=None, metavar="NAME|FILE.yaml",
                    help="these specs only (a built-in name or a spec file; default: every built-in robot)")
     p.add_argument("--json", default=None, help="write each robot's figures as JSON here ('-': stdout)")
-    p.set_defaults(func=R.cmd_robots)
+    p.set_defaults(func=K.cmd_robots)
     p = sub.add_parser("stand", help="PD standing baseline")
     _scenario_args(p, duration=C.STAND_DURATION)
     p.set_defaults(func=C.cmd_stand)
