@@ -107,12 +107,14 @@ def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1) -> dict:
     return out
 
 
-def SoilStepMicroseconds(terrain: str, steps: int = 3000, use_kernel: bool = True) -> dict:
+def SoilStepMicroseconds(terrain: str, steps: int = 3000, use_kernel: bool = True, ground=None) -> dict:
     """The soil system alone: what its per-step update computes (us; `StepValues`: the solution
     and the anchors after the step), the actuation fixed, on states near standing (each step a
     new state, so nothing is cached), plus the implicit scheme's mobility refresh amortized over
-    its period. `use_kernel=False` times the plain-Python reference path instead."""
-    station, info = MakeStation(Scenario(terrain=terrain), soil_use_kernel=use_kernel)
+    its period. `use_kernel=False` times the plain-Python reference path instead; `ground`: a
+    scenario's Ground (the robot put down on it)."""
+    station, info = MakeStation(Scenario(terrain=terrain, ground=ground), soil_use_kernel=use_kernel,
+                                allow_height_map=True)
     plant = station.GetSubsystemByName("plant")
     soil = station.GetSubsystemByName("soil")
     context = station.CreateDefaultContext()

@@ -24,7 +24,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.models.robots.loader import FootPoints, RobotModelIn, RobotScales
 from locosoil.models.robots.robot import ACTUATED_JOINTS, LEG_NAMES, ArmInverseKinematics, RobotGeometry
 from locosoil.models.robots.spec import DEFAULT_ROBOT, LoadRobotSpec
-from locosoil.systems.soil.contact_state import contact_field
+from locosoil.systems.soil.contact_state import contact_field, foot_force, foot_position
 from locosoil.systems.control.joint_pd_controller import JointPdController, JointPdParams, RobotPdGains, StaticBalance
 
 SETTLE_WINDOW = 0.2  # s, window of the final means
@@ -45,7 +45,7 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
     params = params or JointPdParams()
     builder = DiagramBuilder()
     robot = None if scenario.robot == DEFAULT_ROBOT else LoadRobotSpec(scenario.robot)
-    station, info = MakeStation(scenario, meshcat=meshcat, robot=robot)
+    station, info = MakeStation(scenario, meshcat=meshcat, robot=robot, allow_height_map=True)
     builder.AddSystem(station)
     plant = station.GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
@@ -102,12 +102,12 @@ class StandResult:
     scheme: str
     duration: float  # s
     realtime_factor: float  # simulated s per wall-clock s
-    sinkage: dict  # leg -> m, mean over the last SETTLE_WINDOW
+    sinkage: dict  # leg -> m, mean over the last SETTLE_WINDOW (along the ground's normal)
     sinkage_analytic: dict  # leg -> m, the closed form of the foot's load: (load / K_N)^(1/n), or Bekker's
-    foot_load: dict  # leg -> N, mean f_z
+    foot_load: dict  # leg -> N, mean normal force (f_z on flat ground; f . n on a ground map)
     trunk_height: float  # m, final mean p_WB_z
     trunk_height_change: float  # m, final minus initial
-    trunk_tilt_max_deg: float  # deg
+    trunk_tilt_max_deg: float  # deg, from world z (flat) or from the ground's normal under the feet (a map)
     foot_slip_max: float  # m
     finite: bool  # the state stayed finite
     ee_final: list = None  # m, mean p_WE over the last SETTLE_WINDOW
@@ -115,6 +115,7 @@ class StandResult:
     soil_model: str = "spring_damper"  # or "bekker"
     foot_radius: float = None  # m, the Bekker pad's radius (None: the spring-damper's point foot)
     robot: str = DEFAULT_ROBOT  # the robot spec's name or file (models/robots/)
+    foot_soil: dict = None  # leg -> the soil under the foot at the end (a ground map's patch, or the terrain)
     success: bool = True  # finite, tilt <= MAX_TILT_DEG, every foot within the legs' sinkage bound
     failure: str = ""  # why not, in one line
 
@@ -156,13 +157,20 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact, max_sin
     """A StandResult from the logs (pure). `max_sinkage` (m): the deepest a foot may stand and
     the legs still work (the leg MPC's bound, controller.leg.max_sinkage)."""
     finite = bool(np.all(np.isfinite(x)))
-    sink, analytic, load = {}, {}, {}
+    sink, analytic, load, under = {}, {}, {}, {}
+    g = info.ground
+    normals = []
     for leg in LEG_NAMES:
         d = metrics.window_mean(times, contact_field(contact, leg, "d"), SETTLE_WINDOW)
-        fz = metrics.window_mean(times, contact_field(contact, leg, "f_z"), SETTLE_WINDOW)
-        sink[leg], load[leg] = float(d), float(fz)
-        analytic[leg] = float(info.soil.static_sinkage(max(fz, 0.0)))
-    tilt = metrics.trunk_tilt(x[0:4])
+        f = metrics.window_mean(times, foot_force(contact, leg), SETTLE_WINDOW)
+        p = foot_position(contact, leg)[:, -1]
+        n = np.array([0.0, 0.0, 1.0]) if g is None or g.height_map is None else g.height_map.normal(p[0], p[1])
+        soil = info.soil if g is None else g.soil_at(info.soil, p[0], p[1])
+        normals.append(n)
+        sink[leg], load[leg], under[leg] = float(d), float(f @ n), soil.name
+        analytic[leg] = float(soil.static_sinkage(max(load[leg], 0.0)))
+    n_mean = np.mean(normals, axis=0)
+    tilt = metrics.trunk_tilt_from(x[0:4], n_mean / np.linalg.norm(n_mean))
     height = x[6]
     slip = max(float(metrics.foot_slip(contact, leg).max()) for leg in LEG_NAMES)
     result = StandResult(
@@ -181,6 +189,7 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact, max_sin
         finite=finite,
         soil_model=getattr(info.soil, "model", "spring_damper"),
         foot_radius=getattr(info.soil, "foot_radius", None),
+        foot_soil=under,
     )
     deepest = max(sink.values())
     if not finite:

@@ -13,9 +13,10 @@ Ports of the returned Diagram:
   `body_spatial_velocities`, `body_spatial_accelerations` (for an IMU), and on a
   Bekker soil `footprints` (BekkerSoilForce's).
 On a Bekker soil the soil system is BekkerSoilForce, and a robot left at its default pose is put
-down at its static sinkage (`PutDownAtStaticSinkage`: each pad at the closed-form sinkage of its
-own load in the static balance, its footprint pressed there quasi-statically): a plastic soil
-remembers the peak of a dynamic drop.
+down at its static sinkage (`put_down.PutDownAtStaticSinkage`: each pad at the closed-form sinkage
+of its own load in the static balance, its footprint pressed there quasi-statically): a plastic
+soil remembers the peak of a dynamic drop. With a `ground` (a height map, soil patches) the soil
+follows the map under each foot and the robot is put down on it the same way, on any soil.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP, ResolveSoil, Scenario
 from locosoil.diagrams.scenario.soils import is_bekker
 from locosoil.models.robots.loader import AddRobotFromSpec, FootPoints
-from locosoil.models.robots.robot import END_EFFECTOR, LEG_NAMES, TRUNK, AddRobot, RobotGeometry, foot_frame_name
+from locosoil.models.robots.robot import END_EFFECTOR, AddRobot, RobotGeometry
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.models.errors import ParameterError
 from locosoil.models.soils.terrains import SoilParameters
@@ -40,7 +41,8 @@ from locosoil.systems.soil import bekker_law
 from locosoil.systems.soil.bekker_soil_force import BekkerSoilForce
 from locosoil.systems.soil.soil_contact_force import MOBILITY_REFRESH_STEPS, SoilContactForce
 from locosoil.systems.soil.soil_law import SoilLaw, explicit_step_bound
-from locosoil.systems.control.joint_pd_controller import StaticBalance
+from locosoil.diagrams.builders.put_down import PutDownAtStaticSinkage
+from locosoil.systems.soil.ground_frames import KernelGround
 from locosoil.systems.scene.spatial_force_sum import SpatialForceSum
 from locosoil.systems.scene.trunk_push import TrunkPush
 
@@ -60,6 +62,22 @@ class StationInfo:
     explicit_bound: float  # s, the explicit scheme's stability bound (for the record)
     foot_effective_mass: float  # kg, smallest 1 / W_kk of a foot in the standing pose
     reference_depth: float  # m, standing sinkage used for lambda's mapping
+    ground: "StationGround" = None  # the scenario's ground map and soil patches; None: flat, one soil
+
+
+@dataclasses.dataclass(frozen=True)
+class StationGround:
+    """The scene's ground (diagrams/scenario/ground.py, resolved): its shape and soil patches."""
+
+    height_map: object  # models.ground.height_map.HeightMap, or None: flat at z = 0
+    patches: object  # models.ground.soil_patches.SoilPatches
+    soils: tuple  # each patch's SoilParameters (or BekkerParameters)
+    laws: tuple  # and its law (SoilLaw or BekkerLaw)
+
+    def soil_at(self, terrain, x: float, y: float):
+        """The soil at (x, y): a patch's, or the scenario's `terrain` outside every patch."""
+        k = int(self.patches.index(x, y))
+        return terrain if k == 0 else self.soils[k - 1]
 
 
 def _foot_effective_mass(geometry: RobotGeometry) -> float:
@@ -115,7 +133,31 @@ def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None, ro
             )
     elif h is None:
         h = PAPER_TIME_STEP
-    return StationInfo(soil, law, float(h), scenario.soil_scheme, bound, m_eff, ref_depth)
+    ground = _ResolveGround(scenario, soil, mass) if scenario.ground is not None else None
+    return StationInfo(soil, law, float(h), scenario.soil_scheme, bound, m_eff, ref_depth, ground)
+
+
+def _ResolveGround(scenario, soil, mass) -> StationGround:
+    from locosoil.diagrams.scenario.ground import ResolveGround
+
+    height_map, patches, soils = ResolveGround(scenario.ground, soil)
+    laws = [bekker_law.BekkerLaw.FromParameters(s) if is_bekker(s)
+            else SoilLaw.FromParameters(s, s.static_sinkage(mass * GRAVITY / 4.0)) for s in soils]
+    return StationGround(height_map, patches, tuple(soils), tuple(laws))
+
+
+def _PutDown(plant, info: StationInfo, legs):
+    """The robot put down at each foot's static sinkage, on the ground's map and soils."""
+    g = info.ground
+    soils = [info.soil, *(g.soils if g else ())]
+    laws = [info.law, *(g.laws if g else ())]
+    if is_bekker(info.soil):
+        def sinkage(k, load):
+            return bekker_law.static_sinkage(laws[k], load)
+    else:
+        def sinkage(k, load):
+            return soils[k].static_sinkage(load)
+    PutDownAtStaticSinkage(plant, sinkage, legs, g.height_map if g else None, g.patches.index if g else None)
 
 
 def _round_down(h: float) -> float:
@@ -128,7 +170,7 @@ def _round_down(h: float) -> float:
 
 def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshcat=None,
                 soil_mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, soil_fixed_anchors=None,
-                soil_use_kernel: bool = True, robot=None):
+                soil_use_kernel: bool = True, robot=None, allow_height_map: bool = False):
     """Builds the station Diagram for `scenario`.
 
     Args:
@@ -143,6 +185,9 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         robot: a RobotSpec (models/robots/spec.py) of another robot than the paper's: its plant
             from its URDF, standing with its feet on z = 0 (on a Bekker soil, put down at their
             static sinkage); a payload and a push are the paper robot's so far; None: the paper's.
+        allow_height_map: whether the caller's controllers read a ground map's shape; those that
+            assume flat ground (all but the standing PD so far) refuse a `ground.height` in one line
+            (soil patches on flat ground are any caller's).
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
@@ -153,6 +198,9 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         raise ParameterError(f"robot = {scenario.robot!r}: only `stand` builds another robot yet; allowed "
                              f"{DEFAULT_ROBOT} here")
     info = ResolveStation(scenario, g, robot)
+    if info.ground is not None and info.ground.height_map is not None and not allow_height_map:
+        raise ParameterError("ground.height with this command: its controllers assume flat ground so far (only "
+                             "`stand` reads a ground's shape); allowed ground.patches on flat ground")
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(
         time_step=info.time_step,
@@ -175,17 +223,24 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
             AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
         plant.Finalize()
+    kernel_ground = None
+    if info.ground is not None:
+        if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS or not soil_use_kernel:
+            raise ParameterError("ground with a linearization or the reference soil path: the linearization is "
+                                 "about flat ground so far; allowed no ground")
+        kernel_ground = KernelGround(info.ground.height_map, info.ground.patches, info.ground.laws)
     if bekker:
         if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
             raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
                                  "hysteresis with no linearization; allowed a spring-damper terrain")
-        if scenario.initial_trunk_xyz is None:
-            PutDownAtStaticSinkage(plant, info.law, legs)
-        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme, legs=legs))
+        soil = builder.AddSystem(BekkerSoilForce(plant, info.law, info.time_step, info.scheme, legs=legs,
+                                                 ground=kernel_ground))
     else:
         soil = builder.AddSystem(SoilContactForce(plant, info.law, info.time_step, info.scheme,
                                                   soil_mobility_refresh_steps, soil_fixed_anchors, soil_use_kernel,
-                                                  legs))
+                                                  legs, kernel_ground))
+    if (bekker or info.ground is not None) and scenario.initial_trunk_xyz is None:
+        _PutDown(plant, info, legs)
     soil.set_name("soil")
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
     # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
@@ -260,50 +315,6 @@ def _StandOnGround(plant, robot, model, trunk_xyz):
     xyz = trunk_xyz if trunk_xyz is not None else (
         0.0, 0.0, StandingHeight(plant, plant.CreateDefaultContext(), robot, model))
     plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(np.asarray(xyz, float)))
-
-
-def PutDownAtStaticSinkage(plant, law, legs=None) -> np.ndarray:
-    """Moves the finalized plant's default trunk pose (height, roll, pitch) so that each foot
-    stands at the closed-form Bekker sinkage of its own load in the static balance (least-norm foot
-    forces) of the pose found, PUT_DOWN_ITERATIONS rounds of loads and pose from the default pose;
-    returns those sinkages (m, LEG_NAMES order: the last round's targets). `legs`: another
-    robot's (SoilContactForce's), the contact at each foot's lowest point; None: the paper's."""
-    from pydrake.math import RigidTransform, RollPitchYaw
-
-    ctx = plant.CreateDefaultContext()
-    if legs is None:
-        trunk = plant.GetBodyByName(TRUNK)
-        feet = [(plant.GetFrameByName(foot_frame_name(leg)), np.zeros(3), 0.0) for leg in LEG_NAMES]
-    else:
-        trunk = legs[0][0]
-        feet = [(leg[2].body_frame(), np.asarray(leg[3], float), leg[4]) for leg in legs]
-    X0 = plant.GetFreeBodyPose(ctx, trunk)
-
-    def residual(u, target):  # u = (dz, roll, pitch)
-        X = RigidTransform(RollPitchYaw(u[1], u[2], 0.0), X0.translation() + [0.0, 0.0, u[0]])
-        plant.SetFreeBodyPose(ctx, trunk, X)
-        z = [plant.CalcPointsPositions(ctx, f, p, plant.world_frame())[2, 0] - rho for f, p, rho in feet]
-        return np.array(z) + target, X
-
-    u = np.zeros(3)
-    for _ in range(PUT_DOWN_ITERATIONS):  # the loads of the pose found, then the pose of those loads
-        residual(u, 0.0)
-        _, F = StaticBalance(plant, ctx, [(f, p) for f, p, _ in feet])
-        target = np.array([bekker_law.static_sinkage(law, f) for f in F[:, 2]])
-        for _ in range(4):  # Gauss-Newton; the residual is nearly linear in u
-            r, X = residual(u, target)
-            J = np.column_stack([(residual(u + 1e-6 * e, target)[0] - r) / 1e-6 for e in np.eye(3)])
-            u -= np.linalg.lstsq(J, r, rcond=None)[0]
-    _, X = residual(u, target)
-    plant.SetDefaultFloatingBaseBodyPose(trunk, X)
-    return target
-
-
-# Rounds of (the static loads at the pose, the pose at those loads' sinkage): the pitch the
-# put-down gives moves the loads between the feet. Measured, the settled sinkage against the closed
-# form of each foot's load: one round (the loads of the unpitched pose) 1.0e-2 for Go2 + Z1 on dry
-# sand, 3.9e-3 for the paper robot; three rounds 4.1e-5 and 3.1e-5.
-PUT_DOWN_ITERATIONS = 3
 
 
 def AddPayload(plant, instance, mass: float):

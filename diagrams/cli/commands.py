@@ -31,6 +31,10 @@ def _scenario(args, defaults=None):
         value = getattr(args, flag, None)
         if value is not None:
             setattr(s, field, value)
+    if getattr(args, "ground", None) is not None:
+        from locosoil.diagrams.scenario.ground import LoadGroundFile
+
+        s.ground = LoadGroundFile(args.ground)
     if getattr(args, "meshcat", False):
         s.visualize = True
     if getattr(args, "target", None) is not None:

@@ -52,6 +52,8 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
     p.add_argument("--scenario-name", default=None, help="which scenario of --scenario-file")
     p.add_argument("--scenario-text", default="{}", help='inline YAML overrides, e.g. "{soil: {n: 1.2}}"')
     p.add_argument("--json", default=None, help="write the outcome as JSON here")
+    p.add_argument("--ground", default=None, metavar="FILE.yaml",
+                   help="the ground: a height map and soil patches (scenario: ground; default flat, one soil)")
     p.add_argument("--meshcat", action="store_true",
                    help="live Meshcat view: prints its URL and paces the run (scenario: visualize)")
     p.add_argument("--realtime-rate", type=float, default=None,
@@ -101,6 +103,8 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-file", dict(default=None, help="YAML file of named scenarios")),
                      ("--scenario-name", dict(default=None, help="which scenario of --scenario-file")),
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
+                     ("--ground", dict(default=None, metavar="FILE.yaml", help="the ground: a height map and soil "
+                                                                                 "patches (scenario: ground)")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
                      ("--plot", dict(default=None, help="directory for the walk's figure (path, speed, gait, feet)")),
                      ("--payload", dict(type=float, default=None, help="an unknown payload at the gripper (kg; "

@@ -22,6 +22,7 @@ from pydrake.common.yaml import yaml_load, yaml_load_typed
 from locosoil.models.errors import ParameterError
 from locosoil.models.soils.terrains import TERRAIN_NAMES, SoilParameters, terrain
 from locosoil.diagrams.scenario.soils import ResolveSoil, SoilOverrides, load_terrain_file  # noqa: F401 (re-exported)
+from locosoil.diagrams.scenario.ground import Ground, ResolveGround
 from locosoil.diagrams.scenario.realism import Realism, ValidateRealism
 from locosoil.models.yaml_files import check_yaml_fields, read_yaml_file, yaml_error
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpcParams
@@ -105,6 +106,8 @@ class Scenario:
     # The robot: ideal (the paper's protocol: exact state, model = plant) or realistic (sensors, an
     # estimator, actuators, model error, a camera; diagrams.scenario.realism).
     realism: Realism = dataclasses.field(default_factory=Realism)
+    # The ground's shape and soil patches (diagrams/scenario/ground.py); None: flat at z = 0, one soil.
+    ground: Optional[Ground] = None
 
 
 def _bad(field: str, value, allowed: str):
@@ -126,7 +129,9 @@ def ValidateScenario(s: Scenario) -> None:
         from locosoil.models.robots.spec import LoadRobotSpec
 
         LoadRobotSpec(s.robot)  # a wrong name, a missing file or a broken field: one line
-    ResolveSoil(s)
+    soil = ResolveSoil(s)
+    if s.ground is not None:
+        ResolveGround(s.ground, soil)  # a bad map, patch or soil: one line naming the field
     if s.soil_scheme not in ("implicit", "explicit"):
         raise ParameterError(f"soil_scheme = {s.soil_scheme!r} is unknown: allowed implicit, explicit")
     if s.time_step is not None and not (math.isfinite(s.time_step) and 0 < s.time_step <= 0.01):

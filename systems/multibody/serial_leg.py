@@ -39,13 +39,17 @@ JOINT_WIDTH = 15  # R (9), p (3), axis (3)
 CHAIN_WIDTH = 3 * JOINT_WIDTH + 4  # the joints, p_F (3), the foot's radius
 
 
-def FlushStaleCallers(*dispatchers):
+def FlushStaleCallers(*dispatchers, sources=()):
     """Empties numba's on-disk cache of compiled functions in other files that call these kernels
     (soil_kernel.soil_step, bekker_kernel.bekker_step) when this file changed since they were
     cached: numba invalidates a cache when the cached function's own file changes, not when a
     function it calls from another file does, and would run the old kinematics. A stamp of this
-    file's SHA-256 beside each cache records what it was compiled against."""
-    digest = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    file's SHA-256 beside each cache records what it was compiled against; `sources`: further files
+    (paths) whose compiled functions the dispatchers call, in the same stamp."""
+    sha = hashlib.sha256(Path(__file__).read_bytes())
+    for source in sources:
+        sha.update(Path(source).read_bytes())
+    digest = sha.hexdigest()
     for dispatcher in dispatchers:
         cache = getattr(dispatcher, "_cache", None)
         folder = getattr(cache, "cache_path", None)

@@ -4,7 +4,10 @@ implicit step shared with the spring-damper (`soil_kernel.solve_contact_forces`)
 when the `fast` extra is installed, plain Python otherwise.
 
 Layout of the arguments (LEG_NAMES order, 4 feet), beside soil_kernel's x, act, chain, qi, vi, mob:
-- law: BekkerLaw.as_vector(), [k, n, K_e, R, c, tan_phi, K_shear, radius, area];
+- laws: one row per soil, BekkerLaw.as_vector(), [k, n, K_e, R, c, tan_phi, K_shear, radius, area]:
+  row 0 the scenario's terrain, row k the ground's k-th patch (soil_kernel's `laws`, with `rects`,
+  `grid` and `meta`: on a height map each pad's law is evaluated in its contact frame, sinkage
+  along the surface normal, shear in the tangent plane, `systems.soil.ground_frames`);
 - feet: per foot [footprint (index into the list, -1: above the surface), touching (0/1: the pad
   presses the footprint's floor), a_x, a_y (m, where it touched: the shear's origin), slip (m)]
   (4 x 5, flat);
@@ -12,8 +15,10 @@ Layout of the arguments (LEG_NAMES order, 4 feet), beside soil_kernel's x, act, 
   z_p (m, plastic depth), sigma_peak (Pa), t_made (s)] (1 + 5 N, flat): a ring of N footprints,
   the oldest overwritten when full; t: the step's time (s).
 A pad that goes below the undisturbed surface (z > 0) takes the nearest footprint whose centre
-lies within one radius of it (it steps back into its print), or makes a new one on virgin soil.
-Outputs: `out` (4 x 9: force, p_WF, v_WF), `slipping`, `tau` (J^T f), `feet_out`, `prints_out`.
+(world x, y) lies within one radius of it (it steps back into its print), or makes a new one on
+virgin soil; the footprint's depths are along the normal.
+Outputs: `out` (4 x 9: force, p_WF, v_WF), `slipping`, `tau` (J^T f), `feet_out`, `prints_out`,
+`depth` (4 x 2: z along the normal and its rate).
 """
 
 import math
@@ -22,6 +27,8 @@ import numpy as np
 
 from locosoil.systems.soil.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
+from locosoil.systems.soil import ground_frames
+from locosoil.systems.soil.ground_frames import FRAME_FIELDS, enter_frames, to_world
 from locosoil.systems.soil.soil_kernel import (njit, released_count,
                                          solve_contact_forces)
 
@@ -65,13 +72,17 @@ def find_footprint(prints, px, py, radius):
 
 
 @njit(cache=True)
-def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, out, slipping, tau,
-                feet_out, prints_out, t):
+def bekker_step(x, nq, act, feet, prints, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out,
+                slipping, tau, feet_out, prints_out, t, depth):
     """One step of the Bekker soil at state x (see the module docstring); fills the outputs and
     returns how many feet in the soil the implicit solve released."""
     R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
-    k, n, K_e, Rd, c, tan_phi, K_j, radius, A = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7], law[8]
-    b = A * Rd  # N s/m, the pad's damping (normal and horizontal)
+    soil = np.zeros(4, np.int64)
+    mapped = meta[0] != 0.0  # each pad in its contact frame (ground_frames); the law below is the flat one
+    frames = np.empty((4 if mapped else 0, FRAME_FIELDS))
+    world = np.empty((4, 6))
+    feet, mob = enter_frames(out, feet, FOOT_FIELDS, 2, rects, chain, grid, meta, implicit, mob, act, soil, frames,
+                             world, depth)
     cap_n = (prints.shape[0] - 1) // PRINT_FIELDS
     prints_out[:] = prints
     feet_out[:] = feet
@@ -82,6 +93,10 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
     zs = np.zeros(4)
     for i in range(4):
         o = FOOT_FIELDS * i
+        law = laws[soil[i]]
+        c, tan_phi, K_j, radius, A = law[4], law[5], law[6], law[7], law[8]
+        Rd = law[3]
+        b = A * Rd  # N s/m, the pad's damping (normal and horizontal)
         out[i, 0] = out[i, 1] = out[i, 2] = 0.0
         slipping[i] = False
         px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
@@ -91,12 +106,12 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
             feet_out[o], feet_out[o + 1], feet_out[o + 2], feet_out[o + 3] = -1.0, 0.0, px, py
             continue
         j = int(feet_out[o])
-        if j < 0:  # entering the soil: its own old footprint, or virgin soil
-            j = find_footprint(prints_out, px, py, radius)
+        if j < 0:  # entering the soil: its own old footprint, or virgin soil (centres in world x, y)
+            j = find_footprint(prints_out, world[i, 0], world[i, 1], radius)
             if j < 0:
                 j = int(prints_out[0]) % cap_n
                 q = 1 + PRINT_FIELDS * j
-                prints_out[q], prints_out[q + 1], prints_out[q + 2], prints_out[q + 3] = px, py, 0.0, 0.0
+                prints_out[q], prints_out[q + 1], prints_out[q + 2], prints_out[q + 3] = world[i, 0], world[i, 1], 0.0, 0.0
                 prints_out[q + 4] = t
                 prints_out[0] += 1.0
             feet_out[o] = float(j)
@@ -122,6 +137,8 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
         if not contact[i]:
             continue
         o = FOOT_FIELDS * i
+        law = laws[soil[i]]
+        k, n, K_e, c, tan_phi, K_j, A = law[0], law[1], law[2], law[4], law[5], law[6], law[8]
         px, py = out[i, 3], out[i, 4]
         if active[i]:  # the traction limit
             fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
@@ -148,8 +165,11 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, law, h, implicit, mob, 
             feet_out[o + 3] += move * jy
             feet_out[o + 4] += jn - j_max
             slipping[i] = True
+    if mapped:
+        to_world(out, frames, world, feet_out, FOOT_FIELDS, 2)
     serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
     return released_count(contact, active)
 
 
-FlushStaleCallers(bekker_step)  # its cache holds serial_leg's kernels compiled in (see there)
+FlushStaleCallers(bekker_step, sources=[ground_frames.__file__])  # its cache holds serial_leg's and
+# ground_frames' kernels compiled in (see there)

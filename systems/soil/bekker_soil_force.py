@@ -42,6 +42,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.soil.bekker_kernel import FOOT_FIELDS, PRINT_FIELDS, bekker_step
 from locosoil.systems.soil.bekker_law import BekkerLaw
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
+from locosoil.systems.soil.ground_frames import FRAME_FIELDS, KernelGround, contact_frames, soil_index, touch_anchors
 from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_mobility
 
@@ -60,10 +61,11 @@ class BekkerSoilForce(LeafSystem):
         capacity: footprints kept (the oldest are overwritten).
         legs: another robot's feet (SoilContactForce's `legs`); None: the paper robot's. The pad
             under each foot is the soil's (BekkerParameters.foot_radius), whatever the foot.
+        ground: SoilContactForce's (a KernelGround of BekkerLaw patches), or None: flat, one soil.
     """
 
     def __init__(self, plant, law: BekkerLaw, time_step: float, scheme: str = "implicit",
-                 capacity: int = FOOTPRINT_CAPACITY, legs=None):
+                 capacity: int = FOOTPRINT_CAPACITY, legs=None, ground=None):
         super().__init__()
         if scheme not in ("implicit", "explicit"):
             raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed implicit, explicit")
@@ -78,7 +80,9 @@ class BekkerSoilForce(LeafSystem):
         else:  # another robot's (SoilContactForce's `legs`)
             self._feet = [(leg[2].body_frame(), np.asarray(leg[3], float)) for leg in legs]
         self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or PaperLegs(plant))
-        self._law_v = np.array(law.as_vector())
+        self._ground = ground if ground is not None else KernelGround()
+        self._laws = [law, *self._ground.patch_laws]
+        self._ground_args = self._ground.arrays(law, BekkerLaw.as_vector)  # laws, rects, grid, meta
         self._B = plant.MakeActuationMatrix()
         self._nq, self._nv, na = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
         n = len(self._feet)
@@ -166,8 +170,8 @@ class BekkerSoilForce(LeafSystem):
             if mob[0] != 1.0:  # a Context that was never initialized
                 mob = self.CalcMobility(x)
         args = (x, self._nq, self._actuation_port.Eval(context), feet, prints, self._chain, self._qi, self._vi,
-                self._law_v, self._h, self._implicit)
-        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, context.get_time())
+                *self._ground_args, self._h, self._implicit)
+        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, context.get_time(), sol.depth)
         released = bekker_step(*args, mob, *outs)
         if fresh is not None and self._implicit and (released or np.any((sol.out[:, 2] > 0.0) != (mob[-4:] > 0.5))):
             # Lagging terms across a touchdown or lift-off may leave a pad sinking unloaded: re-solve.
@@ -194,7 +198,12 @@ class BekkerSoilForce(LeafSystem):
         x = self._state_port.Eval(context)
         out = np.zeros((len(self._feet), 9))
         serial_foot_kinematics(x, self._nq, self._chain, self._qi, self._vi, out)
-        feet, prints = initial_memory(self._law, out[:, 3:6], self._n_prints)
+        _, rects, grid, meta = self._ground_args
+        depth, anchors = np.zeros((4, 2)), np.zeros(8)
+        contact_frames(out, self._chain, grid, meta, np.zeros((4, FRAME_FIELDS)), depth)
+        touch_anchors(out, self._chain, grid, meta, anchors, 2, 0)  # where each pad meets its tangent plane
+        laws = [self._laws[soil_index(rects, px, py)] for px, py in out[:, 3:5]]
+        feet, prints = initial_memory(laws, out[:, 3:5], depth[:, 0], anchors.reshape(4, 2), self._n_prints)
         mob = self.CalcMobility(x)
         ds = state.get_mutable_discrete_state()
         ds.get_mutable_vector(self._feet_index).SetFromVector(feet)
@@ -213,26 +222,26 @@ class BekkerSoilForce(LeafSystem):
 
     def _CalcContactState(self, context, output: BasicVector):
         sol = self._solution.Eval(context)
-        y = np.hstack([[-sol.p[i][2], -sol.u[i][2], *sol.force[i], *sol.p[i]] for i in range(len(self._feet))])
+        y = np.hstack([[*sol.depth[i], *sol.force[i], *sol.p[i]] for i in range(len(self._feet))])
         output.SetFromVector(y)
 
 
-def initial_memory(law: BekkerLaw, p_WF: np.ndarray, n_prints: int):
-    """(feet, prints) for feet at positions p_WF (4 x 3): a foot below the surface has pressed
-    its footprint there quasi-statically (see the module docstring)."""
-    feet = np.zeros(FOOT_FIELDS * len(p_WF))
+def initial_memory(laws, p_xy: np.ndarray, z: np.ndarray, anchors: np.ndarray, n_prints: int):
+    """(feet, prints) for pads at world p_xy (4 x 2) with sinkage z (4, m, along the normal) and
+    shear origins `anchors` (4 x 2, world x, y) on soils `laws` (a BekkerLaw per pad): a pad below
+    the surface has pressed its footprint there quasi-statically (see the module docstring)."""
+    feet = np.zeros(FOOT_FIELDS * len(p_xy))
     prints = np.zeros(n_prints)
-    for i, (px, py, pz) in enumerate(p_WF):
+    for i, ((px, py), zi, (ax, ay), law) in enumerate(zip(p_xy, z, anchors, laws)):
         o = FOOT_FIELDS * i
-        feet[o:o + 4] = [-1.0, 0.0, px, py]
-        z = -pz
-        if z > 0.0:
+        feet[o:o + 4] = [-1.0, 0.0, ax, ay]
+        if zi > 0.0:
             j = int(prints[0])
             q = 1 + PRINT_FIELDS * j
-            sigma = law.k * z**law.n
-            prints[q:q + PRINT_FIELDS] = [px, py, max(z - sigma / law.K_e, 0.0), sigma, 0.0]
+            sigma = law.k * zi**law.n
+            prints[q:q + PRINT_FIELDS] = [px, py, max(zi - sigma / law.K_e, 0.0), sigma, 0.0]
             prints[0] += 1.0
-            feet[o:o + 4] = [float(j), 1.0, px, py]
+            feet[o:o + 4] = [float(j), 1.0, ax, ay]
     return feet, prints
 
 

@@ -64,6 +64,7 @@ from locosoil.systems.multibody.autodiff_linalg import value_of
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
 from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
+from locosoil.systems.soil.ground_frames import KernelGround, contact_frames, touch_anchors
 from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility
 from locosoil.systems.soil.soil_reference_path import ReferencePath
@@ -92,6 +93,9 @@ def SoilContactForce_(T):
                 floating Body, its three joint names, the foot's Body, the foot point in it (m)
                 and the foot's radius (m) (serial_leg.SerialChainArrays); None: the paper's.
                 Another robot's soil runs the kernel path only (float, anchors in the state).
+            ground: a KernelGround (ground_frames.py): the height map each foot's law follows
+                (normal along the surface normal) and the soil patches with their laws; None:
+                flat at z = 0, one soil. A ground runs the kernel path only.
 
         Hot path: one compiled `soil_step` per plant step. Scalar types: float and AutoDiffXd; the
         AutoDiffXd instance runs the reference path on an AutoDiffXd copy of the plant (build
@@ -100,9 +104,11 @@ def SoilContactForce_(T):
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
                        mobility_refresh_steps: int = MOBILITY_REFRESH_STEPS, fixed_anchors=None,
-                       use_kernel: bool = True, legs=None, converter=None):
+                       use_kernel: bool = True, legs=None, ground=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._legs = legs
+            self._ground_arg = ground
+            self._ground = ground if ground is not None else KernelGround()
             if scheme not in SCHEMES:
                 raise ParameterError(f"soil_scheme = {scheme!r} is unknown: allowed {', '.join(SCHEMES)}")
             if not (time_step > 0.0 and math.isfinite(time_step)):
@@ -125,8 +131,8 @@ def SoilContactForce_(T):
             self._use_kernel = bool(use_kernel)
             # The kernel path: float, anchors in the state (see the module docstring).
             self._kernel = self._float and self._fixed_anchors is None and self._use_kernel
-            if legs is not None and not (self._float and self._use_kernel and fixed_anchors is None):
-                raise ValueError("another robot's soil (legs) runs the float kernel path only")
+            if (legs is not None or ground is not None) and not self._kernel:
+                raise ValueError("another robot's soil (legs) or a ground runs the float kernel path only")
             self._ctx = plant.CreateDefaultContext()
             if self._float:
                 self._sin, self._cos = math.sin, math.cos
@@ -221,8 +227,7 @@ def SoilContactForce_(T):
         def CalcMobility(self, x):
             """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
             at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
-            P = self._FootPoints(x)
-            below = [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in P]
+            below = self._InSoil(x)
             if self._float:
                 return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), below]
             mob = feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
@@ -236,10 +241,19 @@ def SoilContactForce_(T):
             return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
         def _KernelConstants(self):
-            law = self._law
             chain, qi, vi = SerialChainArrays(self._plant, self._legs or PaperLegs(self._plant))
-            law_v = np.array([law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu])
-            return chain, qi, vi, law_v
+            row = lambda law: [law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu]
+            return (chain, qi, vi, *self._ground.arrays(self._law, row))
+
+        def _InSoil(self, x) -> list:
+            """Per foot 1.0 where it is in the soil at plant state x (along the ground's normal), else 0.0."""
+            if not self._ground.mapped:
+                return [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in self._FootPoints(x)]
+            chain, qi, vi, _, _, grid, meta = self._kernel_args
+            out, depth = np.zeros((4, 9)), np.zeros((4, 2))
+            serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
+            contact_frames(out, chain, grid, meta, np.zeros((4, 12)), depth)
+            return [1.0 if d > 0.0 else 0.0 for d in depth[:, 0]]
 
         def _MobilityVector(self, context, x):
             """The flat mobility terms: the state's when valid, else from x (explicit: unread zeros)."""
@@ -251,12 +265,11 @@ def SoilContactForce_(T):
 
         def _SolveKernel(self, context, sol, tau, anchors_out, mob=None):
             """Solves the step into sol, tau, anchors_out; returns the feet released in the soil."""
-            chain, qi, vi, law_v = self._kernel_args
             x = self._state_port.Eval(context)
             return soil_step(x, self._nq, self._actuation_port.Eval(context),
-                             context.get_discrete_state(self._anchor_index).CopyToVector(), chain, qi, vi, law_v,
+                             context.get_discrete_state(self._anchor_index).CopyToVector(), *self._kernel_args,
                              self._h, self._implicit, self._MobilityVector(context, x) if mob is None else mob,
-                             sol.out, sol.slipping, tau, anchors_out)
+                             sol.out, sol.slipping, tau, anchors_out, sol.depth)
 
         def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
             """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
@@ -266,7 +279,7 @@ def SoilContactForce_(T):
             if not self._stateful_mobility:
                 return None
             stored = context.get_discrete_state(self._mobility_index).get_value()
-            changed = released or contact_set_changed(sol.out, stored)
+            changed = released or contact_set_changed(sol.depth, stored)
             if not (changed or (scheduled and round(context.get_time() / self._h) % self._refresh == 0)):
                 return None
             mob = self.CalcMobility(self._state_port.Eval(context))
@@ -287,14 +300,13 @@ def SoilContactForce_(T):
         def NextAnchors(self, context) -> np.ndarray:
             """The anchors after the step from `context` (12): an airborne foot's follows it, a
             slipping foot's moves so that the spring alone gives the capped force."""
+            if self._kernel:  # what the step writes (on a map, the kernel's own frames)
+                return self.StepValues(context)[1]
             sol = self._solution.Eval(context)
-            if self._kernel:
-                out, slipping = sol.out, sol.slipping
-            else:
-                out = np.hstack([np.array(sol.force, float), np.array(sol.p, float), np.array(sol.u, float)])
-                slipping = np.array(sol.slipping, np.bool_)
+            out = np.hstack([np.array(sol.force, float), np.array(sol.p, float), np.array(sol.u, float)])
             new = np.zeros(12)
-            update_anchors(out, slipping, np.array(self.anchors(context), float), self._law.K_H, new)
+            update_anchors(out, np.array(sol.slipping, np.bool_), np.array(self.anchors(context), float),
+                           np.full(4, self._law.K_H), new)
             return new
 
         @property
@@ -317,24 +329,26 @@ def SoilContactForce_(T):
             """The feet's contact points p_WF (per foot [x, y, z], m) at plant state x."""
             if self._chains is not None:
                 return foot_kinematics(self._chains, list(x), self._nq, self._sin, self._cos)[0]
-            chain, qi, vi, _ = self._kernel_args
+            chain, qi, vi = self._kernel_args[:3]
             out = np.zeros((len(self._feet), 9))
             serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
             return out[:, 3:6].tolist()
 
         def _InitializeKernel(self, context, state):
             x = self._state_port.Eval(context)
-            P = self._FootPoints(x)
-            anchors = np.array([v for p in P for v in (p[0], p[1], 0.0)])
+            anchors = np.zeros(12)
+            chain, qi, vi, _, _, grid, meta = self._kernel_args
+            out = np.zeros((4, 9))
+            serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
+            touch_anchors(out, chain, grid, meta, anchors, 3, 0)  # where each foot meets its tangent plane
             ds = state.get_mutable_discrete_state()
             ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
             mob = self.CalcMobility(x) if self._implicit else self._no_mobility
             if self._stateful_mobility:
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
-            chain, qi, vi, law_v = self._kernel_args
-            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, chain, qi, vi, law_v, self._h,
+            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, *self._kernel_args, self._h,
                       self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
-                      self._scratch_anchors)
+                      self._scratch_anchors, self._scratch.depth)
             ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
 
         def _CalcSpatialForces(self, context, output):
@@ -349,12 +363,13 @@ def SoilContactForce_(T):
             y = []
             for i in range(len(self._feet)):
                 p, u = sol.p[i], sol.u[i]
-                y += [-p[2], -u[2], *sol.force[i], *p]
+                d = sol.depth[i] if self._kernel else (-p[2], -u[2])  # along the ground's normal
+                y += [d[0], d[1], *sol.force[i], *p]
             output.SetFromVector(y if self._float else np.array(y, dtype=object))
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._plant, other._law, other._h, other._scheme, other._refresh_arg,
-                            other._fixed_anchors, other._use_kernel, other._legs, converter=converter)
+                            other._fixed_anchors, other._use_kernel, other._legs, other._ground_arg, converter=converter)
 
     return Impl
 

@@ -9,12 +9,18 @@ Layout of the arguments (LEG_NAMES order, 4 feet):
 - x: plant state [q (25); v (24)]; act: actuation (na); anchors: [a_x, a_y, slip] per foot (12);
 - chain, qi, vi: the legs as serial chains (systems/multibody/serial_leg.py: any robot's three
   revolute joints per leg, from the plant's joint origins and axes), and their indices into q, v;
-- law: [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields);
+- laws: one row per soil, [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields):
+  row 0 the scenario's terrain, row k the ground's k-th patch; each foot takes the row of the patch
+  it stands in (`ground_frames.soil_index` over `rects`);
+- rects, grid, meta: the ground (`systems.soil.ground_frames`): with a height map (meta[0] = 1)
+  each foot's law is evaluated in its contact frame (normal along the surface normal, shear in the
+  tangent plane); without one (`NoMap()`) the ground is z = 0 and nothing is rotated;
 - mob: the implicit scheme's mobility terms as SoilContactForce stores them, flat:
   [valid, W (12 x 12), J M^-1 B (12 x na), J M^-1 (tau_g - C v) (12)], row-major.
 Outputs are written into `out` (4 x 9: force (N, world), p_WF (m), v_WF (m/s) per foot),
-`slipping` (4), `tau` (nv: the generalized force J^T f of the feet's forces) and `anchors_out`
-(the anchors after the step); they may be views of Drake's state vectors (no copies).
+`slipping` (4), `tau` (nv: the generalized force J^T f of the feet's forces), `anchors_out`
+(the anchors after the step) and `depth` (4 x 2: the penetration d (m) along the surface normal
+and its rate (m/s)); they may be views of Drake's state vectors (no copies).
 """
 
 import numpy as np
@@ -22,6 +28,8 @@ import numpy as np
 # Called by their own names: numba calls a dispatcher bound to another global name through a
 # first-class function object, measured 6x slower (soil_step 16 us against 4 us).
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
+from locosoil.systems.soil import ground_frames
+from locosoil.systems.soil.ground_frames import FRAME_FIELDS, enter_frames, to_world
 
 try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
     from numba import njit
@@ -90,22 +98,29 @@ def _solve(A, b):
 
 
 @njit(cache=True)
-def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, slipping, tau, anchors_out):
+def soil_step(x, nq, act, anchors, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out, slipping, tau,
+              anchors_out, depth):
     """One evaluation of the soil force at state x (see the module docstring): fills out,
-    slipping, tau and anchors_out; returns how many feet in the soil the solve released."""
+    slipping, tau, anchors_out and depth; returns how many feet in the soil the solve released."""
     R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
-    KH, BH, mu = law[4], law[5], law[6]
-    gh = -h * KH - BH
+    soil = np.zeros(4, np.int64)
+    mapped = meta[0] != 0.0  # each foot in its contact frame (ground_frames); the law below is the flat one
+    frames = np.empty((4 if mapped else 0, FRAME_FIELDS))
+    world = np.empty((4, 6))
+    anchors, mob = enter_frames(out, anchors, 3, 0, rects, chain, grid, meta, implicit, mob, act, soil, frames, world,
+                                depth)
     F0 = np.zeros(12)
     G = np.zeros(12)
     rhs = np.zeros(12)
     u_end = np.zeros(12)
+    kh = np.zeros(4)
     contact = np.zeros(4, np.bool_)
     loading = np.zeros(4, np.bool_)
     for i in range(4):
         slipping[i] = False
         contact[i] = out[i, 5] < 0.0
         loading[i] = out[i, 8] < 0.0  # the start's branch: the damper acts while the foot goes in
+        kh[i] = laws[soil[i], 4]
     # The implicit step evaluates the damper's branch where the step ends: a foot that the solve
     # stops (or reverses) is re-solved on the other branch, at most twice (the law is monotone in
     # d_dot, so its end-of-step equation has one solution, on one branch or at the kink). On the
@@ -114,6 +129,9 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
         for i in range(4):
             out[i, 0] = out[i, 1] = out[i, 2] = 0.0
             if contact[i]:
+                law = laws[soil[i]]
+                KH, BH = law[4], law[5]
+                gh = -h * KH - BH
                 px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
                 fz, k, b = _normal(law, -pz, -uz, loading[i])
                 fx = -KH * (px - anchors[3 * i]) - BH * ux
@@ -134,15 +152,17 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, law, h, implicit, mob, out, sl
     for i in range(4):
         if active[i]:
             fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
-            cap = mu * fz
+            cap = laws[soil[i], 6] * fz
             n2 = fx * fx + fy * fy
             if n2 > cap * cap:
                 s = cap / n2**0.5 if n2 > 0.0 else 0.0
                 fx, fy = fx * s, fy * s
                 slipping[i] = True
             out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
+    update_anchors(out, slipping, anchors, kh, anchors_out)
+    if mapped:
+        to_world(out, frames, world, anchors_out, 3, 0)
     serial_generalized_force(x, nq, chain, qi, vi, R, out, tau)
-    update_anchors(out, slipping, anchors, law[4], anchors_out)
     return released_count(contact, active)
 
 
@@ -218,29 +238,30 @@ def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
 def update_anchors(out, slipping, anchors, K_H, new):
     """The anchors after a step into `new` (12: [a_x, a_y, slip] per foot): an airborne foot's
     follows it, a slipping foot's moves so that the spring alone gives the capped force (slip
-    accumulates)."""
+    accumulates). K_H: each foot's horizontal stiffness (4, N/m)."""
     for j in range(12):
         new[j] = anchors[j]
     for i in range(4):
         if out[i, 5] >= 0.0:
             new[3 * i], new[3 * i + 1] = out[i, 3], out[i, 4]
         elif slipping[i]:
-            nx, ny = out[i, 3] + out[i, 0] / K_H, out[i, 4] + out[i, 1] / K_H
+            nx, ny = out[i, 3] + out[i, 0] / K_H[i], out[i, 4] + out[i, 1] / K_H[i]
             dx, dy = nx - anchors[3 * i], ny - anchors[3 * i + 1]
             new[3 * i + 2] = anchors[3 * i + 2] + (dx * dx + dy * dy) ** 0.5
             new[3 * i], new[3 * i + 1] = nx, ny
 
 
 @njit(cache=True)
-def contact_set_changed(out, mob):
+def contact_set_changed(depth, mob):
     """Whether a foot entered or left the soil since the mobility terms `mob` were computed:
-    its penetration now (out[i, 5] < 0: below the surface) against the flags those terms stored
-    (mob's last four entries, 1: below)."""
+    its penetration now (depth[i, 0] > 0: in the soil, along the normal) against the flags those
+    terms stored (mob's last four entries, 1: in the soil)."""
     n = mob.shape[0]
     for i in range(4):
-        if (out[i, 5] < 0.0) != (mob[n - 4 + i] > 0.5):
+        if (depth[i, 0] > 0.0) != (mob[n - 4 + i] > 0.5):
             return True
     return False
 
 
-FlushStaleCallers(soil_step)  # its cache holds serial_leg's kernels compiled in (see there)
+FlushStaleCallers(soil_step, sources=[ground_frames.__file__])  # its cache holds serial_leg's and ground_frames'
+# kernels compiled in (see there)

@@ -27,6 +27,7 @@ class SoilSolution:
             self.force, self.p, self.u = self.out[:, 0:3], self.out[:, 3:6], self.out[:, 6:9]
             self.slipping = np.zeros(n_feet, np.bool_)
             self.tau = np.zeros(nv)
+            self.depth = np.zeros((n_feet, 2))  # d (m) along the ground's normal, its rate (m/s)
         else:
             self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
             self.p = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
@@ -40,6 +41,7 @@ class SoilSolution:
             c.out[:] = self.out
             c.slipping[:] = self.slipping
             c.tau[:] = self.tau
+            c.depth[:] = self.depth
         else:
             c.force = [list(f) for f in self.force]
             c.p = [list(f) for f in self.p]

@@ -1,0 +1,203 @@
+"""The ground: the height map and its compiled lookup, the soil kernels on a map (a slope is the flat
+law in rotated coordinates), soil patches, the put-down and the stand on a slope, and bad maps."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from locosoil.diagrams.builders.stand import RunStand
+from locosoil.diagrams.builders.station import MakeStation
+from locosoil.diagrams.cli.main import main
+from locosoil.diagrams.scenario.ground import Ground, GroundHeight, HeightGrid, Patch, Rough, Slope, Step
+from locosoil.diagrams.scenario.schema import LoadScenario, Scenario
+from locosoil.models.ground.height_map import BuildHeightMap, HeightMap
+from locosoil.models.soils.terrains import terrain
+from locosoil.systems.control.joint_pd_controller import StaticBalance
+from locosoil.systems.soil.ground_frames import NoMap, ground_point
+from locosoil.systems.soil.soil_kernel import soil_step
+
+SLOPE_DEG = 15.0
+
+
+def test_height_map_components_sum_in_closed_form():
+    m = BuildHeightMap((-1.0, 3.0), (-1.0, 1.0), 0.02, slope=(10.0, 0.0, [0.5, 0.0], 1.0),
+                       steps=[(2.0, 0.05), (2.5, -0.03)])
+    t = math.tan(math.radians(10.0))
+    # At nodes and between them (the slope is linear between its kinks, the interpolant exact there;
+    # a step ramps across the cell before its edge).
+    for x, z in ((0.0, 0.0), (0.5, 0.0), (1.013, t * 0.513), (1.5, t), (1.97, t), (1.99, t + 0.025), (2.0, t + 0.05), (2.7, t + 0.02)):
+        assert m.height(x, 0.3) == pytest.approx(z, abs=1e-12)
+    n = m.normal(1.0, 0.0)
+    assert n == pytest.approx([-math.sin(math.radians(10.0)), 0.0, math.cos(math.radians(10.0))], abs=1e-12)
+    assert m.height(9.0, 5.0) == pytest.approx(t + 0.02)  # beyond the grid: level at its edge
+    rough = BuildHeightMap((-1.0, 1.0), (-1.0, 1.0), 0.02, rough=(0.02, 0.3, 3))
+    assert np.abs(rough.z).max() == pytest.approx(0.02)  # the amplitude is the peak over the nodes
+    assert np.all(rough.z == BuildHeightMap((-1.0, 1.0), (-1.0, 1.0), 0.02, rough=(0.02, 0.3, 3)).z)  # seeded
+    user = HeightMap(np.array([[0.0, 1.0], [2.0, 3.0]]), (0.0, 0.0), 1.0)  # z = x + 2 y on [0, 1]^2
+    g = BuildHeightMap((0.0, 1.0), (0.0, 1.0), 0.1, grid=user)
+    assert g.height(0.35, 0.65) == pytest.approx(0.35 + 2 * 0.65, abs=1e-12)
+
+
+def test_compiled_lookup_matches_the_height_map(rng):
+    m = BuildHeightMap((-1.0, 2.0), (-1.0, 1.0), 0.05, slope=(12.0, 30.0, [0.0, 0.0], None), rough=(0.02, 0.3, 1))
+    grid, meta = m.kernel_arrays()
+    for x, y in rng.uniform([-1.5, -1.5], [2.5, 1.5], size=(200, 2)):  # outside the grid too
+        z, *n = ground_point(grid, meta, x, y)
+        assert z == pytest.approx(float(m.height(x, y)), abs=1e-12)
+        assert n == pytest.approx(m.normal(x, y), abs=1e-12)
+    assert ground_point(*NoMap()[:2], 0.3, -0.2) == (0.0, 0.0, 0.0, 1.0)
+
+
+def _StandingKernelInputs(ground=None):
+    """The paper robot standing on sand a little in the soil and moving: the kernel's inputs."""
+    station, _ = MakeStation(Scenario(terrain="sand", ground=ground), allow_height_map=True)
+    plant, soil = station.GetSubsystemByName("plant"), station.GetSubsystemByName("soil")
+    ctx = station.CreateDefaultContext()
+    u = StaticBalance(plant, plant.CreateDefaultContext())[0]
+    station.GetInputPort("actuation").FixValue(ctx, u)
+    pc = plant.GetMyMutableContextFromRoot(ctx)
+    x = plant.GetPositionsAndVelocities(pc)
+    x[6] -= 2e-4  # 0.2 mm into the soil
+    plant.SetPositionsAndVelocities(pc, x)
+    Simulator(station, ctx).Initialize()
+    sc = soil.GetMyContextFromRoot(ctx)
+    anchors = sc.get_discrete_state(soil._anchor_index).CopyToVector()
+    anchors[0:2] += [3e-6, -2e-6]  # a sheared foot
+    x[25:] = np.random.default_rng(4).normal(0.0, 0.01, 24)  # moving, every foot
+    mob = soil.CalcMobility(x)
+    return soil, x, u, anchors, mob
+
+
+def _Run(soil, x, u, anchors, mob, args=None):
+    out, slipping, tau = np.zeros((4, 9)), np.zeros(4, np.bool_), np.zeros(24)
+    anchors_out, depth = np.zeros(12), np.zeros((4, 2))
+    soil_step(x, 25, u, anchors, *(args or soil._kernel_args), 5e-4, True, mob, out, slipping, tau, anchors_out, depth)
+    return out, slipping, tau, anchors_out, depth
+
+
+def _Rotated(x, anchors, mob, R):
+    """The state, anchors and mobility terms of the same robot turned by R about the world origin."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+
+    y = x.copy()
+    q = RotationMatrix(R) @ RotationMatrix(Quaternion(x[0:4] / np.linalg.norm(x[0:4])))
+    y[0:4] = q.ToQuaternion().wxyz()
+    y[4:7] = R @ x[4:7]
+    y[25:28], y[28:31] = R @ x[25:28], R @ x[28:31]  # w_WB, v_WB (world)
+    a = anchors.copy()
+    for i in range(4):
+        a[3 * i:3 * i + 2] = (R @ [anchors[3 * i], anchors[3 * i + 1], 0.0])[0:2]
+    Rb = np.kron(np.eye(4), R)
+    na = 18
+    m = mob.copy()
+    W = mob[1:145].reshape(12, 12)
+    m[1:145] = (Rb @ W @ Rb.T).ravel()
+    m[145:145 + 12 * na] = (Rb @ mob[145:145 + 12 * na].reshape(12, na)).ravel()
+    m[145 + 12 * na:157 + 12 * na] = Rb @ mob[145 + 12 * na:157 + 12 * na]
+    return y, a, m
+
+
+def test_the_kernel_on_a_slope_is_the_flat_kernel_in_rotated_coordinates():
+    """A plane through the origin at 15 deg and the standing robot turned onto it: the same forces,
+    turned, to 1e-9 (relative to the load), the same depths, slips, anchors and J^T f."""
+    soil, x, u, anchors, mob = _StandingKernelInputs()
+    flat = _Run(soil, x, u, anchors, mob)
+    th = math.radians(SLOPE_DEG)
+    R = np.array([[math.cos(th), 0.0, -math.sin(th)], [0.0, 1.0, 0.0], [math.sin(th), 0.0, math.cos(th)]])
+    # R e_x = (cos, 0, sin) lies in the plane z = tan(th) x, R e_z = (-sin, 0, cos) is its normal
+    plane = HeightMap(np.array([[-3.0, 3.0], [-3.0, 3.0]]) * math.tan(th), (-3.0, -3.0), 6.0)
+    chain, qi, vi, laws, rects, _, _ = soil._kernel_args
+    y, a, m = _Rotated(x, anchors, mob, R)
+    sloped = _Run(soil, y, u, a, m, (chain, qi, vi, laws, rects, *plane.kernel_arrays()))
+    scale = np.abs(flat[0][:, 0:3]).max()
+    assert scale > 50.0  # loaded feet
+    assert np.abs(sloped[0][:, 0:3] - flat[0][:, 0:3] @ R.T).max() <= 1e-9 * scale
+    assert np.abs(sloped[4] - flat[4]).max() <= 1e-12  # d, d_dot along the normal
+    assert np.all(sloped[1] == flat[1])
+    for i in range(4):
+        assert sloped[3][3 * i:3 * i + 2] == pytest.approx((R @ [*flat[3][3 * i:3 * i + 2], 0.0])[0:2], abs=1e-12)
+    tau_f, tau_s = flat[2], sloped[2]
+    assert np.abs(tau_s[0:3] - R @ tau_f[0:3]).max() <= 1e-9 * scale
+    assert np.abs(tau_s[3:6] - R @ tau_f[3:6]).max() <= 1e-9 * scale
+    assert np.abs(tau_s[6:] - tau_f[6:]).max() <= 1e-9 * scale
+
+
+def test_a_flat_map_is_no_map():
+    soil, x, u, anchors, mob = _StandingKernelInputs()
+    chain, qi, vi, laws, rects, _, _ = soil._kernel_args
+    plain = _Run(soil, x, u, anchors, mob)
+    mapped = _Run(soil, x, u, anchors, mob, (chain, qi, vi, laws, rects,
+                                             *HeightMap(np.zeros((3, 3)), (-2.0, -2.0), 2.0).kernel_arrays()))
+    for p, q in zip(plain, mapped):
+        assert np.abs(np.asarray(q, float) - np.asarray(p, float)).max() <= 1e-9
+
+
+def test_each_foot_meets_its_patch_soil():
+    """Rear feet on a loose clay patch, front feet on the terrain's sand: each at the closed-form
+    sinkage of its own load on its own soil (1 %: the paper's own test of the law's statics)."""
+    s = Scenario(terrain="sand", duration=0.5, ground=Ground(patches=[Patch(soil="loose_clay", x=[-2.0, -0.1],
+                                                                           y=[-2.0, 2.0])]))
+    r = RunStand(s)
+    assert r.foot_soil == {"front_left": "sand", "front_right": "sand", "rear_left": "loose_clay",
+                           "rear_right": "loose_clay"}
+    for leg, d in r.sinkage.items():
+        assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01)
+    clay, sand = terrain("loose_clay"), terrain("sand")
+    assert r.sinkage["rear_left"] == pytest.approx(r.foot_load["rear_left"] / clay.K_N, rel=0.01)
+    assert r.sinkage["front_left"] == pytest.approx(r.foot_load["front_left"] / sand.K_N, rel=0.01)
+
+
+@pytest.mark.parametrize("soil", ["sand", "loose_clay"])
+def test_standing_on_a_15_degree_slope(soil):
+    """The issue's target, for 2 s (the note gives 5 s): foot slip <= 2 mm, the static sinkage along
+    the normal within 1 % of the closed form of each foot's normal load, the trunk in the slope's
+    own attitude (within 0.1 deg: the put-down starts it there)."""
+    ground = Ground(height=GroundHeight(slope=Slope(grade_deg=SLOPE_DEG, start=[-3.0, 0.0])))
+    r = RunStand(Scenario(terrain=soil, duration=2.0, ground=ground))
+    assert r.success, r.failure
+    assert r.foot_slip_max <= 2e-3
+    for leg, d in r.sinkage.items():
+        assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01)
+    assert r.trunk_tilt_max_deg <= 0.1
+    loads = r.foot_load
+    assert loads["rear_left"] > 2.0 * loads["front_left"]  # uphill feet carry less: the CoM leans downhill
+
+
+GROUND_BAD = [
+    ("height: {steps: [{rise: 0.05}]}", "ground.height.steps[0].x is missing"),
+    ("patches: [{soil: mud, x: [0, 1], y: [0, 1]}]", "ground.patches[0]: soil = 'mud'"),
+    ("patches: [{soil: sand, x: [1, 1], y: [0, 1]}]", "ground.patches[0].x"),
+    ("patches: [{soil: sand, x: [0, 1], y: [2, 1]}]", "ground.patches[0].y"),
+    ("patches: [{x: [0, 1], y: [0, 1]}]", "ground.patches[0].soil is missing"),
+    ("patches: [{soil: dry_sand, x: [0, 1], y: [0, 1]}]", "another soil family"),
+    ("height: {grid: {file: nothere.npy}}", "does not exist"),
+    ("height: {grid: {file: flat.npy}}", "has shape (3,)"),
+    ("height: {slope: {grade: 3}}", "height.slope.grade is an unknown ground field"),
+    ("height: {slope: {grade_deg: 50}}", "ground.height.slope.grade_deg"),
+    ("height: {rough: {amplitude: -0.1}}", "ground.height.rough.amplitude"),
+    ("resolution: 0.0001", "ground.resolution"),
+    ("extent_x: [3, 1]", "ground.extent_x"),
+]
+
+
+@pytest.mark.parametrize("text, message", GROUND_BAD, ids=[f"{i:02d}" for i in range(len(GROUND_BAD))])
+def test_a_bad_ground_is_one_line(text, message, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    np.save(tmp_path / "flat.npy", np.zeros(3))
+    (tmp_path / "g.yaml").write_text(text + "\n")
+    code = main(["stand", "--duration", "0.1", "--ground", str(tmp_path / "g.yaml")])
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1, lines
+    assert message in lines[0] and lines[0].startswith("locosoil: error: ")
+
+
+def test_ground_in_the_scenario_text_and_a_height_map_refused_where_controllers_assume_flat(capsys):
+    s = LoadScenario(scenario_text="{ground: {height: {slope: {grade_deg: 5.0}}, patches: "
+                                   "[{soil: gravel, x: [1, 2], y: [-1, 1]}]}}")
+    assert s.ground.height.slope.grade_deg == 5.0 and s.ground.patches[0].soil == "gravel"
+    code = main(["reach", "--duration", "0.1", "--scenario-text", "{ground: {height: {slope: {grade_deg: 5.0}}}}"])
+    err = capsys.readouterr().err
+    assert code == 2 and "ground.height with this command" in err
