@@ -62,12 +62,22 @@ class WalkSettings:
     step_trigger: Optional[StepTriggerParams] = None
 
 
+def ControllerTerrain(scenario: Scenario, info):
+    """The ground's shape as the controllers see it: the station's height map with the realism's
+    error field (seeded by the scenario's random_seed), or None on flat ground."""
+    from locosoil.systems.sensing.terrain_view import PerceivedMap
+
+    true_map = info.ground.height_map if info.ground is not None else None
+    return PerceivedMap(true_map, scenario.realism.map_error(), scenario.random_seed + 7919)
+
+
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     """Returns (diagram, info, loggers, schedule)."""
     config = scenario.controller
     builder = DiagramBuilder()
-    station, info = MakeStation(scenario)
+    station, info = MakeStation(scenario, allow_height_map=True)
     builder.AddSystem(station)
+    terrain = ControllerTerrain(scenario, info)  # the ground's shape the controllers see
     geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
     plant = MakeControllerPlant(geometry)
     schedule = GaitSchedule(walk.gait)
@@ -77,11 +87,11 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
     leg_params = dataclasses.replace(ControllerLegParams(config.leg, info), horizon=MpcHorizon(h.period, h.prediction, nc),
                                      f_max=walk.f_max)
-    leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command))
+    leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
-    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing))
+    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain))
     swing.set_name("swing_leg_controller")
     ctx = plant.CreateDefaultContext()
     X_WB = plant.GetBodyByName("trunk").EvalPoseInWorld(ctx)
@@ -195,15 +205,21 @@ class WalkResult:
     success: bool
     failure: Optional[str] = None
     robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
+    # On a ground map, the trunk's height (its rms error) and tilt are taken from the ground plane
+    # under the feet (analysis/outcome/ground_metrics.py); `regions`: the figures per soil region
+    # crossed (the terrain's, each patch's), None on a scene of one soil.
+    regions: Optional[list] = None
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
 
 
-def SimulateWalk(diagram, loggers, duration: float):
+def SimulateWalk(diagram, loggers, duration: float, height_map=None):
     """Advances a walking loop `duration` s in 0.25 s pieces, stopping at a fall (trunk below
-    FALL_HEIGHT or tilted past FALL_TILT_DEG) or a simulation error. Returns (plant, root
-    context, logs {name: VectorLog}, failure (None or one line), wall-clock s)."""
+    FALL_HEIGHT or tilted past FALL_TILT_DEG, from the ground plane under it on a `height_map`) or a
+    simulation error. Returns (plant, root context, logs {name: VectorLog}, failure (None or one
+    line), wall-clock s)."""
+    from locosoil.analysis.outcome.ground_metrics import ground_under_trunk, tilt_from_ground
     sim = Simulator(diagram)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure, t = None, 0.0
@@ -216,21 +232,35 @@ def SimulateWalk(diagram, loggers, duration: float):
             except RuntimeError as e:
                 failure = f"simulation error at t = {sim.get_context().get_time():.3f} s: {str(e).splitlines()[0]}"
                 break
-            x = plant.GetPositions(plant.GetMyContextFromRoot(sim.get_context()))
-            tilt = np.degrees(float(metrics.trunk_tilt(np.asarray(x[0:4])[:, None])[0]))
-            if not np.all(np.isfinite(x)) or x[6] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
-                failure = f"fell at t = {t:.2f} s (trunk height {x[6]:.3f} m, tilt {tilt:.1f} deg)"
+            x = np.asarray(plant.GetPositions(plant.GetMyContextFromRoot(sim.get_context())))
+            if not np.all(np.isfinite(x)):
+                failure = f"fell at t = {t:.2f} s (the state diverged)"
+                break
+            z0, normal = ground_under_trunk(height_map, x[:, None], Hips(plant))
+            tilt = np.degrees(float(tilt_from_ground(x[0:4, None], normal)[0]))
+            if x[6] - z0[0] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
+                failure = f"fell at t = {t:.2f} s (trunk height {x[6] - z0[0]:.3f} m, tilt {tilt:.1f} deg)"
     wall = time.perf_counter() - wall0
     root = sim.get_context()
     return plant, root, {k: v.FindLog(root) for k, v in loggers.items()}, failure, wall
 
 
+def Hips(plant) -> list:
+    """The feet's nominal points: the hips' x, y in the trunk frame (m), LEG_NAMES order."""
+    from locosoil.models.robots.robot import LEG_NAMES
+    from locosoil.systems.multibody.leg_kinematics import LegChain
+
+    return [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]
+
+
 def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     """Simulates scenario.duration s of the walk; returns (WalkResult, logs dict)."""
+    from locosoil.analysis.outcome import ground_metrics as gm
     from locosoil.analysis.outcome import walking_metrics as wm
 
     diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
-    plant, root, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration)
+    true_map = info.ground.height_map if info.ground is not None else None
+    plant, root, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration, true_map)
     times, state = logs["state"].sample_times(), logs["state"].data()
     contact, cs = logs["contact"].data(), logs["contact_state"].data()
     cmd = walk.command
@@ -252,14 +282,16 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         travelled = float(np.hypot(state[4, -1] - state[4, 0], state[5, -1] - state[5, 0]))
         mean_speed = commanded * travelled / asked if asked > 0 else float("nan")
     m = (times >= window[0]) & (times <= window[1])
-    height_rms = float(np.sqrt(np.mean((state[6, m] - state[6, 0]) ** 2))) if np.any(m) else float("nan")
+    ground_z, normals = gm.ground_under_trunk(true_map, state, Hips(plant))
+    above = state[6] - ground_z  # m, the trunk above the ground plane under it (z on flat ground)
+    height_rms = float(np.sqrt(np.mean((above[m] - above[0]) ** 2))) if np.any(m) else float("nan")
     velocity_rms = wm.velocity_rms_error(times, state, plant.num_positions(),
                                          lambda ti, y: commanded_velocity(cmd, start, ti, y)[0], *window)
     wz = np.array([body_velocity(cmd, start, ti)[2] for ti in times])
     expected_yaw = yaw[0] + float(np.sum(0.5 * (wz[1:] + wz[:-1]) * np.diff(times)))  # rad, the commanded turn
     heading_err = float(np.degrees(np.angle(np.exp(1j * (yaw[-1] - expected_yaw)))))
     speed_error = (mean_speed - commanded) / commanded if commanded > 0 else float("nan")
-    tilt = float(np.degrees(metrics.trunk_tilt(state[0:4])).max())
+    tilt = float(np.degrees(gm.tilt_from_ground(state[0:4], normals)).max())
     td = np.abs(wm.touchdown_errors(times, contact, schedule)) * 1e3
     solve = {k: metrics.solve_time_figures(logs[f"{k}_status"].sample_times(), logs[f"{k}_status"].data(),
                                            scenario.controller.leg.horizon.period) for k in ("leg", "arm")}
@@ -285,6 +317,10 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
+    if info.ground is not None:
+        g = info.ground
+        result.regions = gm.patch_figures(times, state, contact, cs, g.patches.index,
+                                          [info.soil.name, *(s.name for s in g.soils)], commanded)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
                     "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None)}

@@ -27,6 +27,10 @@ one at a time this way). The factors and their sources:
   fast loops (swing legs, impedance, whole-body command) are not delayed
   (systems.sensing.compute_latency).
 Joint torques are taken as commanded (the controllers do not read torque sensors).
+On a ground map the controllers see the ground's shape as perception gives it: the true map plus a
+seeded, band-limited error field (0.5 m wavelengths) of `map_noise` m at its largest (default
+under `realistic` 1 cm, an elevation map's typical error; 0 under `ideal`); never its soils
+(systems.sensing.terrain_view).
 """
 
 import dataclasses
@@ -47,6 +51,7 @@ FACTORS = ("encoders", "estimator", "actuators", "model_error", "camera", "compu
 # p99 solve time with daqp (2.11-2.28 ms in `bench` on a machine whose plant-only floor is 9.76x,
 # 1.8-1.9 ms scaled to the 11.5x floor the targets are stated at), rounded up to the plant step.
 DEFAULT_COMPUTE_LATENCY = 0.002
+DEFAULT_MAP_NOISE = 0.01  # m, the realistic robot's height-map error at its largest
 
 
 @dataclasses.dataclass
@@ -78,6 +83,8 @@ class Realism:
     # The estimator in the shadow: it runs and is logged, the controllers read the true state
     # (to measure the estimator alone, without its errors fed back).
     shadow_estimator: bool = False
+    # m, the perceived height map's error at its largest; None: the preset's (0 ideal, DEFAULT_MAP_NOISE realistic)
+    map_noise: Optional[float] = None
 
     def on(self, factor: str) -> bool:
         """Whether `factor` (one of FACTORS) is on: its flag, else (None) the preset's."""
@@ -86,6 +93,12 @@ class Realism:
 
     def is_ideal(self) -> bool:
         return not any(self.on(f) for f in FACTORS)
+
+    def map_error(self) -> float:
+        """m: the perceived height map's error at its largest."""
+        if self.map_noise is not None:
+            return float(self.map_noise)
+        return DEFAULT_MAP_NOISE if self.preset == "realistic" else 0.0
 
 
 def RealismPreset(name: str, only: Optional[str] = None) -> Realism:
@@ -126,6 +139,8 @@ def ValidateRealism(r: Realism) -> None:
               ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
               ("ekf.ground_noise", r.ekf.ground_noise, 0, 1),
               ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10)]
+    if r.map_noise is not None:
+        checks.append(("map_noise", r.map_noise, 0, 0.2))
     for field, v, lo, hi in checks:
         if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):
             bad(field, v, f"[{lo:g}, {hi:g}]")

@@ -46,9 +46,24 @@ class HeightMap:
         meta = np.array([1.0, self.origin[0], self.origin[1], self.resolution, float(nx), float(ny)])
         return np.ascontiguousarray(self.z, float), meta
 
-    def height(self, x, y) -> np.ndarray:
-        """z (m) of the interpolant at (x, y) (scalars or arrays)."""
+    def height(self, x, y):
+        """z (m) of the interpolant at (x, y) (scalars, a float; or arrays)."""
+        if isinstance(x, (float, int)) and isinstance(y, (float, int)):
+            return self._scalar(float(x), float(y))
         return self._bilinear(x, y)[0]
+
+    def _scalar(self, x: float, y: float) -> float:
+        """The interpolant at one point in plain floats (~20x cheaper than the arrays' path: the
+        walking controllers ask it a few thousand times a simulated second)."""
+        ny, nx = self.z.shape
+        u = min(max((x - self.origin[0]) / self.resolution, 0.0), nx - 1.0)
+        v = min(max((y - self.origin[1]) / self.resolution, 0.0), ny - 1.0)
+        i, j = min(int(u), max(nx - 2, 0)), min(int(v), max(ny - 2, 0))
+        i1, j1 = min(i + 1, nx - 1), min(j + 1, ny - 1)
+        fu, fv = u - i, v - j
+        z = self.z
+        return ((1.0 - fu) * (1.0 - fv) * z[j, i] + fu * (1.0 - fv) * z[j, i1] + (1.0 - fu) * fv * z[j1, i]
+                + fu * fv * z[j1, i1]).item()
 
     def gradient(self, x, y):
         """(dz/dx, dz/dy) of the interpolant at (x, y); 0 outside the grid."""

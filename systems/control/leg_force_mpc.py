@@ -4,7 +4,7 @@ Every T = 0.02 s it reads the plant state, evaluates the OSF model and solves a 
 model is the trunk's dynamics with the robot-soil interaction:
 - state x (16): trunk position error p_WB - p_ref (m), orientation error theta (rad, rotation
   vector of R_WB R_ref^T), trunk angular and linear velocity w_WB, v_WB (world), and each foot's
-  sinkage d_i (m, LEG_NAMES order);
+  sinkage d_i (m, LEG_NAMES order; below the ground the controller sees: z = 0, or its height map);
 - input u (12): the ground reaction on each foot, f_i (N, world);
 - dynamics: the trunk's acceleration under the leg torques of eq. 12 with the feet held by the
   soil, from the contact-consistent OSF (`TrunkResponse`): [w_dot; v_dot] = Psi f + a0 + d_hat,
@@ -44,6 +44,7 @@ from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, Mp
 from locosoil.systems.control.condensed_model import zoh_discretize
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.sensing.terrain_view import height as ground_height
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 
 N_FEET = len(LEG_NAMES)
@@ -116,13 +117,17 @@ class LegForceMpc(MpcController):
         params: LegForceMpcParams.
         soil: the soil the controller's model assumes (it may differ from the ground's).
         reference_depth: d_ref for the soil's lambda mapping (m).
+        terrain: the ground's shape as the controller sees it (a HeightMap, terrain_view.py), or
+            None: flat at z = 0. The feet's sinkage is taken below it.
 
     The trunk pose it holds is the one measured at its first tick.
     """
 
-    def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float):
+    def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float,
+                 terrain=None):
         super().__init__()
         self._plant = plant
+        self._terrain = terrain
         self._params = params
         self._law = SoilLaw.FromParameters(soil, reference_depth)
         self._ctx = plant.CreateDefaultContext()
@@ -245,9 +250,10 @@ class LegForceMpc(MpcController):
         for i, name in enumerate(self._feet):
             task = osf.task(name)
             r.append(task.p_W - p_WB)
-            di = max(-task.p_W[2], 0.0)
+            depth = ground_height(self._terrain, task.p_W[0], task.p_W[1]) - task.p_W[2]
+            di = max(depth, 0.0)
             d_dot = -task.v_W[2]
-            d.append(-task.p_W[2])
+            d.append(depth)
             k, b = normal_force_derivatives(self._law, max(di, 1e-7), max(d_dot, 1e-9))
             K.append(k)
             Bs.append(max(b, 1e-9))

@@ -18,6 +18,11 @@ state and the leg MPC's torques and, per foot:
 - in stance: the MPC's torques; a stance foot found `liftoff_height` above the ground it expects
   (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down.
 
+The ground it expects is the one the robot sees (`terrain`: a height map from perception,
+systems/sensing/terrain_view.py; None: flat at z = 0): the foothold's height, the stance checks'
+ground under each foot, and the swing's apex, raised by how far the ground along the path rises
+above both ends (a step's edge).
+
 Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12), optional `gait_clock` (2: the gait's
 [start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own); outputs `leg_torque` (12, N m), `contact`
 (4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
@@ -36,6 +41,7 @@ from locosoil.systems.multibody.leg_kinematics import LegChain, leg_jacobian_wor
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
 from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
+from locosoil.systems.sensing.terrain_view import height, path_peak
 
 N_FEET = len(LEG_NAMES)
 BELOW_GROUND = {"trot": 0.0, "pace": 0.01, "walk": 0.0, "stand": 0.0}  # m, SwingParams.below_ground
@@ -62,10 +68,12 @@ class SwingParams:
 
 class SwingLegController(LeafSystem):
     """Args: plant (finalized; its leg chains), schedule (GaitSchedule), command (WalkCommand),
-    params (SwingParams)."""
+    params (SwingParams), terrain (the ground's shape as the robot sees it, or None: flat)."""
 
-    def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None):
+    def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None,
+                 terrain=None):
         super().__init__()
+        self._terrain = terrain
         self._p = dataclasses.replace(params or SwingParams())
         if self._p.below_ground is None:
             self._p.below_ground = BELOW_GROUND[schedule.params.gait]
@@ -99,8 +107,9 @@ class SwingLegController(LeafSystem):
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = schedule.stance_duration()
-        ground = -schedule.params.touchdown_depth
+        depth = schedule.params.touchdown_depth
         for i, leg in enumerate(LEG_NAMES):
+            ground = height(self._terrain, P[i][0], P[i][1]) - depth  # m, where this foot expects the ground
             s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
             window = schedule.swing_window(leg, t)
             stance = window is None or (s[5] == 1.0 and abs(s[1] - window[0]) < 1e-9)
@@ -124,9 +133,13 @@ class SwingLegController(LeafSystem):
             p_hip_td = p_hip + np.array([v_cmd[0] * ahead, v_cmd[1] * ahead, 0.0])
             xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
                                   schedule.params.max_step)
-            p1 = (xy[0], xy[1], -schedule.params.touchdown_depth - p.below_ground)
+            z1 = height(self._terrain, xy[0], xy[1])
+            p1 = (xy[0], xy[1], z1 - depth - p.below_ground)
             t_arrive = t0 + p.arrive_fraction * (t1 - t0)
-            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, schedule.params.swing_height)
+            apex = schedule.params.swing_height  # over the higher end, and over the ground between them
+            if self._terrain is not None:
+                apex += max(0.0, path_peak(self._terrain, s[2:4], xy) - max(s[4], z1))
+            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, apex)
             p_d, v_d, a_d = traj.at(t)
             if t > t_arrive:  # late: keep reaching down
                 p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])

@@ -10,7 +10,10 @@ On top of LegForceMpc (same model, observer, constraints, torques by eq. 12):
 - the trunk's reference moves with the command: p_ref and the heading advance every tick by the
   commanded velocity (ramped in over `accel_time` after the gait starts, out over it after
   `stop_time`), at the height and with the roll and pitch of the first tick; the output
-  reference over the horizon previews it.
+  reference over the horizon previews it. On a ground map (`terrain`: the shape the robot sees,
+  systems/sensing/terrain_view.py) the height, roll and pitch follow the ground plane under the
+  feet's nominal points (the hips' projections) as the reference moves: each tick adds their
+  change, so the first tick's offsets from the ground are kept; the horizon previews the rise.
 
 With the optional input `gait_clock` (a StepTrigger's [start_time, stop_time], push recovery) the
 schedule's clock is the Context's, and while the steps last (start <= t < stop + one period) the
@@ -33,6 +36,9 @@ from pydrake.math import RotationMatrix, RollPitchYaw
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule
 from locosoil.systems.control.leg_force_mpc import N_FEET, NX, LegForceMpc
 from locosoil.systems.locomotion.step_trigger import clocked_schedule, recovering
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.multibody.leg_kinematics import LegChain
+from locosoil.systems.sensing.terrain_view import support_plane
 
 
 @dataclasses.dataclass
@@ -110,9 +116,11 @@ def reference_path(command: WalkCommand, start: float, period: float, t_end: flo
 class WalkingLegMpc(LegForceMpc):
     """Args: as LegForceMpc, plus the GaitSchedule and the WalkCommand."""
 
-    def __init__(self, plant, params, soil, reference_depth: float, schedule: GaitSchedule, command: WalkCommand):
-        super().__init__(plant, params, soil, reference_depth)
+    def __init__(self, plant, params, soil, reference_depth: float, schedule: GaitSchedule, command: WalkCommand,
+                 terrain=None):
+        super().__init__(plant, params, soil, reference_depth, terrain)
         self._schedule, self._command = schedule, command
+        self._hips = [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]  # m, the feet's nominal points
         self._contact_port = self.DeclareVectorInputPort("contact", N_FEET)
         self._clock = self.DeclareVectorInputPort("gait_clock", 2)
         self._lo = np.tile(self._mpc.u_min, (self._mpc.Nc, 1))
@@ -142,18 +150,32 @@ class WalkingLegMpc(LegForceMpc):
             xd[S["p_ref"]][0:2] = self._state_port.Eval(context)[4:6]
         elif started:  # advance the reference by the command over the tick
             v, wz = commanded_velocity(self._command, start, t, yaw)
+            p0 = xd[S["p_ref"]][0:2].copy()
             xd[S["p_ref"]][0:2] += v * T
+            roll, pitch = rpy.roll_angle(), rpy.pitch_angle()
+            if self._terrain is not None:  # follow the ground plane under the feet
+                z0, r0, q0 = support_plane(self._terrain, p0[0], p0[1], yaw, self._hips)
+                z1, r1, q1 = support_plane(self._terrain, *xd[S["p_ref"]][0:2], yaw + wz * T, self._hips)
+                xd[S["p_ref"]][2] += z1 - z0
+                roll, pitch = roll + r1 - r0, pitch + q1 - q0
             yaw += wz * T
-            xd[S["q_ref"]] = RotationMatrix(RollPitchYaw(rpy.roll_angle(), rpy.pitch_angle(), yaw)).ToQuaternion().wxyz()
+            xd[S["q_ref"]] = RotationMatrix(RollPitchYaw(roll, pitch, yaw)).ToQuaternion().wxyz()
         p_ref = xd[S["p_ref"]]
         R_ref = RotationMatrix(Quaternion(xd[S["q_ref"]]))
         r = np.zeros((self._mpc.N, NX))
+        rise = np.zeros(2)  # dz/dx, dz/dy (world) of the ground plane under the feet
+        if self._terrain is not None and started:
+            _, gr, gp = support_plane(self._terrain, p_ref[0], p_ref[1], yaw, self._hips)
+            a, b, c, s = -math.tan(gp), math.tan(gr), math.cos(yaw), math.sin(yaw)
+            rise = np.array([a * c - b * s, a * s + b * c])
         for k in range(self._mpc.N):
             tk = t + (k + 1) * T
             v, wz = commanded_velocity(self._command, start, tk, yaw)
             r[k, 0:2] = v * (k + 1) * T
+            r[k, 2] = rise @ r[k, 0:2]
             r[k, 5] = wz * (k + 1) * T
             r[k, 8] = wz
             r[k, 9:11] = v
+            r[k, 11] = rise @ v
         return p_ref, R_ref, r
 
