@@ -45,23 +45,48 @@ def tilt_from_ground(quaternions: np.ndarray, normals: np.ndarray) -> np.ndarray
 
 def patch_figures(times, state, contact, contact_state, patch_of, names, commanded_speed) -> list:
     """Per soil region crossed (`patch_of(x, y)`: 0 the scenario's terrain, k the k-th patch;
-    `names[k]` its soil's name), in order of index: the distance the trunk walked on it (m), the
-    mean speed there and its relative error against `commanded_speed` (m/s), and of the feet that
-    stood on it, the largest slip in one stance (m) and the deepest sinkage (m)."""
+    `names[k]` its soil's name), in order of index: the distance the trunk walked on it (m); over
+    the samples on it where the command was at its plateau (`commanded_speed`, m/s per sample, at
+    its largest), the mean speed and its relative error against the command's; and of the feet
+    that stood on it, the largest slip in one stance (m) and the deepest sinkage (m)."""
     xy = state[4:6]
     where = np.asarray(patch_of(xy[0], xy[1]), int)
     step, dt = np.hypot(np.diff(xy[0]), np.diff(xy[1])), np.diff(times)
     feet_on = np.array([np.asarray(patch_of(*foot_position(contact_state, leg)[:2]), int) for leg in LEG_NAMES])
     out = []
+    asked = np.asarray(commanded_speed, float)[1:]
+    plateau = (asked > 0.0) & (asked >= asked.max() - 1e-9)
+    depth = np.array([penetration(contact_state, leg) for leg in LEG_NAMES])
     for k in sorted(set(where.tolist()) | set(feet_on.ravel().tolist())):
         on = where[1:] == k
-        moved, took = float(step[on].sum()), float(dt[on].sum())
+        cruise = on & plateau
+        took = float(dt[cruise].sum())
+        speed = float(step[cruise].sum()) / took if took > 0 else float("nan")
+        want = float(np.mean(asked[cruise])) if took > 0 else float("nan")
         here = feet_on == k
-        depth = np.array([penetration(contact_state, leg) for leg in LEG_NAMES])
-        speed = moved / took if took > 0 else float("nan")
-        out.append({"region": k, "soil": names[k], "distance": moved, "mean_speed": speed,
-                    "speed_error": (speed - commanded_speed) / commanded_speed if commanded_speed > 0 and took > 0
-                    else float("nan"),
+        out.append({"region": k, "soil": names[k], "distance": float(step[on].sum()), "mean_speed": speed,
+                    "speed_error": (speed - want) / want if took > 0 else float("nan"),
                     "slip_max": foot_slip_per_stance(times, np.where(here, contact, 0.0), contact_state),
                     "sinkage_max": float(depth[here & (depth > 0.0)].max()) if np.any(here & (depth > 0.0)) else 0.0})
     return out
+
+
+EDGE_SLOPE = 1.0  # |grad z| beyond which the map is a step's edge (45 deg; a slope of 10 deg is 0.18)
+EDGE_REACH = 0.02  # m: a foot this close to an edge's cell is at the edge
+
+
+def edge_strikes(times, contact, contact_state, height_map) -> int:
+    """Swing feet that struck a step's edge: entries of a foot into the soil while it swings (its
+    stance flag 0) within EDGE_REACH of the map's edge cells (|grad z| > EDGE_SLOPE); 0 without a map."""
+    if height_map is None:
+        return 0
+    strikes = 0
+    offsets = [(0.0, 0.0), (EDGE_REACH, 0.0), (-EDGE_REACH, 0.0), (0.0, EDGE_REACH), (0.0, -EDGE_REACH)]
+    for i, leg in enumerate(LEG_NAMES):
+        p, d = foot_position(contact_state, leg), penetration(contact_state, leg)
+        hit = (contact[i] < 0.5) & (d > 0.0)
+        entries = np.where(hit & ~np.r_[False, hit[:-1]])[0]
+        for k in entries:
+            steep = max(float(np.hypot(*height_map.gradient(p[0, k] + dx, p[1, k] + dy))) for dx, dy in offsets)
+            strikes += steep > EDGE_SLOPE
+    return int(strikes)

@@ -266,12 +266,15 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     cmd = walk.command
     steady0 = walk.gait.start_time + cmd.accel_time + 0.5
     steady1 = min(times[-1], cmd.stop_time)
+    if cmd.segments:  # a route: judged on its longest segment's plateau
+        g = max(cmd.segments, key=lambda g: g.stop_time - g.start_time)
+        steady0, steady1 = g.start_time + cmd.accel_time + 0.5, min(times[-1], g.stop_time)
     fell = failure is not None
     from locosoil.systems.locomotion.walking_leg_mpc import body_velocity, commanded_velocity
 
     start = walk.gait.start_time
     yaw = wm.heading(state)
-    commanded = float(np.hypot(cmd.speed, cmd.lateral))
+    commanded = float(np.hypot(g.speed, g.lateral) if cmd.segments else np.hypot(cmd.speed, cmd.lateral))
     steady = steady1 - steady0 > 0.5
     if steady:  # the command's plateau
         mean_speed = wm.mean_path_speed(times, state, steady0, steady1, schedule.period)
@@ -318,12 +321,13 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
         duration=float(times[-1]), success=success, failure=failure)
     if info.ground is not None:
-        g = info.ground
-        result.regions = gm.patch_figures(times, state, contact, cs, g.patches.index,
-                                          [info.soil.name, *(s.name for s in g.soils)], commanded)
+        asked = np.array([float(np.hypot(*body_velocity(cmd, start, ti)[:2])) for ti in times])
+        result.regions = gm.patch_figures(times, state, contact, cs, info.ground.patches.index,
+                                          [info.soil.name, *(s.name for s in info.ground.soils)], asked)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
-                    "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None)}
+                    "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None),
+                    "ground": info.ground}
 
 
 def Footprints(diagram, root_context):

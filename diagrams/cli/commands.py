@@ -148,13 +148,28 @@ def cmd_walk(args):
     from locosoil.diagrams.scenario.schema import Scenario
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
-    if (args.distance is None) == (args.duration is None):
-        raise ParameterError("give one of --distance (m) and --duration (s)")
-    walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration,
-                           hold=args.hold_ee)
-    s = _scenario(args, Scenario(duration=total))
-    s.duration = total
-    r, logs = RunWalk(s, walk)
+    if getattr(args, "course", None) is not None:
+        from locosoil.diagrams.experiments.courses import RunCourse
+
+        if args.distance is not None or args.duration is not None or args.ground is not None:
+            raise ParameterError("--course sets the route and the ground: allowed no --distance, --duration or --ground")
+        d, logs = RunCourse(args.course, scenario=_scenario(args))
+        from locosoil.diagrams.builders.walking import WalkResult
+
+        r = WalkResult(**{f: d[f] for f in WalkResult.__dataclass_fields__})
+        print(f"course {args.course}: {d['description']}")
+        for g in d["legs"]:
+            print(f"  leg at {g['speed']:g} m/s: mean speed {g['mean_speed']:.3f} m/s ({100 * g['speed_error']:+.1f} %)")
+        print(f"  swing feet striking a step's edge: {d['edge_strikes']}; meets the course's targets: {d['meets_targets']}")
+    else:
+        if (args.distance is None) == (args.duration is None):
+            raise ParameterError("give one of --distance (m) and --duration (s), or a --course")
+        walk, total = WalkPlan(args.gait, args.speed, args.lateral, args.yaw_rate, args.distance, args.duration,
+                               hold=args.hold_ee)
+        s = _scenario(args, Scenario(duration=total))
+        s.duration = total
+        r, logs = RunWalk(s, walk)
+        d = r.to_json()
     print(f"{r.gait} on {r.terrain}: command {r.command['speed']:g} m/s forward, {r.command['lateral']:g} m/s "
           f"lateral, {r.command['yaw_rate']:g} rad/s; {r.duration:g} s at h = {r.sim_step * 1e3:g} ms, "
           f"real-time factor {r.realtime_factor:.2f}")
@@ -166,8 +181,12 @@ def cmd_walk(args):
           f"{r.touchdown_timing_error_ms['p99']:.0f} ms; leg MPC {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms")
     print(f"  gripper held in the {r.ee_frame} frame: deviation max {1e3 * r.ee_deviation_max:.2f} mm, rms "
           f"{1e3 * r.ee_deviation_rms:.2f} mm, rotation max {r.ee_orientation_deviation_max_deg:.2f} deg")
+    for g in r.regions or ():
+        print(f"  on {g['soil']} (region {g['region']}): {g['distance']:.2f} m at {g['mean_speed']:.3f} m/s "
+              f"({100 * g['speed_error']:+.1f} %), slip max {1e3 * g['slip_max']:.1f} mm, sinkage max "
+              f"{1e3 * g['sinkage_max']:.2f} mm")
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
-    _write_json(args.json, r.to_json())
+    _write_json(args.json, d)
     if args.plot:
         from locosoil.analysis.figures import plots
         from locosoil.analysis.figures.walking_plots import PlotWalk
@@ -189,7 +208,7 @@ def cmd_walk(args):
         if logs["footprints"] is not None:
             extra = dict(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
         print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain, **extra)}")
-    return 0 if r.success else 1
+    return 0 if r.success and d.get("meets_targets", True) else 1
 
 
 def cmd_reproduce(args):

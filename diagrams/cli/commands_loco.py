@@ -101,7 +101,7 @@ def cmd_push(args):
 def cmd_walk_matrix(args):
     from locosoil.diagrams.experiments.walk_matrix import RunWalkMatrix, WalkCases, WalkMatrixTable
 
-    cases = WalkCases()
+    cases = WalkCases(courses=args.courses)
     names = [c.name for c in cases]
     for n in args.cases or ():
         if n not in names:

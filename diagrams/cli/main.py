@@ -105,6 +105,9 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--scenario-text", dict(default="{}", help="inline YAML overrides of scenario fields")),
                      ("--ground", dict(default=None, metavar="FILE.yaml", help="the ground: a height map and soil "
                                                                                  "patches (scenario: ground)")),
+                     ("--course", dict(default=None, metavar="NAME", help="a named course (diagrams/scenarios/"
+                                       "courses.yaml: sand_slope, clay_steps, rough_gravel, transition): its "
+                                       "ground, gait and route, in place of --distance, --duration and --ground")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
                      ("--plot", dict(default=None, help="directory for the walk's figure (path, speed, gait, feet)")),
                      ("--payload", dict(type=float, default=None, help="an unknown payload at the gripper (kg; "
@@ -132,6 +135,8 @@ def BuildParser() -> argparse.ArgumentParser:
     p = sub.add_parser("walk-matrix", help="the walking benchmark: every gait on every soft soil, turning, "
                                            "side-stepping, 1 m/s, a 10x softer soil; figures against the targets")
     p.add_argument("--cases", nargs="+", default=None, help="a subset of the case names (default: all)")
+    p.add_argument("--courses", action="store_true",
+                   help="the named courses (diagrams/scenarios/courses.yaml) instead of the flat-ground cases")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
     p.add_argument("--out", default="results/walking", help="output directory (default results/walking)")
     p.add_argument("--realism", default="ideal", help="the robot: ideal (default) or realistic (seed 0)")

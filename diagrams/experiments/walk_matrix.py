@@ -35,9 +35,15 @@ class WalkCase:
     distance: float = None  # m, or
     duration: float = None  # s
     soil_scale: float = 1.0  # the terrain's K_N and K_H x this
+    course: str = None  # a named course (diagrams/scenarios/courses.yaml): its scene and route
 
 
-def WalkCases() -> list:
+def WalkCases(courses: bool = False) -> list:
+    """The flat-ground cases, or (`courses`) one case per named course."""
+    if courses:
+        from locosoil.diagrams.scenario.courses import LoadCourses
+
+        return [WalkCase(f"course_{n}", c.terrain, c.gait, c.legs[0].speed, course=n) for n, c in LoadCourses().items()]
     cases = []
     for gait, speed in (("trot", 0.5), ("pace", 0.3), ("walk", 0.15)):
         cases += [WalkCase(f"{gait}_{t}", t, gait, speed, distance=5.0) for t in SOFT_TERRAINS]
@@ -55,6 +61,10 @@ def RunWalkCase(case: WalkCase, realism: str = "ideal") -> dict:
     from locosoil.diagrams.scenario.realism import RealismPreset
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
 
+    if case.course is not None:
+        from locosoil.diagrams.experiments.courses import RunCourse
+
+        return RunCourse(case.course, realism)[0]
     walk, total = WalkPlan(case.gait, case.speed, case.lateral, case.yaw_rate, case.distance, case.duration)
     s = Scenario(terrain=case.terrain, duration=total, realism=RealismPreset(realism))
     if case.soil_scale != 1.0:

@@ -49,25 +49,39 @@ class HeightMap:
     def height(self, x, y):
         """z (m) of the interpolant at (x, y) (scalars, a float; or arrays)."""
         if isinstance(x, (float, int)) and isinstance(y, (float, int)):
-            return self._scalar(float(x), float(y))
+            return self._scalar(float(x), float(y))[0]
         return self._bilinear(x, y)[0]
 
-    def _scalar(self, x: float, y: float) -> float:
-        """The interpolant at one point in plain floats (~20x cheaper than the arrays' path: the
-        walking controllers ask it a few thousand times a simulated second)."""
+    def _scalar(self, x: float, y: float) -> tuple:
+        """(z, dz/dx, dz/dy) of the interpolant at one point in plain floats (~20x cheaper than the
+        arrays' path: the walking controllers ask a few thousand times a simulated second)."""
         ny, nx = self.z.shape
-        u = min(max((x - self.origin[0]) / self.resolution, 0.0), nx - 1.0)
-        v = min(max((y - self.origin[1]) / self.resolution, 0.0), ny - 1.0)
+        u, v = (x - self.origin[0]) / self.resolution, (y - self.origin[1]) / self.resolution
+        gu, gv = 0.0 <= u <= nx - 1, 0.0 <= v <= ny - 1
+        u, v = min(max(u, 0.0), nx - 1.0), min(max(v, 0.0), ny - 1.0)
         i, j = min(int(u), max(nx - 2, 0)), min(int(v), max(ny - 2, 0))
         i1, j1 = min(i + 1, nx - 1), min(j + 1, ny - 1)
         fu, fv = u - i, v - j
         z = self.z
-        return ((1.0 - fu) * (1.0 - fv) * z[j, i] + fu * (1.0 - fv) * z[j, i1] + (1.0 - fu) * fv * z[j1, i]
-                + fu * fv * z[j1, i1]).item()
+        z00, z10, z01, z11 = z[j, i].item(), z[j, i1].item(), z[j1, i].item(), z[j1, i1].item()
+        h = (1.0 - fu) * (1.0 - fv) * z00 + fu * (1.0 - fv) * z10 + (1.0 - fu) * fv * z01 + fu * fv * z11
+        gx = ((1.0 - fv) * (z10 - z00) + fv * (z11 - z01)) / self.resolution if gu else 0.0
+        gy = ((1.0 - fu) * (z01 - z00) + fu * (z11 - z10)) / self.resolution if gv else 0.0
+        return h, gx, gy
 
     def gradient(self, x, y):
         """(dz/dx, dz/dy) of the interpolant at (x, y); 0 outside the grid."""
+        if isinstance(x, (float, int)) and isinstance(y, (float, int)):
+            return self._scalar(float(x), float(y))[1:]
         return self._bilinear(x, y)[1:]
+
+    def steepest(self) -> float:
+        """The largest |grad z| between the grid's nodes (m/m)."""
+        if min(self.z.shape) < 2:
+            return 0.0
+        gx = np.abs(np.diff(self.z, axis=1)).max() / self.resolution
+        gy = np.abs(np.diff(self.z, axis=0)).max() / self.resolution
+        return float(max(gx, gy))
 
     def normal(self, x, y) -> np.ndarray:
         """The unit surface normal (3, or 3 x N), pointing up."""

@@ -160,3 +160,41 @@ def raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_duration: float, trunk_hei
     if n > max_step:
         step *= max_step / n
     return np.asarray(p_hip_td, float)[:2] + step
+
+
+STEP_OVER = (0.35, 0.2, 0.8, 0.65)  # fractions of the swing: lift ends, travel starts, travel ends, descent starts
+
+
+@dataclasses.dataclass(frozen=True)
+class StepOverTrajectory:
+    """A swing over an edge: up to `apex` (m, world z) over the first 35 % of the swing, across
+    from 20 % to 80 %, down to p1 over the last 35 %, each stretch a minimum-jerk blend (so the
+    foot rises before it moves toward a riser and is over the foothold before it descends; the
+    bump of SwingTrajectory rises only 26 % of its height by a fifth of the swing)."""
+
+    p0: tuple
+    p1: tuple
+    t0: float
+    t1: float
+    apex: float
+
+    def at(self, t: float):
+        """(p, v, a), as SwingTrajectory.at."""
+        T = self.t1 - self.t0
+        s = min(max((t - self.t0) / T, 0.0), 1.0)
+        lift, go, stop, down = STEP_OVER
+        p0, p1 = np.asarray(self.p0, float), np.asarray(self.p1, float)
+        r, rd, rdd = minimum_jerk((s - go) / (stop - go))
+        span = stop - go
+        p = p0 + (p1 - p0) * r
+        v = (p1 - p0) * rd / (span * T)
+        a = (p1 - p0) * rdd / (span * span * T * T)
+        if s <= down:
+            z0, z1, u, w = p0[2], self.apex, s / lift, lift
+        else:
+            z0, z1, u, w = self.apex, p1[2], (s - down) / (1.0 - down), 1.0 - down
+        r, rd, rdd = minimum_jerk(u)
+        p[2] = z0 + (z1 - z0) * r
+        v[2] = (z1 - z0) * rd / (w * T)
+        a[2] = (z1 - z0) * rdd / (w * w * T * T)
+        return p, v, a

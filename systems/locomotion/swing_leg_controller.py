@@ -26,7 +26,8 @@ above both ends (a step's edge).
 Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12), optional `gait_clock` (2: the gait's
 [start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own); outputs `leg_torque` (12, N m), `contact`
 (4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
-window], the held torques and contact flags.
+window, stepping over an edge, the side its foothold was moved to off an edge], the held torques and
+contact flags.
 """
 
 import dataclasses
@@ -36,16 +37,16 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.locomotion.gait_schedule import GaitSchedule, SwingTrajectory, raibert_foothold
+from locosoil.systems.locomotion.gait_schedule import GaitSchedule, StepOverTrajectory, SwingTrajectory, raibert_foothold
 from locosoil.systems.multibody.leg_kinematics import LegChain, leg_jacobian_world, rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
 from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
-from locosoil.systems.sensing.terrain_view import height, path_peak
+from locosoil.systems.sensing.terrain_view import EDGE_SLOPE, clear_foothold, height, path_peak, steepest
 
 N_FEET = len(LEG_NAMES)
 BELOW_GROUND = {"trot": 0.0, "pace": 0.01, "walk": 0.0, "stand": 0.0}  # m, SwingParams.below_ground
-PER_FOOT = 6  # [swinging, t_liftoff, p_liftoff x, y, z, touched]
+PER_FOOT = 8  # [swinging, t_liftoff, p_liftoff x, y, z, touched, stepping over an edge, foothold side]
 
 
 @dataclasses.dataclass
@@ -74,6 +75,8 @@ class SwingLegController(LeafSystem):
                  terrain=None):
         super().__init__()
         self._terrain = terrain
+        # A map with step edges: footholds kept off them and swings over them (terrain_view).
+        self._edges = terrain is not None and terrain.steepest() > EDGE_SLOPE
         self._p = dataclasses.replace(params or SwingParams())
         if self._p.below_ground is None:
             self._p.below_ground = BELOW_GROUND[schedule.params.gait]
@@ -124,7 +127,7 @@ class SwingLegController(LeafSystem):
                 continue
             t0, t1 = window
             if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
-                s[0], s[1], s[2:5], s[5] = 1.0, t0, P[i], 0.0
+                s[0], s[1], s[2:5], s[5], s[6], s[7] = 1.0, t0, P[i], 0.0, 0.0, 0.0
             # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
             v_cmd, _ = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)
             c = self._chains[i]
@@ -133,13 +136,23 @@ class SwingLegController(LeafSystem):
             p_hip_td = p_hip + np.array([v_cmd[0] * ahead, v_cmd[1] * ahead, 0.0])
             xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
                                   schedule.params.max_step)
+            if self._edges:  # off the edges, along the command (or the heading)
+                n = math.hypot(v_cmd[0], v_cmd[1])
+                xy, s[7] = clear_foothold(self._terrain, xy, v_cmd / n if n > 1e-6 else (math.cos(yaw), math.sin(yaw)),
+                                          side=s[7])
+                if steepest(self._terrain, s[2:4], xy) > EDGE_SLOPE:
+                    s[6] = 1.0  # an edge on the way: this swing steps over (latched until the next lift-off)
             z1 = height(self._terrain, xy[0], xy[1])
             p1 = (xy[0], xy[1], z1 - depth - p.below_ground)
             t_arrive = t0 + p.arrive_fraction * (t1 - t0)
             apex = schedule.params.swing_height  # over the higher end, and over the ground between them
             if self._terrain is not None:
                 apex += max(0.0, path_peak(self._terrain, s[2:4], xy) - max(s[4], z1))
-            traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, apex)
+            if s[6] == 1.0:
+                top = max(s[4], z1, path_peak(self._terrain, s[2:4], xy)) + schedule.params.swing_height
+                traj = StepOverTrajectory(tuple(s[2:5]), p1, t0, t_arrive, top)
+            else:
+                traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, apex)
             p_d, v_d, a_d = traj.at(t)
             if t > t_arrive:  # late: keep reaching down
                 p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])

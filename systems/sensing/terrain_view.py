@@ -57,3 +57,46 @@ def path_peak(view, p0, p1, samples: int = 12) -> float:
         return 0.0
     x0, y0, dx, dy = float(p0[0]), float(p0[1]), float(p1[0] - p0[0]), float(p1[1] - p0[1])
     return max(view.height(x0 + k / (samples - 1) * dx, y0 + k / (samples - 1) * dy) for k in range(samples))
+
+
+EDGE_SLOPE = 1.0  # |grad z| beyond which the map is a step's edge (45 deg)
+
+
+def steepest(view, p0, p1, samples: int = 12) -> float:
+    """The largest |grad z| of the map along the horizontal segment p0 -> p1; 0 without a map."""
+    if view is None:
+        return 0.0
+    worst = 0.0
+    for k in range(samples):
+        f = k / (samples - 1)
+        gx, gy = view.gradient(float(p0[0] + f * (p1[0] - p0[0])), float(p0[1] + f * (p1[1] - p0[1])))
+        worst = max(worst, math.hypot(float(gx), float(gy)))
+    return worst
+
+
+def clear_foothold(view, xy, direction, margin: float = 0.06, search: float = 0.3, side: float = 0.0):
+    """(xy', side'): `xy` moved along the unit horizontal `direction` by the least multiple of 1 cm
+    up to `search` m that puts it `margin` m from every edge of the map (|grad z| > EDGE_SLOPE), as
+    a perceptive foothold planner would. `side` 0: the nearer of back and forward (back first at a
+    tie), side' the one taken; -1 or +1: that side only (the caller keeps the side for the rest of
+    the swing, so the foothold does not jump across the edge as the capture point moves). `xy`
+    itself (and `side`) when it is clear or no spot is found."""
+    if view is None:
+        return xy, side
+    d = np.asarray(direction, float)[:2]
+    across = np.array([-d[1], d[0]])
+
+    def clear(p):
+        return (steepest(view, p - margin * d, p + margin * d, 9) <= EDGE_SLOPE
+                and steepest(view, p - margin * across, p + margin * across, 5) <= EDGE_SLOPE)
+
+    xy = np.asarray(xy, float)
+    if clear(xy):
+        return xy, side
+    signs = (-1.0, 1.0) if side == 0.0 else (side,)
+    for k in range(1, int(round(search / 0.01)) + 1):
+        for sign in signs:
+            p = xy + sign * 0.01 * k * d
+            if clear(p):
+                return p, sign
+    return xy, side
