@@ -48,6 +48,10 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     assert set(b["sweep_cases_per_minute"]) == {"1", "2", "speedup"}
     assert r["soil_step_us"]["per_step_us"] > 0 and b["case_peak_memory_mb"] > 50
     assert r["soil_step_reference_us"]["per_step_us"] > 0
+    # - the soil on a ground map is measured beside the flat one (the bound, 1.3x, is the
+    #   note's figure: a printed benchmark, not a timed test).
+    assert {"flat", "map"} <= set(b["soil_step_ground_us"])
+    assert all(b["soil_step_ground_us"][k]["per_step_us"] > 0 for k in ("flat", "map"))
     # Each profile's methods and the C++ rest add up to the wall time it measured, and it saw the
     # systems each loop runs (the walking loop's swing legs and fast arm impedance too).
     for key, must in (("profile", {"SoilContactForce._Step", "LegForceMpc._Tick", "ArmMotionMpc._Tick"}),

@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from locosoil.diagrams.builders.stand import RunStand
 from locosoil.diagrams.builders.station import MakeStation
 from locosoil.diagrams.cli.main import main
-from locosoil.diagrams.scenario.ground import Ground, GroundHeight, HeightGrid, Patch, Rough, Slope, Step
+from locosoil.diagrams.scenario.ground import Ground, GroundHeight, Patch, Slope
 from locosoil.diagrams.scenario.schema import LoadScenario, Scenario
 from locosoil.models.ground.height_map import BuildHeightMap, HeightMap
 from locosoil.models.soils.terrains import terrain
@@ -172,7 +172,6 @@ GROUND_BAD = [
     ("patches: [{soil: sand, x: [1, 1], y: [0, 1]}]", "ground.patches[0].x"),
     ("patches: [{soil: sand, x: [0, 1], y: [2, 1]}]", "ground.patches[0].y"),
     ("patches: [{x: [0, 1], y: [0, 1]}]", "ground.patches[0].soil is missing"),
-    ("patches: [{soil: dry_sand, x: [0, 1], y: [0, 1]}]", "another soil family"),
     ("height: {grid: {file: nothere.npy}}", "does not exist"),
     ("height: {grid: {file: flat.npy}}", "has shape (3,)"),
     ("height: {slope: {grade: 3}}", "height.slope.grade is an unknown ground field"),
@@ -201,3 +200,91 @@ def test_ground_in_the_scenario_text_and_a_height_map_refused_where_controllers_
     code = main(["reach", "--duration", "0.1", "--scenario-text", "{ground: {height: {slope: {grade_deg: 5.0}}}}"])
     err = capsys.readouterr().err
     assert code == 2 and "ground.height with this command" in err
+
+
+def test_patches_of_both_soil_families_stand_each_foot_on_its_own_law():
+    """Sand (spring-damper) under the front feet, dry sand (Bekker) under the rear: two soil systems,
+    one per family; each foot at its own soil's closed-form sinkage (1 %)."""
+    s = Scenario(terrain="sand", duration=0.5, ground=Ground(patches=[Patch(soil="dry_sand", x=[-2.0, -0.1],
+                                                                           y=[-2.0, 2.0])]))
+    r = RunStand(s)
+    assert r.success, r.failure
+    assert r.foot_soil["rear_left"] == "dry_sand" and r.foot_soil["front_left"] == "sand"
+    for leg, d in r.sinkage.items():
+        assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01)
+    assert r.sinkage["rear_left"] > 100 * r.sinkage["front_left"]  # cm in dry sand, um in sand
+
+
+def test_the_courses_load_and_their_routes_add_up():
+    from locosoil.diagrams.experiments.courses import ACCEL_TIME, RoutePlan
+    from locosoil.diagrams.scenario.courses import LoadCourses
+
+    courses = LoadCourses()
+    assert {"sand_slope", "clay_steps", "rough_gravel", "transition"} <= set(courses)
+    walk, total, legs = RoutePlan(courses["sand_slope"])
+    assert [g.speed for g in walk.command.segments] == [0.4, -0.4]
+    for (t0, t1, v), leg in zip(legs, courses["sand_slope"].legs):
+        assert (t1 - t0) * v == pytest.approx(leg.distance)  # the plateau's area is the leg's distance
+    assert total > legs[-1][1] + ACCEL_TIME
+
+
+def test_a_bad_course_is_one_line(tmp_path):
+    from locosoil.diagrams.scenario.courses import LoadCourses
+    from locosoil.models.errors import ParameterError
+
+    f = tmp_path / "courses.yaml"
+    f.write_text("c: {terrain: sand, legs: [{speed: 0.3, distanse: 2}]}\n")
+    with pytest.raises(ParameterError, match=r"legs\[0\]\.distanse"):
+        LoadCourses(f)
+    f.write_text("c: {terrain: sand, legs: []}\n")
+    with pytest.raises(ParameterError, match="legs is empty"):
+        LoadCourses(f)
+
+
+def test_a_step_over_swing_lifts_before_it_travels():
+    """Its ends are the lift-off and the foothold at rest; it is at its apex over the middle; its
+    velocity and acceleration are the position's derivatives (finite differences); by a fifth of the
+    swing it has risen 63 % of the way and not yet moved (the bump would have risen 26 %)."""
+    from locosoil.systems.locomotion.gait_schedule import StepOverTrajectory
+
+    tr = StepOverTrajectory((0.0, 0.0, 0.0), (0.2, 0.0, 0.05), 1.0, 1.3, 0.13)
+    p0, v0, _ = tr.at(1.0)
+    p1, v1, _ = tr.at(1.3)
+    assert p0 == pytest.approx([0, 0, 0]) and p1 == pytest.approx([0.2, 0, 0.05])
+    assert v0 == pytest.approx([0, 0, 0]) and v1 == pytest.approx([0, 0, 0])
+    assert tr.at(1.15)[0][2] == pytest.approx(0.13)
+    p, _, _ = tr.at(1.06)
+    assert p[2] > 0.6 * 0.13 and p[0] < 1e-9
+    for t in np.linspace(1.01, 1.29, 15):
+        e = 1e-6
+        (pa, va, _), (pb, vb, _), (_, v, a) = tr.at(t - e), tr.at(t + e), tr.at(t)
+        assert (pb - pa) / (2 * e) == pytest.approx(v, abs=1e-5)
+        assert (vb - va) / (2 * e) == pytest.approx(a, abs=1e-3)
+
+
+def test_a_foothold_is_kept_off_an_edge_on_the_side_it_took():
+    from locosoil.systems.sensing.terrain_view import clear_foothold, steepest
+
+    m = BuildHeightMap((-1.0, 3.0), (-1.0, 1.0), 0.02, steps=[(1.0, 0.05)])
+    xy, side = clear_foothold(m, np.array([0.97, 0.0]), (1.0, 0.0))  # nearer clear ground behind
+    assert side == -1.0 and xy[0] <= 0.98 - 0.06 + 1e-9  # back before the edge, 6 cm clear of it
+    assert steepest(m, xy - [0.06, 0.0], xy + [0.06, 0.0]) <= 1.0
+    xy2, side2 = clear_foothold(m, np.array([1.03, 0.0]), (1.0, 0.0), side=-1.0)  # the capture point moved on
+    assert side2 == -1.0 and xy2[0] < 0.98  # still before the edge: no jump across it mid-swing
+    assert clear_foothold(m, np.array([0.5, 0.0]), (1.0, 0.0)) [0] == pytest.approx([0.5, 0.0])
+
+
+@pytest.mark.slow
+def test_trotting_up_a_10_degree_sand_slope():
+    """2 m at 0.4 m/s over a 10 deg sand slope 1.2 m long, stopping on its level top (the course
+    walks 4 m each way; the note has its figures; a stop on the slope itself is the note's open
+    case): no fall, speed within 10 %, the trunk within 3 deg of the ground's attitude, slip <= 30 mm."""
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+
+    walk, total = WalkPlan("trot", 0.4, distance=2.0)
+    s = Scenario(terrain="sand", duration=total,
+                 ground=Ground(height=GroundHeight(slope=Slope(grade_deg=10.0, start=[0.3, 0.0], length=1.2))))
+    r, logs = RunWalk(s, walk)
+    assert not r.fell and r.success, r.failure
+    assert abs(r.speed_error) <= 0.10 and r.trunk_tilt_max_deg <= 3.0 and r.foot_slip_max <= 0.03
+    assert logs["state"][6, -1] - logs["state"][6, 0] == pytest.approx(math.tan(math.radians(10.0)) * 1.2, abs=0.01)

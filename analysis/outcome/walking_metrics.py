@@ -17,6 +17,21 @@ def heading(state: np.ndarray) -> np.ndarray:
     return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+def estimator_drift(x: np.ndarray, xe: np.ndarray) -> dict:
+    """The estimated trunk against the truth over a log (state rows, samples aligned): the path's
+    length (m), the horizontal position error at the end and at its largest (m), the height error
+    at the end (m), the yaw error at the end (deg), and per distance (%, deg/m; None under 0.5 m)."""
+    n = min(x.shape[1], xe.shape[1])
+    x, xe = x[:, :n], xe[:, :n]
+    dist = float(np.sum(np.hypot(np.diff(x[4]), np.diff(x[5]))))
+    err = np.hypot(xe[4] - x[4], xe[5] - x[5])
+    dyaw = np.degrees(np.angle(np.exp(1j * (heading(xe) - heading(x)))))
+    return {"distance": dist, "position_drift": float(err[-1]), "position_drift_max": float(err.max()),
+            "height_drift": float(xe[6, -1] - x[6, -1]), "yaw_drift_deg": float(dyaw[-1]),
+            "drift_percent": float(100.0 * err[-1] / dist) if dist > 0.5 else None,
+            "yaw_drift_deg_per_m": float(dyaw[-1] / dist) if dist > 0.5 else None}
+
+
 def mean_path_speed(times, state, t0: float, t1: float, period: float) -> float:
     """The trunk's mean horizontal speed (m/s) along its path over [t0, t1]: the path averaged
     over each gait period (the steps' sway, a pace's side-to-side rocking, averaged out), its

@@ -154,6 +154,15 @@ def SoilStepMicroseconds(terrain: str, steps: int = 3000, use_kernel: bool = Tru
     return {"per_step_us": per_step, "mobility_refresh_us": refresh, "with_refresh_us": per_step + amortized}
 
 
+def BenchGround():
+    """The bench's ground map: a 10 deg slope from x = -3 m (the robot stands on it) and a loose clay
+    patch under the rear feet."""
+    from locosoil.diagrams.scenario.ground import Ground, GroundHeight, Patch, Slope
+
+    return Ground(height=GroundHeight(slope=Slope(grade_deg=10.0, start=[-3.0, 0.0])),
+                  patches=[Patch(soil="loose_clay", x=[-5.0, -0.1], y=[-5.0, 5.0])])
+
+
 def OsfMicroseconds(repeats: int = 300) -> float:
     """One CalcOperationalSpaceModel (eqs. 5-10: M, C, G, the task Jacobians, Lambda, ...) at the
     standing pose with the feet and end effector as tasks (us)."""
@@ -288,6 +297,9 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         out["terrains"][t] = row
     note("bekker soils: soil step ...")
     out["bekker_soil_step_us"] = {t: SoilStepMicroseconds(t, config.soil_steps) for t in BEKKER_BENCH_SOILS}
+    note("sand on a ground map (a 10 deg slope and a loose clay patch): soil step, beside flat ...")
+    out["soil_step_ground_us"] = {"flat": SoilStepMicroseconds("sand", config.soil_steps),
+                                  "map": SoilStepMicroseconds("sand", config.soil_steps, ground=BenchGround())}
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
     from locosoil.diagrams.bench.bench_profile import ProfileLoop, TickMicroseconds
@@ -351,6 +363,10 @@ def FormatBench(b: dict) -> str:
     if b.get("bekker_soil_step_us"):
         lines.append("bekker soil per step (kernel, with its mobility refresh): " + ", ".join(
             f"{t} {r['with_refresh_us']:.1f} us" for t, r in b["bekker_soil_step_us"].items()))
+    if b.get("soil_step_ground_us"):
+        g = b["soil_step_ground_us"]
+        lines.append(f"sand per step (kernel, with its refresh): flat {g['flat']['with_refresh_us']:.1f} us, on a ground map "
+                     f"{g['map']['with_refresh_us']:.1f} us ({g['map']['with_refresh_us'] / g['flat']['with_refresh_us']:.2f}x)")
     lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
     if "walking" in b:
         from locosoil.diagrams.bench.bench_solvers import FormatWalking

@@ -29,9 +29,10 @@ class RealismPorts:
 
 
 def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
-               camera_start: float = 0.0) -> RealismPorts:
+               camera_start: float = 0.0, terrain=None) -> RealismPorts:
     """Adds the scenario's realism between the station and the controllers. `contact` (an
     OutputPort of stance flags) feeds the estimator; None: all feet in stance (standing).
+    `terrain`: the ground's shape as the robot sees it (the estimator's ground), None: flat.
     `camera` False leaves the camera out whatever the realism says (a loop without a reach
     target: walking); `camera_start` (s): the servo uses the frames taken from then on (a
     fetch's reach)."""
@@ -74,7 +75,8 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             builder.Connect(acc.get_output_port(), imu.GetInputPort("acceleration"))
             builder.Connect(gyro.get_output_port(), imu.GetInputPort("angular_velocity"))
             # The estimator integrates each IMU output over its period: it ticks with the IMU.
-            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf, r.imu.period))
+            ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf, r.imu.period,
+                                                                                terrain))
             builder.Connect(imu.GetOutputPort("measured_acceleration"), ekf.GetInputPort("measured_acceleration"))
             builder.Connect(imu.GetOutputPort("measured_angular_velocity"),
                             ekf.GetInputPort("measured_angular_velocity"))

@@ -2,8 +2,9 @@
 
 The replay is drawn from the log, after the run: the simulation does not carry a visualizer, and
 a replay costs one kinematics pass per frame. The page holds the robot (the URDF's illustration
-geometry), the ground coloured by terrain, the target (green sphere) and the end-effector path
-(a line); it plays offline (no external scripts).
+geometry), the ground coloured by terrain (on a ground map: a mesh of the map, each vertex
+coloured by the soil there, GROUND_MESH_STEP between vertices), the target (green sphere) and the
+end-effector path (a line); it plays offline (no external scripts).
 """
 
 from __future__ import annotations
@@ -22,6 +23,33 @@ GROUND_COLOUR = {
     "concrete": (0.75, 0.75, 0.75, 1.0),
 }
 DEFAULT_GROUND_COLOUR = (0.6, 0.6, 0.6, 1.0)
+BEKKER_COLOUR = {"dry_sand": (0.93, 0.85, 0.62, 1.0), "sandy_loam": (0.66, 0.5, 0.33, 1.0),
+                 "clayey_soil": (0.55, 0.38, 0.27, 1.0), "lete_sand": (0.9, 0.8, 0.58, 1.0),
+                 "snow": (0.95, 0.96, 0.98, 1.0)}
+GROUND_MESH_STEP = 0.02  # m between the ground mesh's vertices (the default map resolution)
+
+
+def SoilColour(name: str) -> tuple:
+    return GROUND_COLOUR.get(name) or BEKKER_COLOUR.get(name) or DEFAULT_GROUND_COLOUR
+
+
+def GroundMesh(ground, terrain: str, lo, hi, step: float = GROUND_MESH_STEP):
+    """(vertices 3 x N, faces 3 x M, colours 3 x N) of the ground over [lo, hi] (x, y): the height
+    map's surface (z = 0 without one), each vertex coloured by its soil (the patch's, or the
+    terrain's)."""
+    xs = np.arange(lo[0], hi[0] + step / 2, step)
+    ys = np.arange(lo[1], hi[1] + step / 2, step)
+    X, Y = np.meshgrid(xs, ys)
+    Z = ground.height_map.height(X, Y) if ground.height_map is not None else np.zeros_like(X)
+    names = [terrain, *(s.name for s in ground.soils)]
+    palette = np.array([SoilColour(n)[:3] for n in names])
+    C = palette[np.asarray(ground.patches.index(X, Y), int)]
+    ny, nx = X.shape
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
+    faces = np.hstack([np.vstack([a, b, d]), np.vstack([a, d, c])]).astype(np.int32)
+    vertices = np.vstack([X.ravel(), Y.ravel(), np.asarray(Z, float).ravel()])
+    return np.asfortranarray(vertices), np.asfortranarray(faces), np.asfortranarray(C.reshape(-1, 3).T)
 
 _meshcat = None  # one Meshcat server per process, reused (each opens a local port)
 
@@ -44,7 +72,7 @@ def _get_meshcat():
 
 
 def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: float = REPLAY_FPS,
-               footprints=None, foot_radius: float = 0.05) -> str:
+               footprints=None, foot_radius: float = 0.05, ground=None) -> str:
     """The HTML text of a replay of logged plant states.
 
     Args:
@@ -56,6 +84,8 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
         footprints: rows of (x, y, plastic depth z_p, peak pressure, t_made) of a plastic soil
             (BekkerSoilForce.Footprints), drawn as discs of `foot_radius` on the surface, darker
             where deeper, each shown from the time it was made.
+        ground: the station's StationGround (a height map, soil patches), drawn as a mesh coloured
+            by soil; None: a flat box of the terrain's colour.
     """
     from pydrake.geometry import (
         Box,
@@ -89,10 +119,13 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
     xy = xy[:, np.all(np.isfinite(xy), axis=0)] if xy.size else np.zeros((2, 1))
     lo = np.minimum([0.3 - GROUND_SIZE[0] / 2, -GROUND_SIZE[1] / 2], xy.min(axis=1, initial=0.0) - 1.2)
     hi = np.maximum([0.3 + GROUND_SIZE[0] / 2, GROUND_SIZE[1] / 2], xy.max(axis=1, initial=0.0) + 1.2)
-    meshcat.SetObject("/locosoil/ground", Box(hi[0] - lo[0], hi[1] - lo[1], GROUND_SIZE[2]),
-                      Rgba(*GROUND_COLOUR.get(terrain, DEFAULT_GROUND_COLOUR)))
-    meshcat.SetTransform("/locosoil/ground", RigidTransform([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
-                                                             -GROUND_SIZE[2] / 2]))
+    if ground is not None:
+        meshcat.SetTriangleColorMesh("/locosoil/ground", *GroundMesh(ground, terrain, lo, hi))
+    else:
+        meshcat.SetObject("/locosoil/ground", Box(hi[0] - lo[0], hi[1] - lo[1], GROUND_SIZE[2]),
+                          Rgba(*SoilColour(terrain)))
+        meshcat.SetTransform("/locosoil/ground", RigidTransform([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+                                                                 -GROUND_SIZE[2] / 2]))
     if target is not None:
         meshcat.SetObject("/locosoil/target", Sphere(0.03), Rgba(0.1, 0.8, 0.2, 1.0))
         meshcat.SetTransform("/locosoil/target", RigidTransform(np.asarray(target, float)))
@@ -106,7 +139,8 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
         shade = 1.0 - 0.8 * p[2] / deepest
         meshcat.SetObject(f"/locosoil/footprints/{j}", Cylinder(foot_radius, 0.002),
                           Rgba(0.45 * shade, 0.3 * shade, 0.15 * shade, 1.0))
-        meshcat.SetTransform(f"/locosoil/footprints/{j}", RigidTransform([p[0], p[1], 0.001]))
+        z = 0.0 if ground is None or ground.height_map is None else float(ground.height_map.height(p[0], p[1]))
+        meshcat.SetTransform(f"/locosoil/footprints/{j}", RigidTransform([p[0], p[1], z + 0.001]))
     animation = viz.StartRecording(set_transforms_while_recording=False)
     for j, p in enumerate(prints):
         if p[4] > times[0]:

@@ -151,12 +151,9 @@ def _PutDown(plant, info: StationInfo, legs):
     g = info.ground
     soils = [info.soil, *(g.soils if g else ())]
     laws = [info.law, *(g.laws if g else ())]
-    if is_bekker(info.soil):
-        def sinkage(k, load):
-            return bekker_law.static_sinkage(laws[k], load)
-    else:
-        def sinkage(k, load):
-            return soils[k].static_sinkage(load)
+
+    def sinkage(k, load):
+        return bekker_law.static_sinkage(laws[k], load) if is_bekker(soils[k]) else soils[k].static_sinkage(load)
     PutDownAtStaticSinkage(plant, sinkage, legs, g.height_map if g else None, g.patches.index if g else None)
 
 
@@ -223,12 +220,17 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         if scenario.payload > 0.0:  # a point mass at the gripper's centre (the end-effector point)
             AddPayload(plant, instance, scenario.payload)  # the controllers' plant has none
         plant.Finalize()
-    kernel_ground = None
+    kernel_ground, other = None, None
     if info.ground is not None:
         if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS or not soil_use_kernel:
             raise ParameterError("ground with a linearization or the reference soil path: the linearization is "
                                  "about flat ground so far; allowed no ground")
-        kernel_ground = KernelGround(info.ground.height_map, info.ground.patches, info.ground.laws)
+        g = info.ground
+        mine = [law if is_bekker(s) == bekker else None for s, law in zip(g.soils, g.laws)]
+        kernel_ground = KernelGround(g.height_map, g.patches, mine)
+        if any(law is None for law in mine):  # patches of the other family: their own soil system
+            theirs = [None if law is not None else g.laws[k] for k, law in enumerate(mine)]
+            other = KernelGround(g.height_map, g.patches, theirs)
     if bekker:
         if soil_fixed_anchors is not None or soil_mobility_refresh_steps != MOBILITY_REFRESH_STEPS:
             raise ParameterError(f"terrain = {info.soil.name!r} is a bekker soil: its plastic footprints are a "
@@ -245,7 +247,12 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     builder.Connect(plant.get_state_output_port(), soil.GetInputPort("state"))
     # The soil's forces enter as generalized forces (J^T f, a state output of the soil: no Python
     # runs when the plant reads it); the plant's applied_spatial_force is the user's, plus the push.
-    builder.Connect(soil.GetOutputPort("generalized_forces"), plant.get_applied_generalized_force_input_port())
+    contact_state = soil.GetOutputPort("contact_state")
+    footprints = soil.GetOutputPort("footprints") if bekker else None
+    if other is None:
+        builder.Connect(soil.GetOutputPort("generalized_forces"), plant.get_applied_generalized_force_input_port())
+    else:
+        contact_state, footprints = _AddPatchSoil(builder, plant, info, legs, other, soil, bekker)
     if scenario.push.impulse > 0.0:
         p = scenario.push
         push = builder.AddSystem(TrunkPush(plant, p.impulse, p.direction, p.time, p.duration))
@@ -259,14 +266,16 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
     builder.ExportInput(plant.get_actuation_input_port(), "actuation")
     builder.ConnectInput("actuation", soil.GetInputPort("actuation"))
+    if builder.HasSubsystemNamed("patch_soil"):
+        builder.ConnectInput("actuation", builder.GetSubsystemByName("patch_soil").GetInputPort("actuation"))
     builder.ExportOutput(plant.get_state_output_port(), "state")
-    builder.ExportOutput(soil.GetOutputPort("contact_state"), "contact_state")
+    builder.ExportOutput(contact_state, "contact_state")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     # For the IMU (realism): Drake's Accelerometer and Gyroscope read these (evaluated only then).
     builder.ExportOutput(plant.get_body_spatial_velocities_output_port(), "body_spatial_velocities")
     builder.ExportOutput(plant.get_body_spatial_accelerations_output_port(), "body_spatial_accelerations")
-    if bekker:
-        builder.ExportOutput(soil.GetOutputPort("footprints"), "footprints")
+    if footprints is not None:
+        builder.ExportOutput(footprints, "footprints")
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 
@@ -276,6 +285,33 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     diagram = builder.Build()
     diagram.set_name("station")
     return diagram, info
+
+
+def _AddPatchSoil(builder, plant, info, legs, ground, soil, bekker):
+    """The other soil family's system for a ground whose patches mix spring-damper and Bekker soils
+    ("patch_soil": each serves its own family's regions, a foot on the other's is out of its soil),
+    their generalized forces summed into the plant and their contact states into one. The two
+    implicit solves are coupled only through the plant's step (each holds the other's forces out of
+    its own step's prediction). Returns (contact_state port, footprints port)."""
+    from pydrake.systems.primitives import Adder
+
+    from locosoil.systems.soil.contact_state_sum import ContactStateSum
+
+    if bekker:
+        patch = SoilContactForce(plant, None, info.time_step, info.scheme, legs=legs, ground=ground)
+    else:
+        patch = BekkerSoilForce(plant, None, info.time_step, info.scheme, legs=legs, ground=ground)
+    patch = builder.AddNamedSystem("patch_soil", patch)
+    builder.Connect(plant.get_state_output_port(), patch.GetInputPort("state"))
+    total = builder.AddNamedSystem("soil_force_sum", Adder(2, plant.num_velocities()))
+    builder.Connect(soil.GetOutputPort("generalized_forces"), total.get_input_port(0))
+    builder.Connect(patch.GetOutputPort("generalized_forces"), total.get_input_port(1))
+    builder.Connect(total.get_output_port(), plant.get_applied_generalized_force_input_port())
+    merged = builder.AddNamedSystem("contact_state_sum", ContactStateSum())
+    builder.Connect(soil.GetOutputPort("contact_state"), merged.GetInputPort("contact_state_0"))
+    builder.Connect(patch.GetOutputPort("contact_state"), merged.GetInputPort("contact_state_1"))
+    bekker_system = soil if bekker else patch
+    return merged.GetOutputPort("contact_state"), bekker_system.GetOutputPort("footprints")
 
 
 def _RefuseForSpecRobot(scenario, robot):

@@ -109,7 +109,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     real = None
     if not scenario.realism.is_ideal():  # the controllers read the sensors' state; the camera serves a reach
         real = AddRealism(builder, station, info, scenario, plant, contact=swing.GetOutputPort("contact"),
-                          camera=walk.reach is not None, camera_start=walk.reach[0] if walk.reach else 0.0)
+                          camera=walk.reach is not None, camera_start=walk.reach[0] if walk.reach else 0.0,
+                          terrain=terrain)
     measured = real.measured if real is not None else state
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
                  cmd.GetInputPort("state"), target.GetInputPort("state")):
@@ -266,15 +267,14 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     cmd = walk.command
     steady0 = walk.gait.start_time + cmd.accel_time + 0.5
     steady1 = min(times[-1], cmd.stop_time)
-    if cmd.segments:  # a route: judged on its longest segment's plateau
-        g = max(cmd.segments, key=lambda g: g.stop_time - g.start_time)
-        steady0, steady1 = g.start_time + cmd.accel_time + 0.5, min(times[-1], g.stop_time)
     fell = failure is not None
     from locosoil.systems.locomotion.walking_leg_mpc import body_velocity, commanded_velocity
 
     start = walk.gait.start_time
     yaw = wm.heading(state)
-    commanded = float(np.hypot(g.speed, g.lateral) if cmd.segments else np.hypot(cmd.speed, cmd.lateral))
+    # A route (segments: a fetch's turn and walk, a course's legs) has no one speed: its legs are judged
+    # by their caller (experiments/courses.py), its regions below against the command per sample.
+    commanded = float(np.hypot(cmd.speed, cmd.lateral))
     steady = steady1 - steady0 > 0.5
     if steady:  # the command's plateau
         mean_speed = wm.mean_path_speed(times, state, steady0, steady1, schedule.period)
@@ -326,8 +326,14 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
                                           [info.soil.name, *(s.name for s in info.ground.soils)], asked)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
-                    "footprints": Footprints(diagram, root), "foot_radius": getattr(info.soil, "foot_radius", None),
+                    "footprints": Footprints(diagram, root), "foot_radius": FootRadius(info),
                     "ground": info.ground}
+
+
+def FootRadius(info):
+    """The Bekker pad's radius (m) of the scene's Bekker soil (the terrain's or a patch's), or None."""
+    soils = [info.soil, *(info.ground.soils if info.ground is not None else ())]
+    return next((s.foot_radius for s in soils if getattr(s, "foot_radius", None) is not None), None)
 
 
 def Footprints(diagram, root_context):

@@ -204,9 +204,9 @@ def cmd_walk(args):
     if args.html:
         from locosoil.diagrams.builders.replay import WriteReplay
 
-        extra = {}
+        extra = {"ground": logs["ground"]}
         if logs["footprints"] is not None:
-            extra = dict(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
+            extra.update(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
         print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain, **extra)}")
     return 0 if r.success and d.get("meets_targets", True) else 1
 

@@ -37,7 +37,7 @@ def RoutePlan(course):
         legs.append((t, stop, v))
         t = stop + ACCEL_TIME + course.pause
     last = segments[-1].stop_time
-    command = WalkCommand(accel_time=ACCEL_TIME, stop_time=last, segments=segments)
+    command = WalkCommand(speed=0.0, accel_time=ACCEL_TIME, stop_time=last, segments=segments)  # (the legs)
     holds = {leg.hold_ee for leg in course.legs}
     if len(holds) != 1 or not holds <= {"trunk", "world"}:
         raise ParameterError(f"course legs' hold_ee = {sorted(holds)}: allowed one of trunk, world for the whole course")
@@ -80,6 +80,9 @@ def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
         m = (times >= t0 + ACCEL_TIME) & (times <= t1)
         if m.sum() < 2:
             m = (times >= t0) & (times <= t1 + ACCEL_TIME)
+        if m.sum() < 2:  # the walk ended (a fall) before this leg
+            per_leg.append({"start": t0, "stop": t1, "speed": v, "mean_speed": float("nan"), "speed_error": float("nan")})
+            continue
         k0, k1 = np.where(m)[0][[0, -1]]
         moved = float(np.hypot(state[4, k1] - state[4, k0], state[5, k1] - state[5, k0]))
         speed = moved / max(times[k1] - times[k0], 1e-9)
@@ -91,6 +94,10 @@ def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
     tg = course.targets
     speed_ok = all(abs(g["speed_error"]) <= tg.speed_error for g in per_leg) and all(
         abs(g["speed_error"]) <= tg.speed_error for g in (r.regions or []) if g["distance"] > 0.5)
+    if logs.get("estimated_state") is not None:  # the realistic robot: its estimator against the truth
+        from locosoil.analysis.outcome.walking_metrics import estimator_drift
+
+        d["estimator"] = estimator_drift(state, logs["estimated_state"])
     d["meets_targets"] = bool(not r.fell and speed_ok
                               and (tg.tilt_deg is None or r.trunk_tilt_max_deg <= tg.tilt_deg)
                               and (tg.slip_per_stance is None or r.foot_slip_max <= tg.slip_per_stance)

@@ -33,7 +33,7 @@ def _reach(case_name, realism, only, seed):
 
 def _drift(terrain, mode, seed):
     """The estimator against the truth: standing (the case-1 reach) or walking (DRIFT_WALK)."""
-    from locosoil.analysis.outcome.walking_metrics import heading
+    from locosoil.analysis.outcome.walking_metrics import estimator_drift
 
     if mode == "stand":
         from locosoil.diagrams.builders.closed_loop import RunReach
@@ -52,16 +52,7 @@ def _drift(terrain, mode, seed):
         s = Scenario(terrain=terrain, duration=total, realism=RealismPreset("realistic"), random_seed=int(seed))
         r, logs = RunWalk(s, walk)
         fell = r.fell
-    x, xe = logs["state"], logs["estimated_state"]
-    n = min(x.shape[1], xe.shape[1])
-    x, xe = x[:, :n], xe[:, :n]
-    dist = float(np.sum(np.hypot(np.diff(x[4]), np.diff(x[5]))))
-    err = np.hypot(xe[4] - x[4], xe[5] - x[5])
-    dyaw = np.degrees(np.angle(np.exp(1j * (heading(xe) - heading(x)))))
-    return {"distance": dist, "position_drift": float(err[-1]), "position_drift_max": float(err.max()),
-            "height_drift": float(xe[6, -1] - x[6, -1]), "yaw_drift_deg": float(dyaw[-1]),
-            "drift_percent": float(100.0 * err[-1] / dist) if dist > 0.5 else None,
-            "yaw_drift_deg_per_m": float(dyaw[-1] / dist) if dist > 0.5 else None, "fell": bool(fell)}
+    return {**estimator_drift(logs["state"], logs["estimated_state"]), "fell": bool(fell)}
 
 
 def _task(t):

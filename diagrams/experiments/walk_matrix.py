@@ -115,6 +115,14 @@ def _Write(out: Path, rows) -> None:
     AtomicWrite(out / "walk_matrix.md", "# Walking benchmark\n\n" + WalkMatrixTable(rows) + "\n")
 
 
+def CommandText(d) -> str:
+    """The command column: vx, vy (m/s); wz (rad/s), or a course's legs' speeds (m/s; < 0 backwards)."""
+    if d.get("legs"):
+        return "route " + " / ".join(f"{g['speed']:g}" for g in d["legs"])
+    c = d["command"]
+    return f"{c['speed']:g}, {c['lateral']:g}; {c['yaw_rate']:g}"
+
+
 def WalkMatrixTable(rows) -> str:
     """Markdown: one row per case with the issue's figures."""
     head = ("| case | terrain | command (vx, vy m/s; wz rad/s) | travelled (m) | mean speed (m/s) | speed error | "
@@ -125,11 +133,13 @@ def WalkMatrixTable(rows) -> str:
         if "error" in d:
             lines.append(f"| {d['case']} | ERROR {d['error']} |" + " |" * 13)
             continue
-        c = d["command"]
         fell = " (fell)" if d["fell"] else ""
+        if d.get("legs"):  # a course's route: its legs' speeds, and the worst leg's error
+            worst = max((g["speed_error"] for g in d["legs"]), key=lambda e: abs(e) if e == e else float("inf"))
+            d = {**d, "speed_error": worst, "mean_speed": max(g["mean_speed"] for g in d["legs"])}
         terrain = d["terrain"] + (f" K/{1 / d['soil_scale']:g}" if d["soil_scale"] != 1.0 else "")
         lines.append(
-            f"| {d['case']} | {terrain} | {c['speed']:g}, {c['lateral']:g}; {c['yaw_rate']:g} | "
+            f"| {d['case']} | {terrain} | {CommandText(d)} | "
             f"{d['distance_travelled']:.2f} | {d['mean_speed']:.3f} | {100 * d['speed_error']:+.1f} % | "
             f"{d['heading_error_deg']:+.2f} | {d['trunk_tilt_max_deg']:.2f} | {1e3 * d['trunk_height_rms_error']:.1f} | "
             f"{1e3 * d['foot_slip_max']:.1f} | {1e3 * d['sinkage_max']:.1f} | "

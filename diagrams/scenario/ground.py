@@ -14,8 +14,8 @@ scenario and checked field by field (a bad map is one line naming the field, exi
 The map covers `extent_x` x `extent_y` (m) at `resolution` (m between nodes); beyond it the
 ground is level at its edge (models/ground/height_map.py says how each component is sampled). A
 patch's soil is resolved as a scenario's terrain is (`soil`: a catalogue name or a terrain file,
-`overrides`: SoilOverrides); all the patches' soils are of the terrain's family (spring-damper or
-Bekker: one soil system per scene).
+`overrides`: SoilOverrides), of either family (spring-damper or Bekker: a scene of both has one
+soil system per family, diagrams/builders/station.py).
 """
 
 import dataclasses
@@ -26,7 +26,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from locosoil.diagrams.scenario.soils import ResolveSoil, SoilOverrides, is_bekker
+from locosoil.diagrams.scenario.soils import ResolveSoil, SoilOverrides
 from locosoil.models.errors import ParameterError
 from locosoil.models.ground.height_map import BuildHeightMap, HeightMap
 from locosoil.models.ground.soil_patches import SoilPatch, SoilPatches
@@ -105,10 +105,9 @@ def _pair(field, v):
         _bad(field, v, "2 finite numbers (m)")
 
 
-def ResolveGround(ground: Ground, terrain_soil, base_dir: str = "."):
-    """(HeightMap or None, SoilPatches, the patches' soils) of a scenario's ground, checked.
-    `terrain_soil`: the scenario's resolved soil (the patches must be of its family); a grid file's
-    relative path is taken from `base_dir`.
+def ResolveGround(ground: Ground, terrain_soil=None, base_dir: str = "."):
+    """(HeightMap or None, SoilPatches, the patches' soils) of a scenario's ground, checked; a
+    grid file's relative path is taken from `base_dir` (`terrain_soil` is unused: kept for callers).
 
     Raises:
         ParameterError: one line naming the field and its allowed range.
@@ -166,10 +165,6 @@ def ResolveGround(ground: Ground, terrain_soil, base_dir: str = "."):
             soil = ResolveSoil(types.SimpleNamespace(terrain=p.soil, soil=p.overrides))
         except ParameterError as e:  # ResolveSoil names the scenario's field: here it is the patch's soil
             raise ParameterError(f"{where}: {str(e).replace('terrain = ', 'soil = ', 1)}") from None
-        if is_bekker(soil) != is_bekker(terrain_soil):
-            family = "bekker" if is_bekker(terrain_soil) else "spring-damper"
-            raise ParameterError(f"{where}.soil = {p.soil!r} is of another soil family than the terrain "
-                                 f"{terrain_soil.name!r}: allowed a {family} soil (one soil system per scene)")
         patches.append(SoilPatch(soil.name, tuple(p.x), tuple(p.y)))
         soils.append(soil)
     shaped = slope is not None or steps or rough is not None or grid is not None

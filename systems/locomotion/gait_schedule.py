@@ -120,6 +120,15 @@ def minimum_jerk(s: float):
     return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
 
 
+def blend(p0, p1, s: float, s0: float, s1: float, T: float):
+    """(p, v, a): the minimum-jerk blend from p0 to p1 over the fraction [s0, s1] of a motion of
+    T s, at the fraction s (held at the ends outside it)."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    w = s1 - s0
+    r, rd, rdd = minimum_jerk((s - s0) / w)
+    return p0 + (p1 - p0) * r, (p1 - p0) * rd / (w * T), (p1 - p0) * rdd / (w * w * T * T)
+
+
 @dataclasses.dataclass(frozen=True)
 class SwingTrajectory:
     """p_WF(t) from p0 (lift-off, m, world) at t0 to p1 (touchdown) at t1, with a bump of `height`."""
@@ -134,11 +143,7 @@ class SwingTrajectory:
         """(p, v, a): the foot's planned position (m), velocity (m/s), acceleration (m/s^2)."""
         T = self.t1 - self.t0
         s = min(max((t - self.t0) / T, 0.0), 1.0)
-        r, rd, rdd = minimum_jerk(s)
-        p0, p1 = np.asarray(self.p0, float), np.asarray(self.p1, float)
-        p = p0 + (p1 - p0) * r
-        v = (p1 - p0) * rd / T
-        a = (p1 - p0) * rdd / (T * T)
+        p, v, a = blend(self.p0, self.p1, s, 0.0, 1.0, T)
         # The bump 64 s^3 (1 - s)^3: 1 at s = 1/2, zero value, slope and curvature at both ends.
         b = 64.0 * s**3 * (1 - s) ** 3
         bd = 64.0 * 3 * s * s * (1 - s) ** 2 * (1 - 2 * s)
@@ -183,18 +188,10 @@ class StepOverTrajectory:
         T = self.t1 - self.t0
         s = min(max((t - self.t0) / T, 0.0), 1.0)
         lift, go, stop, down = STEP_OVER
-        p0, p1 = np.asarray(self.p0, float), np.asarray(self.p1, float)
-        r, rd, rdd = minimum_jerk((s - go) / (stop - go))
-        span = stop - go
-        p = p0 + (p1 - p0) * r
-        v = (p1 - p0) * rd / (span * T)
-        a = (p1 - p0) * rdd / (span * span * T * T)
+        p, v, a = blend(self.p0, self.p1, s, go, stop, T)
         if s <= down:
-            z0, z1, u, w = p0[2], self.apex, s / lift, lift
+            z = blend([self.p0[2]], [self.apex], s, 0.0, lift, T)
         else:
-            z0, z1, u, w = self.apex, p1[2], (s - down) / (1.0 - down), 1.0 - down
-        r, rd, rdd = minimum_jerk(u)
-        p[2] = z0 + (z1 - z0) * r
-        v[2] = (z1 - z0) * rd / (w * T)
-        a[2] = (z1 - z0) * rdd / (w * w * T * T)
+            z = blend([self.apex], [self.p1[2]], s, down, 1.0, T)
+        p[2], v[2], a[2] = z[0][0], z[1][0], z[2][0]
         return p, v, a

@@ -35,7 +35,12 @@ def PerceivedMap(true_map, error: float, seed: int):
 
 
 def height(view, x: float, y: float) -> float:
-    return 0.0 if view is None else float(view.height(x, y))
+    return 0.0 if view is None else float(view.height(float(x), float(y)))
+
+
+def gradient(view, x: float, y: float) -> tuple:
+    """(dz/dx, dz/dy) of the ground under (x, y); (0, 0) flat."""
+    return (0.0, 0.0) if view is None else view.gradient(float(x), float(y))
 
 
 def support_plane(view, x: float, y: float, yaw: float, points) -> tuple:

@@ -15,13 +15,15 @@ db_a, db_w].
   kinematics: the foot in the trunk frame s_i = R^T (f_i - p) (noise `kinematic_noise`, m), and
   the foot's velocity zero: v + R (w x s_i + J_i q_dot) = 0 (noise `foot_velocity_noise`, m/s:
   the soil's sinkage and slip rates);
-- flat ground (`ground_noise`): each still foot's height is measured as the ground's at the
-  start, so the height does not drift with the soil's unobserved sinkage and rebound;
+- the ground (`ground_noise`): each still foot's height is measured as the ground's under it
+  (flat: z = 0; on a ground map, the map the robot sees, `terrain`) plus the feet's mean offset
+  from it at the start (their sinkage), so the height does not drift with the soil's unobserved
+  sinkage and rebound;
 - a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
   position is reset each update to where the kinematics put it, with `swing_reset` (m) of
   uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
   residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping).
-Horizontal position and yaw are not observable (they drift); height (with the flat-ground
+Horizontal position and yaw are not observable (they drift); height (with the ground
 measurement), roll, pitch, velocity and the biases are.
 The world frame is the robot's start: at initialization the filter takes the plant's initial
 trunk pose (input `state`, read only then, as a robot's odometry frame is defined at boot).
@@ -41,6 +43,7 @@ from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, rotation_from_quaternion
+from locosoil.systems.sensing.terrain_view import gradient, height
 
 N_FEET = len(LEG_NAMES)
 NE = 27  # error-state size
@@ -95,10 +98,12 @@ def quaternion_from_rotation(R) -> np.ndarray:
 
 class TrunkStateEstimator(LeafSystem):
     """Args: plant (the controllers' model, finalized: its leg chains), params, period (s: the
-    IMU's output period, which each prediction integrates over)."""
+    IMU's output period, which each prediction integrates over), terrain (the ground's shape as the
+    robot sees it, a HeightMap, or None: flat at z = 0)."""
 
-    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002):
+    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002, terrain=None):
         super().__init__()
+        self._terrain = terrain
         self._p = params or EstimatorParams()
         self._h = float(period)
         self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
@@ -110,10 +115,12 @@ class TrunkStateEstimator(LeafSystem):
         self._vj = self.DeclareVectorInputPort("joint_velocities", nj)
         self._contact = self.DeclareVectorInputPort("contact", N_FEET)
         self._truth = self.DeclareVectorInputPort("state", self._nq + self._nv)
-        self._x = self.DeclareDiscreteState(28)
+        # A unit quaternion before the initialization event sets the state: an output evaluated
+        # earlier (another system's initialization reading the controllers) is finite.
+        self._x = self.DeclareDiscreteState(np.r_[np.zeros(6), 1.0, np.zeros(21)])
         # s: when each stance flag rose (-inf: down from the start; NaN: in swing)
         self._since = self.DeclareDiscreteState(np.full(N_FEET, -np.inf))
-        self._ground = self.DeclareDiscreteState(1)  # m, the ground's height (the feet's at the start)
+        self._ground = self.DeclareDiscreteState(1)  # m, the feet's mean height above the ground at the start
         self._P = self.DeclareDiscreteState(NE * NE)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
@@ -152,7 +159,8 @@ class TrunkStateEstimator(LeafSystem):
         P0[24:27] = self._p.initial_gyro_bias_sigma ** 2
         discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
         discrete_state.get_mutable_vector(self._P).SetFromVector(np.diag(P0).ravel())
-        discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3]))])
+        under = [height(self._terrain, f[3 * i], f[3 * i + 1]) for i in range(N_FEET)]
+        discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3] - np.array(under)))])
         discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
 
     def _Stance(self, context) -> np.ndarray:
@@ -212,10 +220,11 @@ class TrunkStateEstimator(LeafSystem):
             H = np.zeros((6 * m + ng, NE))
             r = np.zeros(6 * m + ng)
             Rn = np.zeros(6 * m + ng)
-            ground = context.get_discrete_state(self._ground).value()[0]
-            for k, i in enumerate(legs[:ng]):  # flat ground: f_z,i = the ground's height
-                H[6 * m + k, 9 + 3 * i + 2] = 1.0
-                r[6 * m + k] = ground - f[i, 2]
+            offset = context.get_discrete_state(self._ground).value()[0]
+            for k, i in enumerate(legs[:ng]):  # f_z,i = the ground's height under it (+ the start's offset)
+                z, (gx, gy) = height(self._terrain, f[i, 0], f[i, 1]), gradient(self._terrain, f[i, 0], f[i, 1])
+                H[6 * m + k, 9 + 3 * i:12 + 3 * i] = [-gx, -gy, 1.0]
+                r[6 * m + k] = z + offset - f[i, 2]
                 Rn[6 * m + k] = prm.ground_noise ** 2
             for k, i in enumerate(legs):
                 hi = R.T @ (f[i] - p)

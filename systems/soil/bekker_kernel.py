@@ -7,7 +7,8 @@ Layout of the arguments (LEG_NAMES order, 4 feet), beside soil_kernel's x, act, 
 - laws: one row per soil, BekkerLaw.as_vector(), [k, n, K_e, R, c, tan_phi, K_shear, radius, area]:
   row 0 the scenario's terrain, row k the ground's k-th patch (soil_kernel's `laws`, with `rects`,
   `grid` and `meta`: on a height map each pad's law is evaluated in its contact frame, sinkage
-  along the surface normal, shear in the tangent plane, `systems.soil.ground_frames`);
+  along the surface normal, shear in the tangent plane, `systems.soil.ground_frames`); a row of
+  -1 (ground_frames.ABSENT) is a region of the spring-damper's family: a pad there is free;
 - feet: per foot [footprint (index into the list, -1: above the surface), touching (0/1: the pad
   presses the footprint's floor), a_x, a_y (m, where it touched: the shear's origin), slip (m)]
   (4 x 5, flat);
@@ -102,7 +103,7 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, laws, rects, grid, meta
         px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
         z = -pz
         zs[i] = z
-        if z <= 0.0:  # above the undisturbed surface: free, ready to touch down anywhere
+        if z <= 0.0 or law[0] < 0.0:  # above the surface (or on another family's soil): free, ready to touch down
             feet_out[o], feet_out[o + 1], feet_out[o + 2], feet_out[o + 3] = -1.0, 0.0, px, py
             continue
         j = int(feet_out[o])

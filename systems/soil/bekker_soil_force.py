@@ -235,7 +235,7 @@ def initial_memory(laws, p_xy: np.ndarray, z: np.ndarray, anchors: np.ndarray, n
     for i, ((px, py), zi, (ax, ay), law) in enumerate(zip(p_xy, z, anchors, laws)):
         o = FOOT_FIELDS * i
         feet[o:o + 4] = [-1.0, 0.0, ax, ay]
-        if zi > 0.0:
+        if zi > 0.0 and law is not None:  # (None: a pad on the other soil family's region)
             j = int(prints[0])
             q = 1 + PRINT_FIELDS * j
             sigma = law.k * zi**law.n

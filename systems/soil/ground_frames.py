@@ -36,6 +36,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 FRAME_FIELDS = 12  # per foot in `frames`: t1, t2, n, s
+ABSENT = -1.0  # a law row of this value: a region of the other soil family (its own system's)
 
 
 def NoMap():
@@ -228,8 +229,8 @@ FlushStaleCallers(contact_frames, to_local, touch_anchors, enter_frames)  # CHAI
 
 class KernelGround:
     """A scene's ground as the soil kernels read it: the height map (None: flat at z = 0, the
-    kernels' unrotated path), the soil patches and each patch's law (the same family as the
-    terrain's: SoilLaw or BekkerLaw)."""
+    kernels' unrotated path), the soil patches and each patch's law (SoilLaw or BekkerLaw; None: a
+    patch of the other family, which its own system serves)."""
 
     def __init__(self, height_map=None, patches=None, patch_laws=()):
         from locosoil.models.ground.soil_patches import SoilPatches
@@ -246,8 +247,10 @@ class KernelGround:
 
     def arrays(self, law, law_row):
         """(laws, rects, grid, meta) for the kernels: `laws` has the row `law_row(l)` of the
-        terrain's law `law` (row 0) and of each patch's (row k)."""
-        laws = np.array([law_row(law)] + [law_row(p) for p in self.patch_laws], float)
+        terrain's law `law` (row 0) and of each patch's (row k); of None, ABSENT."""
+        rows = [None if x is None else law_row(x) for x in (law, *self.patch_laws)]
+        width = len(next(r for r in rows if r is not None))
+        laws = np.array([np.full(width, ABSENT) if r is None else r for r in rows], float)
         grid, meta, rects = NoMap()
         if self.height_map is not None:
             grid, meta = self.height_map.kernel_arrays()

@@ -11,7 +11,9 @@ Layout of the arguments (LEG_NAMES order, 4 feet):
   revolute joints per leg, from the plant's joint origins and axes), and their indices into q, v;
 - laws: one row per soil, [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields):
   row 0 the scenario's terrain, row k the ground's k-th patch; each foot takes the row of the patch
-  it stands in (`ground_frames.soil_index` over `rects`);
+  it stands in (`ground_frames.soil_index` over `rects`); a row of -1 (ground_frames.ABSENT) is a
+  region of the other soil family (a Bekker patch, whose system is BekkerSoilForce): a foot there
+  is out of this law's soil, its anchor following it as in the air;
 - rects, grid, meta: the ground (`systems.soil.ground_frames`): with a height map (meta[0] = 1)
   each foot's law is evaluated in its contact frame (normal along the surface normal, shear in the
   tangent plane); without one (`NoMap()`) the ground is z = 0 and nothing is rotated;
@@ -118,9 +120,9 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, laws, rects, grid, meta, h, im
     loading = np.zeros(4, np.bool_)
     for i in range(4):
         slipping[i] = False
-        contact[i] = out[i, 5] < 0.0
+        kh[i] = laws[soil[i], 4]  # < 0: another family's region
+        contact[i] = out[i, 5] < 0.0 and kh[i] > 0.0
         loading[i] = out[i, 8] < 0.0  # the start's branch: the damper acts while the foot goes in
-        kh[i] = laws[soil[i], 4]
     # The implicit step evaluates the damper's branch where the step ends: a foot that the solve
     # stops (or reverses) is re-solved on the other branch, at most twice (the law is monotone in
     # d_dot, so its end-of-step equation has one solution, on one branch or at the kink). On the
@@ -242,7 +244,7 @@ def update_anchors(out, slipping, anchors, K_H, new):
     for j in range(12):
         new[j] = anchors[j]
     for i in range(4):
-        if out[i, 5] >= 0.0:
+        if out[i, 5] >= 0.0 or K_H[i] < 0.0:  # in the air, or on another family's soil
             new[3 * i], new[3 * i + 1] = out[i, 3], out[i, 4]
         elif slipping[i]:
             nx, ny = out[i, 3] + out[i, 0] / K_H[i], out[i, 4] + out[i, 1] / K_H[i]
