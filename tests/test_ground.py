@@ -154,7 +154,8 @@ def test_each_foot_meets_its_patch_soil():
 def test_standing_on_a_15_degree_slope(soil):
     """The issue's target, for 2 s (the note gives 5 s): foot slip <= 2 mm, the static sinkage along
     the normal within 1 % of the closed form of each foot's normal load, the trunk in the slope's
-    own attitude (within 0.1 deg: the put-down starts it there)."""
+    own attitude (within 0.1 deg: the put-down starts it there, the legs reaching the ground under
+    the hips)."""
     ground = Ground(height=GroundHeight(slope=Slope(grade_deg=SLOPE_DEG, start=[-3.0, 0.0])))
     r = RunStand(Scenario(terrain=soil, duration=2.0, ground=ground))
     assert r.success, r.failure
@@ -162,8 +163,8 @@ def test_standing_on_a_15_degree_slope(soil):
     for leg, d in r.sinkage.items():
         assert d == pytest.approx(r.sinkage_analytic[leg], rel=0.01)
     assert r.trunk_tilt_max_deg <= 0.1
-    loads = r.foot_load
-    assert loads["rear_left"] > 2.0 * loads["front_left"]  # uphill feet carry less: the CoM leans downhill
+    loads = r.foot_load  # the legs stand along gravity (the put-down): the centre of mass stays over the
+    assert 1.0 < loads["rear_left"] / loads["front_left"] < 1.5  # feet (legs normal to the slope: 3x)
 
 
 GROUND_BAD = [

@@ -7,8 +7,9 @@ pitch) so that each foot stands at the closed-form sinkage of its own load in th
 (least-norm foot forces) of the pose found: PUT_DOWN_ITERATIONS rounds of (the loads of the pose,
 the pose of those loads' sinkage). On a ground map the sinkage is along the surface normal under
 the foot (its contact point is the foot sphere's point along the normal, as the soil kernels take
-it) and the load is the force's normal component; the trunk starts in the plane of the ground under
-the default feet (the standing joint angles hold the feet in a plane).
+it) and the load is the force's normal component; the trunk lies in the plane of the ground under
+the default feet, and each leg's joints (the default positions) put its foot under its hip as on
+flat ground (the legs along gravity, as the walking controllers place them) at that sinkage.
 """
 
 import numpy as np
@@ -77,6 +78,7 @@ def PutDownAtStaticSinkage(plant, sinkage, legs=None, height_map=None, soil_of=N
         return np.array(r), X
 
     u, target = np.zeros(3), np.zeros(4)
+    placed = None  # on a map: each foot's (x, y) under its hip, as on flat ground
     for _ in range(PUT_DOWN_ITERATIONS):  # the loads of the pose found, then the pose of those loads
         _, X = residual(u, target)
         plant.SetFreeBodyPose(ctx, trunk, X)
@@ -87,13 +89,77 @@ def PutDownAtStaticSinkage(plant, sinkage, legs=None, height_map=None, soil_of=N
             k = 0 if soil_of is None else int(soil_of(c[0], c[1]))
             target.append(sinkage(k, max(float(f @ n), 0.0)))
         target = np.array(target)
+        if height_map is not None:  # the trunk stays in the ground's plane; the legs reach the ground
+            placed = placed if placed is not None else _UnderHips(plant, ctx, trunk, X, feet, legs)
+            _ReachGround(plant, ctx, feet, legs, placed, target, ground)
+            continue
         for _ in range(GAUSS_NEWTON_STEPS):
             r, X = residual(u, target)
             J = np.column_stack([(residual(u + 1e-6 * e, target)[0] - r) / 1e-6 for e in np.eye(3)])
             u -= np.linalg.lstsq(J, r, rcond=None)[0]
     _, X = residual(u, target)
     plant.SetDefaultFloatingBaseBodyPose(trunk, X)
+    if placed is not None:
+        for joint in _LegJoints(plant, legs):
+            joint.set_default_angle(float(plant.GetPositions(ctx)[joint.position_start()]))
     return target
+
+
+def _LegJoints(plant, legs):
+    from locosoil.systems.multibody.serial_leg import PaperLegs
+
+    return [plant.GetJointByName(name) for leg in (legs or PaperLegs(plant)) for name in leg[1]]
+
+
+def _UnderHips(plant, ctx, trunk, X, feet, legs) -> list:
+    """Each foot's world (x, y) on the trunk pose X (tilted with the ground) with the leg hanging
+    under its hip as it stands on flat ground: the flat stance's hip-to-foot offset, level, added
+    to the hip's (x, y) (so the legs stand along gravity, the centre of mass over the feet, as they
+    walk; legs perpendicular to a 15 deg slope put it 0.19 m downhill of them)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    level = RigidTransform(RotationMatrix(), X.translation())
+    out = []
+    for (frame, p, _), joint in zip(feet, [j[0] for j in _Chunks(_LegJoints(plant, legs), 3)]):
+        hip = joint.frame_on_parent()
+        xy = []
+        for pose in (level, X):
+            plant.SetFreeBodyPose(ctx, trunk, pose)
+            xy.append((plant.CalcPointsPositions(ctx, frame, p, plant.world_frame())[:, 0],
+                       hip.CalcPoseInWorld(ctx).translation()))
+        (foot_flat, hip_flat), (_, hip_X) = xy
+        out.append(hip_X[0:2] + (foot_flat - hip_flat)[0:2])
+    plant.SetFreeBodyPose(ctx, trunk, X)
+    return out
+
+
+def _Chunks(items, n):
+    return [items[i:i + n] for i in range(0, len(items), n)]
+
+
+def _ReachGround(plant, ctx, feet, legs, placed, target, ground):
+    """Each leg's three joints (Newton's method in ctx) that put its foot at `placed` (x, y) with its
+    contact point `target` (m) below the ground along the normal."""
+    joints = _Chunks(_LegJoints(plant, legs), 3)
+    for (frame, p, rho), leg_joints, xy, t in zip(feet, joints, placed, target):
+        idx = [j.position_start() for j in leg_joints]
+
+        def r(q):
+            x = plant.GetPositions(ctx)
+            x[idx] = q
+            plant.SetPositions(ctx, x)
+            c = plant.CalcPointsPositions(ctx, frame, p, plant.world_frame())[:, 0]
+            z, n = ground(c[0], c[1])
+            return np.array([c[0] - xy[0], c[1] - xy[1], n @ (c - rho * n - [c[0], c[1], z]) + t])
+
+        q = plant.GetPositions(ctx)[idx]
+        for _ in range(12):
+            f = r(q)
+            if np.abs(f).max() < 1e-12:
+                break
+            J = np.column_stack([(r(q + 1e-7 * e) - f) / 1e-7 for e in np.eye(3)])
+            q = q - np.linalg.solve(J, f)
+        r(q)
 
 
 def _KeepHeading(n):

@@ -56,7 +56,7 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
             for joint, angle in zip(("arm_base_yaw", "arm_shoulder_pitch", "arm_elbow"),
                                     ArmInverseKinematics(scenario.target)):
                 q0[joint] = angle
-        q_d = np.array([q0[name] for name in ACTUATED_JOINTS])
+        q_d = np.array([DefaultAngle(plant, name, q0[name], scenario) for name in ACTUATED_JOINTS])
         gains = None
     else:  # another robot: its spec's standing pose, the gain rule (RobotPdGains)
         if scenario.target is not None:
@@ -70,7 +70,7 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
         if missing:
             raise ParameterError(f"robot {robot.name}: standing has no value for the actuated joint(s) "
                                  f"{', '.join(missing)}: allowed a position for every actuated joint")
-        q_d = np.array([robot.standing[j] for j in actuated])
+        q_d = np.array([DefaultAngle(plant, j, robot.standing[j], scenario) for j in actuated])
         gains = RobotPdGains(plant, robot, RobotScales(plant, context, robot, model), params)
     pd = builder.AddSystem(JointPdController(plant, params, tau_ff, gains))
     pd.set_name("joint_pd_controller")
@@ -93,6 +93,19 @@ def BuildStandingLoop(scenario: Scenario, params: JointPdParams = None, meshcat=
     diagram = builder.Build()
     diagram.set_name("standing_loop")
     return diagram, info, loggers
+
+
+def DefaultAngle(plant, joint: str, standing: float, scenario) -> float:
+    """The PD's target of a joint: its standing angle, or on a ground map the put-down's (the legs
+    reach the ground under their hips, diagrams/builders/put_down.py)."""
+    if scenario.ground is None or not _Shaped(scenario.ground):
+        return standing
+    return float(plant.GetJointByName(joint).get_default_angle())
+
+
+def _Shaped(ground) -> bool:
+    h = ground.height
+    return h.slope is not None or bool(h.steps) or h.rough is not None or h.grid is not None
 
 
 @dataclasses.dataclass
