@@ -194,13 +194,24 @@ def test_a_bad_ground_is_one_line(text, message, tmp_path, capsys, monkeypatch):
     assert message in lines[0] and lines[0].startswith("locosoil: error: ")
 
 
-def test_ground_in_the_scenario_text_and_a_height_map_refused_where_controllers_assume_flat(capsys):
+def test_ground_in_the_scenario_text_and_a_height_map_refused_where_controllers_assume_flat():
+    from locosoil.models.errors import ParameterError
+
     s = LoadScenario(scenario_text="{ground: {height: {slope: {grade_deg: 5.0}}, patches: "
                                    "[{soil: gravel, x: [1, 2], y: [-1, 1]}]}}")
     assert s.ground.height.slope.grade_deg == 5.0 and s.ground.patches[0].soil == "gravel"
-    code = main(["reach", "--duration", "0.1", "--scenario-text", "{ground: {height: {slope: {grade_deg: 5.0}}}}"])
-    err = capsys.readouterr().err
-    assert code == 2 and "ground.height with this command" in err
+    with pytest.raises(ParameterError, match="ground.height with a station whose controllers assume flat"):
+        MakeStation(s)  # a caller that does not say its controllers read the map
+
+
+def test_reaching_on_a_10_degree_slope():
+    """The reach loop on a slope: the leg MPC holds the put-down's pose (in the slope's plane), its
+    sinkage below the map; Table III's 1 mm bar, the tilt from the ground's attitude."""
+    from locosoil.diagrams.builders.closed_loop import RunReach
+
+    ground = Ground(height=GroundHeight(slope=Slope(grade_deg=10.0, start=[-3.0, 0.0])))
+    r, _ = RunReach(Scenario(terrain="sand", duration=3.0, target=[1.0, 0.2, 1.75], ground=ground))
+    assert r.success and max(r.error_abs) < 1e-3 and r.trunk_tilt_max_deg < 0.5
 
 
 def test_patches_of_both_soil_families_stand_each_foot_on_its_own_law():

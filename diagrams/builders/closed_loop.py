@@ -95,6 +95,15 @@ def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
         )
 
 
+def ControllerTerrain(scenario, info):
+    """The ground's shape as the controllers see it: the station's height map with the realism's
+    error field (seeded by the scenario's random_seed), or None on flat ground."""
+    from locosoil.systems.sensing.terrain_view import PerceivedMap
+
+    true_map = info.ground.height_map if info.ground is not None else None
+    return PerceivedMap(true_map, scenario.realism.map_error(), scenario.random_seed + 7919)
+
+
 def MakeClosedLoop(scenario: Scenario, meshcat=None):
     """Wires the whole-body closed loop for `scenario` (its soil, disturbances and `controller`
     settings).
@@ -116,13 +125,14 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     """
     config = scenario.controller
     builder = DiagramBuilder()
-    station, info = MakeStation(scenario, meshcat=meshcat)
+    station, info = MakeStation(scenario, meshcat=meshcat, allow_height_map=True)
+    terrain = ControllerTerrain(scenario, info)  # the ground's shape the controllers see (None: flat)
     builder.AddSystem(station)
     geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
     plant = MakeControllerPlant(geometry)
     model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
-    leg = builder.AddSystem(LegForceMpc(plant, ControllerLegParams(config.leg, info), model_soil, ref_depth))
+    leg = builder.AddSystem(LegForceMpc(plant, ControllerLegParams(config.leg, info), model_soil, ref_depth, terrain))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
@@ -145,7 +155,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     if not scenario.realism.is_ideal():
         if measured is not state:
             raise ParameterError("state_noise and a realism other than ideal are alternatives: allowed one of them")
-        real = AddRealism(builder, station, info, scenario, plant)
+        real = AddRealism(builder, station, info, scenario, plant, terrain=terrain)
     if real is not None:
         measured = real.measured
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), cmd.GetInputPort("state")):
@@ -345,7 +355,16 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
     t = logs.times
     err = metrics.steady_state_error(t, logs.ee, target, STEADY_WINDOW)
     ee_final = metrics.window_mean(t, logs.ee, STEADY_WINDOW)
-    tilt = np.degrees(metrics.trunk_tilt(logs.state[0:4])).max()
+    if info.ground is not None and info.ground.height_map is not None:  # from the ground plane under the trunk
+        from locosoil.analysis.outcome.ground_metrics import ground_under_trunk, tilt_from_ground
+        from locosoil.systems.multibody.leg_kinematics import LegChain
+
+        plant = MakeControllerPlant()
+        hips = [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]
+        _, normals = ground_under_trunk(info.ground.height_map, logs.state, hips)
+        tilt = np.degrees(tilt_from_ground(logs.state[0:4], normals)).max()
+    else:
+        tilt = np.degrees(metrics.trunk_tilt(logs.state[0:4])).max()
     height = logs.state[6]
     slip = max(float(metrics.foot_slip(logs.contact_state, leg).max()) for leg in LEG_NAMES)
     sink = metrics.max_over_legs(logs.contact_state, "d")

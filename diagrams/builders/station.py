@@ -182,9 +182,9 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         robot: a RobotSpec (models/robots/spec.py) of another robot than the paper's: its plant
             from its URDF, standing with its feet on z = 0 (on a Bekker soil, put down at their
             static sinkage); a payload and a push are the paper robot's so far; None: the paper's.
-        allow_height_map: whether the caller's controllers read a ground map's shape; those that
-            assume flat ground (all but the standing PD so far) refuse a `ground.height` in one line
-            (soil patches on flat ground are any caller's).
+        allow_height_map: whether the caller's controllers read a ground map's shape (every
+            builder's do: stand, reach, walk, fetch, push); False refuses a `ground.height` in one
+            line (soil patches on flat ground are any caller's).
 
     Returns:
         (diagram, info): the station Diagram named "station" (subsystems "plant", "scene_graph",
@@ -196,8 +196,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
                              f"{DEFAULT_ROBOT} here")
     info = ResolveStation(scenario, g, robot)
     if info.ground is not None and info.ground.height_map is not None and not allow_height_map:
-        raise ParameterError("ground.height with this command: its controllers assume flat ground so far (only "
-                             "`stand` reads a ground's shape); allowed ground.patches on flat ground")
+        raise ParameterError("ground.height with a station whose controllers assume flat ground: allowed "
+                             "ground.patches only (a builder whose controllers read the map passes allow_height_map)")
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(
         time_step=info.time_step,

@@ -20,7 +20,7 @@ from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
-                                          MakeControllerPlant)
+                                          ControllerTerrain, MakeControllerPlant)
 from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
@@ -60,15 +60,6 @@ class WalkSettings:
     # Push recovery: a StepTrigger starts and stops the gait's clock (the gait's own start_time and
     # stop_time unused) when the capture point leaves the trunk; None: the gait's own clock.
     step_trigger: Optional[StepTriggerParams] = None
-
-
-def ControllerTerrain(scenario: Scenario, info):
-    """The ground's shape as the controllers see it: the station's height map with the realism's
-    error field (seeded by the scenario's random_seed), or None on flat ground."""
-    from locosoil.systems.sensing.terrain_view import PerceivedMap
-
-    true_map = info.ground.height_map if info.ground is not None else None
-    return PerceivedMap(true_map, scenario.realism.map_error(), scenario.random_seed + 7919)
 
 
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
