@@ -24,14 +24,6 @@ def trunk_tilt(quaternions: np.ndarray) -> np.ndarray:
     return np.arccos(cos_tilt)
 
 
-def trunk_tilt_from(quaternions: np.ndarray, normal) -> np.ndarray:
-    """Angle (rad) between the trunk's z axis and a unit `normal` (3: the ground's, for the tilt
-    from a slope's own attitude), per sample; quaternions 4 x N (qw, qx, qy, qz), unit."""
-    w, x, y, z = quaternions
-    z_axis = np.array([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)])
-    return np.arccos(np.clip(np.asarray(normal, float) @ z_axis, -1.0, 1.0))
-
-
 def window_mean(times: np.ndarray, values: np.ndarray, window: float) -> np.ndarray:
     """Mean of `values` (... x N) over the samples with t >= t_end - window (s)."""
     mask = times >= times[-1] - window - 1e-12

@@ -18,6 +18,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
+from locosoil.analysis.outcome.ground_metrics import tilt_from_ground
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import AddLoggers, MakeStation, StationInfo
 from locosoil.models.errors import ParameterError
@@ -183,7 +184,7 @@ def SummarizeStand(info: StationInfo, duration, wall, times, x, contact, max_sin
         sink[leg], load[leg], under[leg] = float(d), float(f @ n), soil.name
         analytic[leg] = float(soil.static_sinkage(max(load[leg], 0.0)))
     n_mean = np.mean(normals, axis=0)
-    tilt = metrics.trunk_tilt_from(x[0:4], n_mean / np.linalg.norm(n_mean))
+    tilt = tilt_from_ground(x[0:4], (n_mean / np.linalg.norm(n_mean))[:, None])
     height = x[6]
     slip = max(float(metrics.foot_slip(contact, leg).max()) for leg in LEG_NAMES)
     result = StandResult(
