@@ -300,3 +300,23 @@ def test_trotting_up_a_10_degree_sand_slope():
     assert not r.fell and r.success, r.failure
     assert abs(r.speed_error) <= 0.10 and r.trunk_tilt_max_deg <= 3.0 and r.foot_slip_max <= 0.03
     assert logs["state"][6, -1] - logs["state"][6, 0] == pytest.approx(math.tan(math.radians(10.0)) * 1.2, abs=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["transition", "clay_steps"])
+def test_a_course_meets_its_targets(name):
+    """Scenario regression of the two hardest courses, ideal robot, one controller configuration
+    (experiments/courses.py, COURSE_FRICTION): no fall; every leg's and every crossed region's
+    speed within 10 %; on the steps, no swing foot striking an edge (measured: 0 of 0; 17 before the
+    step-over swing); the transition crosses all four soils (dry sand last: fell with the default
+    pyramid of 0.6, crossed with 0.35)."""
+    from locosoil.diagrams.experiments.courses import RunCourse
+
+    d, _ = RunCourse(name)
+    assert not d["fell"] and d["meets_targets"], d["failure"]
+    assert all(abs(g["speed_error"]) <= 0.10 for g in d["legs"])
+    if name == "transition":
+        assert [g["soil"] for g in d["regions"]] == ["sand", "loose_clay", "gravel", "dry_sand"]
+        assert all(g["distance"] > 1.0 and abs(g["speed_error"]) <= 0.10 for g in d["regions"])
+    else:
+        assert d["edge_strikes"] == 0

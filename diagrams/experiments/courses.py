@@ -1,7 +1,8 @@
 """Running a named course (diagrams/scenarios/courses.yaml): its scene and route as a walk, and its
 figures against its targets (`RunCourse`, a row of the walking benchmark).
 
-The route: each leg's velocity ramped in over ACCEL_TIME, held for its distance, ramped out; the
+The robot's controllers are the walking loop's, with the leg MPC's friction pyramid at
+COURSE_FRICTION on every course. The route: each leg's velocity ramped in over ACCEL_TIME, held for its distance, ramped out; the
 next leg starts after `pause` s of stepping in place; the gait stops ACCEL_TIME after the last leg
 and the robot settles for SETTLE s. A course meets its targets with no fall, |speed error| within
 its bound on every leg and on every soil region the trunk crossed, and each other target it names
@@ -14,6 +15,12 @@ from locosoil.diagrams.experiments.provenance import Provenance
 from locosoil.models.errors import ParameterError
 
 ACCEL_TIME = 1.0  # s
+# The leg MPC's friction pyramid on every course, one configuration for all: the robot is not told
+# the soils it will cross, so its pyramid is set for the least traction among the catalogues'
+# workable soils (dry sand's 0.35: ControllerLegParams' traction rule), not the default 0.6 that
+# Table I's soils allow. Measured on the transition course: with 0.6 the trot fell 0.56 m into the
+# dry sand (slip 240 mm per stance); with 0.35 it crossed it (+3.6 %, slip 99 mm).
+COURSE_FRICTION = 0.35
 START_TIME = 0.5  # s, the gait's start
 SETTLE = 1.0  # s
 
@@ -50,8 +57,10 @@ def CourseScenario(course, duration: float, realism: str = "ideal", seed: int = 
     from locosoil.diagrams.scenario.realism import RealismPreset
     from locosoil.diagrams.scenario.schema import Scenario
 
-    return Scenario(terrain=course.terrain, ground=course.ground, duration=duration,
-                    realism=RealismPreset(realism), random_seed=seed)
+    s = Scenario(terrain=course.terrain, ground=course.ground, duration=duration,
+                 realism=RealismPreset(realism), random_seed=seed)
+    s.controller.leg.friction = COURSE_FRICTION
+    return s
 
 
 def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
@@ -73,6 +82,7 @@ def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
     if scenario is not None:
         s = scenario
         s.terrain, s.ground, s.duration = course.terrain, course.ground, total
+        s.controller.leg.friction = COURSE_FRICTION
     r, logs = RunWalk(s, walk)
     times, state = logs["times"], logs["state"]
     per_leg = []
