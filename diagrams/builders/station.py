@@ -133,14 +133,14 @@ def ResolveStation(scenario: Scenario, geometry: RobotGeometry | None = None, ro
             )
     elif h is None:
         h = PAPER_TIME_STEP
-    ground = _ResolveGround(scenario, soil, mass) if scenario.ground is not None else None
+    ground = _ResolveGround(scenario, mass) if scenario.ground is not None else None
     return StationInfo(soil, law, float(h), scenario.soil_scheme, bound, m_eff, ref_depth, ground)
 
 
-def _ResolveGround(scenario, soil, mass) -> StationGround:
+def _ResolveGround(scenario, mass) -> StationGround:
     from locosoil.diagrams.scenario.ground import ResolveGround
 
-    height_map, patches, soils = ResolveGround(scenario.ground, soil)
+    height_map, patches, soils = ResolveGround(scenario.ground)
     laws = [bekker_law.BekkerLaw.FromParameters(s) if is_bekker(s)
             else SoilLaw.FromParameters(s, s.static_sinkage(mass * GRAVITY / 4.0)) for s in soils]
     return StationGround(height_map, patches, tuple(soils), tuple(laws))

@@ -215,6 +215,7 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None):
     sim = Simulator(diagram)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure, t = None, 0.0
+    hips = Hips(plant)
     wall0 = time.perf_counter()
     with OneBlasThread():
         while t < duration - 1e-12 and failure is None:
@@ -228,7 +229,7 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None):
             if not np.all(np.isfinite(x)):
                 failure = f"fell at t = {t:.2f} s (the state diverged)"
                 break
-            z0, normal = ground_under_trunk(height_map, x[:, None], Hips(plant))
+            z0, normal = ground_under_trunk(height_map, x[:, None], hips)
             tilt = np.degrees(float(tilt_from_ground(x[0:4, None], normal)[0]))
             if x[6] - z0[0] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
                 failure = f"fell at t = {t:.2f} s (trunk height {x[6] - z0[0]:.3f} m, tilt {tilt:.1f} deg)"

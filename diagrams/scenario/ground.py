@@ -105,9 +105,9 @@ def _pair(field, v):
         _bad(field, v, "2 finite numbers (m)")
 
 
-def ResolveGround(ground: Ground, terrain_soil=None, base_dir: str = "."):
+def ResolveGround(ground: Ground, base_dir: str = "."):
     """(HeightMap or None, SoilPatches, the patches' soils) of a scenario's ground, checked; a
-    grid file's relative path is taken from `base_dir` (`terrain_soil` is unused: kept for callers).
+    grid file's relative path is taken from `base_dir`.
 
     Raises:
         ParameterError: one line naming the field and its allowed range.

@@ -129,9 +129,9 @@ def ValidateScenario(s: Scenario) -> None:
         from locosoil.models.robots.spec import LoadRobotSpec
 
         LoadRobotSpec(s.robot)  # a wrong name, a missing file or a broken field: one line
-    soil = ResolveSoil(s)
+    ResolveSoil(s)
     if s.ground is not None:
-        ResolveGround(s.ground, soil)  # a bad map, patch or soil: one line naming the field
+        ResolveGround(s.ground)  # a bad map, patch or soil: one line naming the field
     if s.soil_scheme not in ("implicit", "explicit"):
         raise ParameterError(f"soil_scheme = {s.soil_scheme!r} is unknown: allowed implicit, explicit")
     if s.time_step is not None and not (math.isfinite(s.time_step) and 0 < s.time_step <= 0.01):

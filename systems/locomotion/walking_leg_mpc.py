@@ -146,6 +146,7 @@ class WalkingLegMpc(LegForceMpc):
         rpy = RollPitchYaw(RotationMatrix(Quaternion(q)))
         yaw = rpy.yaw_angle()
         start = clocked_schedule(self._schedule, self._clock, context).params.start_time
+        plane = None  # the ground plane under the feet at the reference (a map's), once per tick
         if started and recovering(self._schedule, self._clock, context):  # stepping on a push: no pull back, only braking
             xd[S["p_ref"]][0:2] = self._state_port.Eval(context)[4:6]
         elif started:  # advance the reference by the command over the tick
@@ -155,7 +156,7 @@ class WalkingLegMpc(LegForceMpc):
             roll, pitch = rpy.roll_angle(), rpy.pitch_angle()
             if self._terrain is not None:  # follow the ground plane under the feet
                 z0, r0, q0 = support_plane(self._terrain, p0[0], p0[1], yaw, self._hips)
-                z1, r1, q1 = support_plane(self._terrain, *xd[S["p_ref"]][0:2], yaw + wz * T, self._hips)
+                z1, r1, q1 = plane = support_plane(self._terrain, *xd[S["p_ref"]][0:2], yaw + wz * T, self._hips)
                 xd[S["p_ref"]][2] += z1 - z0
                 roll, pitch = roll + r1 - r0, pitch + q1 - q0
             yaw += wz * T
@@ -165,7 +166,7 @@ class WalkingLegMpc(LegForceMpc):
         r = np.zeros((self._mpc.N, NX))
         rise = np.zeros(2)  # dz/dx, dz/dy (world) of the ground plane under the feet
         if self._terrain is not None and started:
-            _, gr, gp = support_plane(self._terrain, p_ref[0], p_ref[1], yaw, self._hips)
+            _, gr, gp = plane if plane is not None else support_plane(self._terrain, p_ref[0], p_ref[1], yaw, self._hips)
             a, b, c, s = -math.tan(gp), math.tan(gr), math.cos(yaw), math.sin(yaw)
             rise = np.array([a * c - b * s, a * s + b * c])
         for k in range(self._mpc.N):
