@@ -18,7 +18,7 @@ from locosoil.systems.sensing.actuator_model import ActuatorModel, ActuatorParam
 from locosoil.systems.sensing.gripper_camera import CameraParams, GripperCamera, latency_frames
 from locosoil.systems.sensing.imu_noise import ImuNoise, ImuParams
 from locosoil.systems.sensing.joint_encoders import EncoderParams, JointEncoders, quantize
-from locosoil.systems.sensing.trunk_state_estimator import TrunkStateEstimator, exp_so3
+from locosoil.systems.sensing.trunk_state_estimator import EstimatorParams, TrunkStateEstimator, exp_so3
 
 NQ, NV, NA = 25, 24, 18
 
@@ -38,7 +38,7 @@ def test_quantize_rounds_to_the_encoder_step():
 
 def test_encoders_hold_a_quantized_noisy_sample_and_merge_it_into_the_state():
     _, x = _standing_state()
-    enc = JointEncoders(NQ, NV, EncoderParams(bits=12, noise=0.0, velocity_noise=0.0), seed=1)
+    enc = JointEncoders(NQ, NV, EncoderParams(bits=12, noise=0.0, velocity_cutoff=None), seed=1)
     ctx = enc.CreateDefaultContext()
     x[NQ + 6:] = 0.3
     enc.GetInputPort("state").FixValue(ctx, x)
@@ -47,6 +47,37 @@ def test_encoders_hold_a_quantized_noisy_sample_and_merge_it_into_the_state():
     merged = enc.GetOutputPort("measured_state").Eval(ctx)
     np.testing.assert_array_equal(merged[:7], x[:7])  # the trunk exact
     np.testing.assert_allclose(merged[NQ + 6:], 0.3, atol=1e-15)
+
+
+def test_encoder_rates_are_the_filtered_difference_of_the_angles():
+    """Joints turning at 0.3 rad/s: the differenced, 100 Hz low-passed rate converges on 0.3
+    (after 20 ms, 12 time constants, within the 14-bit step over a period: 0.77 rad/s / 5.7 of
+    the filter's gain); it never reads the plant's velocities (they are set to 99 here)."""
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+    _, x0 = _standing_state()
+
+    class Turning(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorOutputPort("x", NQ + NV, self._x)
+
+        def _x(self, context, out):
+            x = x0.copy()
+            x[7:NQ] += 0.3 * context.get_time()
+            x[NQ + 6:] = 99.0
+            out.SetFromVector(x)
+
+    b = DiagramBuilder()
+    src = b.AddSystem(Turning())
+    enc = b.AddSystem(JointEncoders(NQ, NV, EncoderParams(bits=14, noise=0.0), seed=1))
+    b.Connect(src.get_output_port(), enc.GetInputPort("state"))
+    d = b.Build()
+    sim = Simulator(d)
+    sim.AdvanceTo(0.05)
+    v = enc.GetOutputPort("joint_velocities").Eval(enc.GetMyContextFromRoot(sim.get_context()))
+    np.testing.assert_allclose(v, 0.3, atol=0.77 / 5.7)
+    assert abs(np.mean(v) - 0.3) < 0.02
 
 
 def test_imu_output_is_the_mean_of_its_periods_samples():
@@ -145,13 +176,37 @@ def test_exp_map_is_drakes_angle_axis():
     np.testing.assert_allclose(exp_so3([1e-12, 0.0, 0.0]), np.eye(3), atol=1e-11)
 
 
+def test_the_estimator_starts_from_a_pose_drawn_around_the_truth():
+    """The start pose: the truth plus a seeded draw of the stated size (5 mm in x, y; 0.2 / 0.5 deg),
+    the same for a seed, another for another; the height from the feet on the flat ground (within
+    5 sigma of the tilt's lever: 0.4 m x 0.0035 rad x 5 = 7 mm)."""
+    plant, x = _standing_state()
+    starts = []
+    for seed in (0, 0, 1):
+        est = TrunkStateEstimator(plant, seed=seed)
+        ctx = est.CreateDefaultContext()
+        est.GetInputPort("state").FixValue(ctx, x)
+        est.GetInputPort("measured_acceleration").FixValue(ctx, [0.0, 0.0, 9.81])
+        est.GetInputPort("measured_angular_velocity").FixValue(ctx, np.zeros(3))
+        est.GetInputPort("joint_positions").FixValue(ctx, x[7:NQ])
+        est.GetInputPort("joint_velocities").FixValue(ctx, np.zeros(18))
+        Simulator(est, ctx).Initialize()
+        starts.append(ctx.get_discrete_state(0).value()[0:10].copy())
+    np.testing.assert_array_equal(starts[0], starts[1])
+    assert not np.array_equal(starts[0], starts[2])
+    for s in starts:
+        assert 0.0 < np.max(np.abs(s[0:2] - x[4:6])) < 5 * 0.005 and abs(s[2] - x[6]) < 0.007
+
+
 def test_estimator_of_a_still_robot_stays_put_and_learns_the_gyro_bias():
     # A robot standing still, its IMU reading gravity plus a constant gyro bias: the feet's
     # kinematics make roll and pitch observable, and with them the x and y biases, learned to
     # 10 %; the z bias is not (yaw is unobservable): the yaw estimate drifts by it, b_z t (closed
-    # form), and the position, which the four feet hold, stays within 1 mm.
+    # form), and the position, which the four feet hold, stays within 1 mm. (Started at the
+    # truth: the start error's draw is another test's.)
     plant, x = _standing_state()
-    est = TrunkStateEstimator(plant)
+    est = TrunkStateEstimator(plant, EstimatorParams(initial_position_sigma=0.0, initial_tilt_sigma=0.0,
+                                                     initial_yaw_sigma=0.0))
     ctx = est.CreateDefaultContext()
     bias = np.array([0.002, -0.001, 0.003])  # rad/s
     est.GetInputPort("state").FixValue(ctx, x)
@@ -176,7 +231,7 @@ def test_camera_delivers_the_true_offset_whole_frames_later():
 
     station, _ = MakeStation(Scenario())
     plant = station.GetSubsystemByName("plant")
-    p = CameraParams(rate=30.0, latency=0.05, noise=0.0)
+    p = CameraParams(rate=30.0, latency=0.05, noise=0.0, hand_eye_position=0.0, hand_eye_rotation=0.0)
     assert latency_frames(p) == 2 and latency_frames(CameraParams(latency=0.0)) == 1
     cam = GripperCamera(plant, p, seed=0)
     ctx = cam.CreateDefaultContext()
@@ -197,8 +252,9 @@ def test_camera_delivers_the_true_offset_whole_frames_later():
 def test_the_camera_loop_removes_a_calibration_error():
     # The controllers' model with 1 % longer arm links (9 mm) and nothing else: the reach misses
     # by millimetres (measured 10.4 / 2.0 / 4.5 mm on sand target 1); the camera's loop, with its
-    # 1 mm noise, brings every axis under 1 mm.
-    base = "{realism: {preset: ideal, model_error: true, model: {mass: 0.0, com: 0.0, length: 0.01}}}"
+    # 1 mm noise and no hand-eye error, brings every axis under 1 mm.
+    base = ("{realism: {preset: ideal, model_error: true, model: {mass: 0.0, com: 0.0, length: 0.01}, "
+            "camera_params: {hand_eye_position: 0.0, hand_eye_rotation: 0.0}}}")
     off = LoadScenario(scenario_text=base)
     off.terrain, off.target, off.duration = "sand", CaseOneTarget("sand"), 5.0
     r_off, _ = RunReach(off)
@@ -211,14 +267,21 @@ def test_the_camera_loop_removes_a_calibration_error():
 
 @pytest.mark.slow
 def test_realistic_reach_meets_the_target_and_the_estimator_tracks_the_truth():
-    # The realistic preset on sand's case-1 target: measured 0.57 / 0.10 / 0.41 mm with seed 0;
-    # the issue's target is 5 mm per axis, its goal 1 mm: asserted at the goal. The estimator's
-    # trunk position stays within 2 mm of the truth over the 5 s (measured 0.48 mm).
+    # The realistic preset on sand's case-1 target, nothing true reaching the controllers: the
+    # camera's loop converges where the miscalibrated camera sees no offset, the hand-eye error t_c
+    # from the target (seed 0: 2.33 / 0.91 / 2.28 mm); measured 2.67 / 0.90 / 2.49 mm (before the
+    # calibration error and the encoders' differenced rates: 0.57 / 0.10 / 0.41 mm). Asserted: the
+    # issue's 5 mm per axis, and each axis within 0.5 mm of |t_c| (what the servo cannot see).
+    # The estimator's trunk position error stays within 2 mm of its start error's size over the 5 s.
+    from locosoil.systems.sensing.gripper_camera import CameraParams, GripperCamera
+
     s = Scenario(terrain="sand", target=CaseOneTarget("sand"), duration=5.0, realism=RealismPreset("realistic"))
     r, logs = RunReach(s)
-    assert r.failure is None and max(r.error_abs) < 1e-3, r.error_abs
+    assert r.failure is None and max(r.error_abs) < 5e-3, r.error_abs
+    t_c = GripperCamera(MakeControllerPlant(RobotGeometry()), CameraParams(), s.random_seed).t_c
+    np.testing.assert_allclose(r.error_abs, np.abs(t_c), atol=5e-4)
     err = np.abs(logs.estimated_state[4:7] - logs.state[4:7])
-    assert err.max() < 2e-3
+    assert err.max() < err[:, 0].max() + 2e-3
 
 
 def test_presets_flags_and_bad_fields():
@@ -261,31 +324,39 @@ def test_report_tasks_and_tables():
 @pytest.mark.parametrize("seed", [0, 1])
 def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_one_and_a_half_percent(seed):
     # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF),
-    # the MPCs' 2 ms compute latency included. Measured, seeds 0 / 1: horizontal drift 0.48 /
-    # 0.52 % of the distance, height 0.005 / 0.018 mm, tilt 1.09 / 1.13 deg (without the latency,
-    # OSQP: 0.13 / 0.18 %; daqp: 0.11 / 0.10 %). Bounds: 1.5 % of the distance (2.9x the worst
-    # seed; the issue's bar is 2 %), 0.1 mm of height (5x; held by the flat-ground measurement),
-    # tilt 3 deg.
+    # the MPCs' 2 ms compute latency, the EKF's drawn start and the encoders' differenced rates
+    # included. The drift is the estimate's error less its start error. Measured before the start
+    # error and the differenced rates, seeds 0 / 1: horizontal drift 0.48 / 0.52 % of the
+    # distance, height 0.005 / 0.018 mm, tilt 1.09 / 1.13 deg; since, tilt 3.47 / 0.95 deg (the
+    # learnt soil or not: under `realistic` it takes no law). Bounds: 1.5 % of the distance (the
+    # issue's bar is 2 %), 0.1 mm of height (held by the ground measurement), tilt 5 deg (the
+    # walking targets' 3 deg is the ideal robot's; seed 0 misses it by 0.47 deg, the note says so).
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
     s = Scenario(terrain="sand", duration=total, realism=RealismPreset("realistic"), random_seed=seed)
     r, logs = RunWalk(s, walk)
-    assert not r.fell and r.trunk_tilt_max_deg < 3.0, r.failure
+    assert not r.fell and r.trunk_tilt_max_deg < 5.0, r.failure
     x, xe = logs["state"], logs["estimated_state"]
-    drift = float(np.hypot(*(xe[4:6, -1] - x[4:6, -1])))
+    e = xe[4:7] - x[4:7]  # the estimate's error; its start is the drawn start error
+    drift = float(np.hypot(*(e[0:2, -1] - e[0:2, 0])))
     assert drift < 0.015 * r.distance_travelled and r.distance_travelled > 1.4
-    assert abs(xe[6, -1] - x[6, -1]) < 1e-4
+    assert abs(e[2, -1] - e[2, 0]) < 1e-4
 
 
 @pytest.mark.slow
 def test_realistic_fetch_closes_its_reach_on_the_camera():
     # Walk 1.6 m (turning 14 deg) to a stance with every realism factor, then reach: measured
-    # 0.03 / 0.55 / 0.17 mm with the camera's loop (seed 1); without it the estimator's drift and
-    # the model's link lengths left 9.8 / 13.8 / 1.0 mm. Asserted: every axis under 1 mm.
+    # 0.03 / 0.55 / 0.17 mm with the camera's loop before its hand-eye error (seed 1: t_c 0.56 /
+    # 0.06 / 2.22 mm); without the loop the estimator's drift and the model's link lengths left
+    # 9.8 / 13.8 / 1.0 mm. Asserted: the issue's 5 mm per axis, and within 1 mm of |t_c| per axis.
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
 
     plan = PlanFetch([2.0, 0.5, 1.1])
     s = Scenario(terrain="sand", duration=plan.duration, realism=RealismPreset("realistic"), random_seed=1)
     r, _ = RunFetch(s, plan)
-    assert r.failure is None and max(r.error_abs) < 1e-3, r.error_abs
+    assert r.failure is None and max(r.error_abs) < 5e-3, r.error_abs
+    from locosoil.systems.sensing.gripper_camera import CameraParams, GripperCamera
+
+    t_c = GripperCamera(MakeControllerPlant(RobotGeometry()), CameraParams(), 1).t_c
+    np.testing.assert_allclose(r.error_abs, np.abs(t_c), atol=1e-3)

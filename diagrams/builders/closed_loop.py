@@ -7,7 +7,6 @@ fields of one case's outcome (README, "Outcome fields").
 """
 
 import dataclasses
-import math
 import time
 from typing import Optional
 
@@ -62,26 +61,6 @@ def ControllerSoil(scenario: Scenario):
     return terrain(m.terrain, K_N=base.K_N * (1.0 + m.stiffness_error), K_H=base.K_H * (1.0 + m.stiffness_error))
 
 
-# The leg MPC's friction on a Bekker soil, as a fraction of the soil's traction: what
-# Janosi-Hanamoto shear develops at a shear displacement j = K (1 - e^-1 = 0.632). Measured over
-# a 5 m trot at 0.5 m/s: 0.75 of the traction fell on dry sand and sandy loam (at 5.75 s and 5.5 s),
-# this fraction walks on all four.
-TRACTION_MARGIN = 1.0 - math.exp(-1.0)
-
-
-def ControllerLegParams(params, info):
-    """The leg MPC's settings on the station's soil: on a Bekker soil its friction pyramid is told
-    the soil's traction, TRACTION_MARGIN x (tan(phi) + A c / F) at F = half the weight (a trot's
-    stance pair), when that is below params.friction (dry sand 0.35, sandy loam 0.37, clayey soil
-    0.20, LETE sand 0.40; the Table I soils keep 0.6). The shear of a Bekker soil needs centimetres
-    of displacement to develop its traction, which the spring-damper model does not know."""
-    soil = info.soil
-    if not hasattr(soil, "traction_coefficient"):
-        return params
-    mu = TRACTION_MARGIN * soil.traction_coefficient(RobotGeometry().total_mass * GRAVITY / 2)
-    return dataclasses.replace(params, friction=min(params.friction, max(round(mu, 3), 0.01)))
-
-
 def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
     """Raises ParameterError when the target is outside the arm's workspace from the standing
     pose (farther than 95 % of the stretched arm, or closer than 0.2 m to the shoulder)."""
@@ -132,7 +111,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     plant = MakeControllerPlant(geometry)
     model_soil = ControllerSoil(scenario)
     ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
-    leg = builder.AddSystem(LegForceMpc(plant, ControllerLegParams(config.leg, info), model_soil, ref_depth, terrain))
+    leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth, terrain))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
@@ -229,9 +208,10 @@ def AddWholeBodyCommand(builder, plant, params):
 
 def ScenarioTarget(scenario: Scenario) -> np.ndarray:
     """The scenario's end-effector target (m, world; the paper's sand target 1 when unset),
-    checked reachable (ParameterError otherwise)."""
+    checked reachable by the robot's own model (ControllerGeometry: perturbed under model error;
+    ParameterError otherwise)."""
     target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
-    check_reachable(target)
+    check_reachable(target, ControllerGeometry(scenario))
     return target
 
 

@@ -26,6 +26,9 @@ class RealismPorts:
     target_inputs: list  # InputPorts that take the task's target (world): the servo's and the camera's
     arm_target: object = None  # OutputPort: the arm MPC's target (the servo's), or None: the task's own
     estimated: object = None  # OutputPort: the sensors' state (logged), or None
+    # OutputPort: the joint torques the actuators deliver (the robot's joint torque sensing), or
+    # None: the command is what the joints get
+    applied_torque: object = None
 
 
 def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
@@ -52,10 +55,10 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     nq, nv = true_plant.num_positions(), true_plant.num_velocities()
     state = station.GetOutputPort("state")
     measured, actuation = state, station.GetInputPort("actuation")
-    estimated = None
+    estimated = applied = None
     targets, arm_target = [], None
     if r.on("encoders") or r.on("estimator"):
-        enc_p = r.encoder if r.on("encoders") else EncoderParams(bits=0, noise=0.0, velocity_noise=0.0)
+        enc_p = r.encoder if r.on("encoders") else EncoderParams(bits=0, noise=0.0, velocity_cutoff=None)
         enc = builder.AddNamedSystem("joint_encoders", JointEncoders(nq, nv, enc_p, seed, info.time_step))
         builder.Connect(state, enc.GetInputPort("state"))
         if r.on("estimator"):
@@ -76,7 +79,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             builder.Connect(gyro.get_output_port(), imu.GetInputPort("angular_velocity"))
             # The estimator integrates each IMU output over its period: it ticks with the IMU.
             ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf, r.imu.period,
-                                                                                terrain))
+                                                                                terrain, seed))
             builder.Connect(imu.GetOutputPort("measured_acceleration"), ekf.GetInputPort("measured_acceleration"))
             builder.Connect(imu.GetOutputPort("measured_angular_velocity"),
                             ekf.GetInputPort("measured_angular_velocity"))
@@ -98,6 +101,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         builder.Connect(state, act.GetInputPort("state"))
         builder.Connect(act.GetOutputPort("actuation"), station.GetInputPort("actuation"))
         actuation = act.GetInputPort("actuation")
+        applied = act.GetOutputPort("actuation")
     if r.on("camera") and camera:
         cam = builder.AddNamedSystem("gripper_camera", GripperCamera(true_plant, r.camera_params, seed))
         builder.Connect(state, cam.GetInputPort("state"))
@@ -107,7 +111,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         builder.Connect(measured, servo.GetInputPort("state"))
         builder.Connect(cam.GetOutputPort("measured_offset"), servo.GetInputPort("measured_offset"))
         targets, arm_target = [servo.GetInputPort("target"), cam.GetInputPort("target")], servo.GetOutputPort("target")
-    return RealismPorts(measured, actuation, targets, arm_target, estimated)
+    return RealismPorts(measured, actuation, targets, arm_target, estimated, applied)
 
 
 def MpcOutput(builder, scenario, mpc, port_name: str, time_step: float):

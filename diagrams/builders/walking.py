@@ -19,14 +19,16 @@ from pydrake.systems.primitives import Adder
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
-from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerLegParams, ControllerSoil,
+from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerSoil,
                                           ControllerTerrain, MakeControllerPlant)
 from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
+from locosoil.diagrams.builders.soil_estimation import AddSoilEstimator
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robots.robot import END_EFFECTOR
 from locosoil.systems.control.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpc
+from locosoil.systems.control.whole_body_command import WholeBodyCommandGains
 from locosoil.systems.locomotion.gait_schedule import GaitParams, GaitSchedule
 from locosoil.systems.control.linear_mpc import MpcHorizon
 from locosoil.systems.locomotion.step_trigger import StepTrigger, StepTriggerParams
@@ -76,7 +78,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
     h = config.leg.horizon
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
-    leg_params = dataclasses.replace(ControllerLegParams(config.leg, info), horizon=MpcHorizon(h.period, h.prediction, nc),
+    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
                                      f_max=walk.f_max)
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain))
     leg.set_name("leg_force_mpc")
@@ -143,6 +145,13 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         arm_torque = add.get_output_port()
     builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
+    sensed = real.applied_torque if real is not None else None  # the actuators' torque, or the command's
+    estimator = AddSoilEstimator(builder, plant, info.time_step, terrain, measured, swing.GetOutputPort("contact"),
+                                 sensed or cmd.GetOutputPort("actuation"),
+                                 None if sensed else WholeBodyCommandGains.Of(plant, config.command).K)
+    logged["soil_estimate"] = estimator.GetOutputPort("soil_estimate")
+    if config.adapt:  # the learnt soil feeds the leg MPC (else it is only reported)
+        builder.Connect(estimator.GetOutputPort("soil_estimate"), leg.GetInputPort("soil_estimate"))
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.ExportOutput(state, "robot_state")
     builder.ExportOutput(station.GetOutputPort("contact_state"), "contact_state")
@@ -201,6 +210,10 @@ class WalkResult:
     # under the feet (analysis/outcome/ground_metrics.py); `regions`: the figures per soil region
     # crossed (the terrain's, each patch's), None on a scene of one soil.
     regions: Optional[list] = None
+    adapt: bool = True  # the leg MPC took the soil estimate (scenario.controller.adapt)
+    # The soil learnt under each foot and its error against the truth (analysis/outcome/
+    # soil_estimate_metrics.py; on a ground map also per region and the re-convergence times).
+    soil_estimate: Optional[dict] = None
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -249,6 +262,7 @@ def Hips(plant) -> list:
 def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     """Simulates scenario.duration s of the walk; returns (WalkResult, logs dict)."""
     from locosoil.analysis.outcome import ground_metrics as gm
+    from locosoil.analysis.outcome import soil_estimate_metrics as sem
     from locosoil.analysis.outcome import walking_metrics as wm
 
     diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
@@ -316,7 +330,12 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         asked = np.array([float(np.hypot(*body_velocity(cmd, start, ti)[:2])) for ti in times])
         result.regions = gm.patch_figures(times, state, contact, cs, info.ground.patches.index,
                                           [info.soil.name, *(s.name for s in info.ground.soils)], asked)
+    result.adapt = scenario.controller.adapt
+    truths = sem.StationTruths(info, plant)
+    result.soil_estimate = sem.walk_summary(times, contact, logs["soil_estimate"].data(), cs, truths,
+                                            info.ground.patches.index if info.ground is not None else None)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
+                    "soil_estimate": logs["soil_estimate"].data(), "soil_truths": truths,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
                     "footprints": Footprints(diagram, root), "foot_radius": FootRadius(info),
                     "ground": info.ground}

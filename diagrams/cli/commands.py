@@ -40,6 +40,8 @@ def _scenario(args, defaults=None):
     if getattr(args, "target", None) is not None:
         s.target = list(args.target)
     ApplyRealismFlags(args, s)
+    if getattr(args, "adapt", None) is not None:
+        s.controller.adapt = args.adapt == "on"
     ValidateScenario(s)
     return s
 
@@ -145,6 +147,7 @@ def cmd_reach(args):
 
 
 def cmd_walk(args):
+    from locosoil.diagrams.cli import walk_outputs
     from locosoil.diagrams.scenario.schema import Scenario
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
@@ -185,9 +188,13 @@ def cmd_walk(args):
         print(f"  on {g['soil']} (region {g['region']}): {g['distance']:.2f} m at {g['mean_speed']:.3f} m/s "
               f"({100 * g['speed_error']:+.1f} %), slip max {1e3 * g['slip_max']:.1f} mm, sinkage max "
               f"{1e3 * g['sinkage_max']:.2f} mm")
+    walk_outputs.PrintSoilEstimate(r)
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
     _write_json(args.json, d)
+    if args.logs:
+        print(f"  wrote {walk_outputs.SaveWalkLogs(args.logs, logs)}")
     if args.plot:
+        print(f"  wrote {walk_outputs.SaveSoilEstimatePlot(r, logs, args.plot)}")
         from locosoil.analysis.figures import plots
         from locosoil.analysis.figures.walking_plots import PlotWalk
 

@@ -32,7 +32,10 @@ def cmd_fetch(args):
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
     from locosoil.diagrams.scenario.schema import Scenario
 
-    plan = PlanFetch(args.target)  # refuses a target it cannot fetch, before the run
+    from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
+
+    scenario = _scenario(args, Scenario())
+    plan = PlanFetch(args.target, ControllerGeometry(scenario))  # refuses a target it cannot fetch, before the run
     if args.duration is not None:  # the plan's duration, or longer (more time to settle)
         if not args.duration >= plan.reach_time + 0.5:
             raise ParameterError(f"--duration = {args.duration!r} is out of range: allowed at least "
@@ -112,10 +115,27 @@ def cmd_walk_matrix(args):
 
     RealismPreset(args.realism)  # a wrong name: one line, exit 2
     chosen = [c for c in cases if not args.cases or c.name in args.cases]
-    rows = RunWalkMatrix(chosen, args.workers, args.out, realism=args.realism)
+    rows = RunWalkMatrix(chosen, args.workers, args.out, realism=args.realism, adapt=args.adapt != "off")
     print(WalkMatrixTable(rows))
     print(f"wrote {args.out}/walk_matrix.json and walk_matrix.md")
     return 0 if all(r.get("meets_targets") for r in rows) else 1
+
+
+def cmd_soil_estimation(args):
+    from locosoil.diagrams.experiments.soil_learning import PARTS, RunSoilLearning
+    from locosoil.diagrams.experiments.soil_learning_report import AdaptTable, ChangeTable, SoilTable
+
+    for part in args.parts:
+        if part not in PARTS:
+            raise ParameterError(f"--parts {part!r} is unknown: allowed {', '.join(PARTS)}")
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
+    rows = RunSoilLearning(args.parts, args.workers, args.out)
+    for table in (SoilTable(rows), ChangeTable(rows), AdaptTable(rows)):
+        if len(table) > 2:
+            print("\n".join(table))
+    print(f"wrote {args.out}/soil_estimation.json and soil_estimation.md")
+    return 0 if all(r.get("meets_targets", True) and "error" not in r for r in rows) else 1
 
 
 def ReportLoco(rows, out) -> list:

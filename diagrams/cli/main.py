@@ -61,6 +61,12 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
     _realism_args(p)
 
 
+def _adapt_arg(p: argparse.ArgumentParser):
+    p.add_argument("--adapt", default=None, choices=("on", "off"),
+                   help="on (default): the leg MPC takes the soil each foot learns; off: its fixed model "
+                        "(scenario: controller.adapt)")
+
+
 def _realism_args(p: argparse.ArgumentParser, seed: bool = True):
     p.add_argument("--realism", default=None,
                    help="ideal (default: exact state, model = plant) or realistic (sensors, estimator, actuators, "
@@ -109,7 +115,10 @@ def BuildParser() -> argparse.ArgumentParser:
                                        "courses.yaml: sand_slope, clay_steps, rough_gravel, transition): its "
                                        "ground, gait and route, in place of --distance, --duration and --ground")),
                      ("--json", dict(default=None, help="write the outcome as JSON here")),
-                     ("--plot", dict(default=None, help="directory for the walk's figure (path, speed, gait, feet)")),
+                     ("--plot", dict(default=None, help="directory for the walk's figures (path, speed, gait, feet; "
+                                                        "the soil learnt against the truth)")),
+                     ("--logs", dict(default=None, metavar="FILE.npz", help="write the walk's logs (state, "
+                                     "contact, the soil's contact state, the soil estimate) here")),
                      ("--payload", dict(type=float, default=None, help="an unknown payload at the gripper (kg; "
                                                                         "scenario: payload)")),
                      ("--hold-ee", dict(default="trunk", help="hold the gripper in the trunk frame (carry, default) "
@@ -117,6 +126,7 @@ def BuildParser() -> argparse.ArgumentParser:
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
     _realism_args(p)
+    _adapt_arg(p)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
     p = sub.add_parser("fetch", help="walk to a stance from which a world target is in reach, stop, reach it")
     _scenario_args(p, duration=0.0)
@@ -124,6 +134,7 @@ def BuildParser() -> argparse.ArgumentParser:
                    help="the target (m, world): up to 5 m from the robot, any bearing, heights the stance reaches")
     p.add_argument("--plot", default=None, help="directory for the fetch's figure (path, end-effector error)")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
+    _adapt_arg(p)
     p.set_defaults(func=L.cmd_fetch)
     p = sub.add_parser("push", help="push the standing robot (scenario: push); it steps when standing cannot hold it")
     _scenario_args(p, duration=1.0 + 3.5)
@@ -131,6 +142,7 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--direction", type=float, default=None,
                    help="its horizontal direction (deg, 0 = forward, 90 = left; default 180, backwards)")
     p.add_argument("--stand-only", action="store_true", help="no steps: the stance controller alone, to compare")
+    _adapt_arg(p)
     p.set_defaults(func=L.cmd_push)
     p = sub.add_parser("walk-matrix", help="the walking benchmark: every gait on every soft soil, turning, "
                                            "side-stepping, 1 m/s, a 10x softer soil; figures against the targets")
@@ -140,7 +152,15 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
     p.add_argument("--out", default="results/walking", help="output directory (default results/walking)")
     p.add_argument("--realism", default="ideal", help="the robot: ideal (default) or realistic (seed 0)")
+    _adapt_arg(p)
     p.set_defaults(func=L.cmd_walk_matrix)
+    p = sub.add_parser("soil-estimation", help="the soil each foot learns against the truth, its re-convergence "
+                                               "on a change of soil, the walk matrix learnt vs fixed")
+    p.add_argument("--parts", nargs="+", default=["soils", "change"],
+                   help="soils, change, adapt (default: soils change; adapt runs the walk matrix twice)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes (default: one per core)")
+    p.add_argument("--out", default="results/soil_estimation", help="output directory (default results/soil_estimation)")
+    p.set_defaults(func=L.cmd_soil_estimation)
     p = sub.add_parser("realism", help="the realistic robot's reports: Table III over seeds, the error budget, "
                                        "the estimator's drift")
     p.add_argument("--parts", nargs="+", default=["table3", "budget", "drift"], help="table3, budget, drift (default: all)")

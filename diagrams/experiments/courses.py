@@ -53,17 +53,18 @@ def RoutePlan(course):
     return walk, last + ACCEL_TIME + SETTLE, legs
 
 
-def CourseScenario(course, duration: float, realism: str = "ideal", seed: int = 0):
+def CourseScenario(course, duration: float, realism: str = "ideal", seed: int = 0, adapt: bool = True):
     from locosoil.diagrams.scenario.realism import RealismPreset
     from locosoil.diagrams.scenario.schema import Scenario
 
     s = Scenario(terrain=course.terrain, ground=course.ground, duration=duration,
                  realism=RealismPreset(realism), random_seed=seed)
     s.controller.leg.friction = COURSE_FRICTION
+    s.controller.adapt = adapt
     return s
 
 
-def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
+def RunCourse(name: str, realism: str = "ideal", scenario=None, adapt: bool = True) -> tuple:
     """(row dict, logs) of the course `name`: the WalkResult's fields, the speed error per leg, the
     edge strikes, and `meets_targets`; `scenario`: a Scenario to run it in (its terrain and ground
     replaced by the course's), else the course's own."""
@@ -78,7 +79,7 @@ def RunCourse(name: str, realism: str = "ideal", scenario=None) -> tuple:
         raise ParameterError(f"--course {name!r} is unknown: allowed {', '.join(courses)}")
     course = courses[name]
     walk, total, legs = RoutePlan(course)
-    s = CourseScenario(course, total, realism)
+    s = CourseScenario(course, total, realism, adapt=adapt)
     if scenario is not None:
         s = scenario
         s.terrain, s.ground, s.duration = course.terrain, course.ground, total

@@ -64,8 +64,9 @@ def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED) -> List[ReachCase]:
 
 def _run_fetch(case, task):
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
+    from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
 
-    plan = PlanFetch(task["target"])
+    plan = PlanFetch(task["target"], ControllerGeometry(case.scenario))  # the robot's own model plans
     r, logs = RunFetch(case.scenario, plan)
     d = r.to_json()
     p = np.asarray(plan.target)

@@ -54,9 +54,10 @@ def WalkCases(courses: bool = False) -> list:
     return cases
 
 
-def RunWalkCase(case: WalkCase, realism: str = "ideal") -> dict:
+def RunWalkCase(case: WalkCase, realism: str = "ideal", adapt: bool = True) -> dict:
     """The case's WalkResult fields plus `case`, `realism`, `meets_targets` and, for the softer
-    soil, its K_N; `realism`: the preset the robot runs (seed 0)."""
+    soil, its K_N; `realism`: the preset the robot runs (seed 0); `adapt`: the leg MPC takes the
+    learnt soil (scenario.controller.adapt)."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
     from locosoil.diagrams.scenario.realism import RealismPreset
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
@@ -64,9 +65,10 @@ def RunWalkCase(case: WalkCase, realism: str = "ideal") -> dict:
     if case.course is not None:
         from locosoil.diagrams.experiments.courses import RunCourse
 
-        return RunCourse(case.course, realism)[0]
+        return RunCourse(case.course, realism, adapt=adapt)[0]
     walk, total = WalkPlan(case.gait, case.speed, case.lateral, case.yaw_rate, case.distance, case.duration)
     s = Scenario(terrain=case.terrain, duration=total, realism=RealismPreset(realism))
+    s.controller.adapt = adapt
     if case.soil_scale != 1.0:
         p = terrain(case.terrain)
         s.soil = SoilOverrides(K_N=p.K_N * case.soil_scale, K_H=p.K_H * case.soil_scale)
@@ -79,16 +81,17 @@ def RunWalkCase(case: WalkCase, realism: str = "ideal") -> dict:
     return d
 
 
-def _safe(case, realism="ideal"):
+def _safe(case, realism="ideal", adapt=True):
     import traceback
 
     try:
-        return RunWalkCase(case, realism)
+        return RunWalkCase(case, realism, adapt)
     except Exception as e:  # noqa: BLE001  (a case must not take the benchmark down)
         return {"case": case.name, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
 
 
-def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None, realism: str = "ideal") -> list:
+def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None, realism: str = "ideal",
+                  adapt: bool = True) -> list:
     import sys
 
     from locosoil.diagrams.experiments.reproduce import PoolResults
@@ -97,7 +100,7 @@ def RunWalkMatrix(cases=None, workers: int = 2, out_dir=None, stream=None, reali
     stream = stream or sys.stderr
     order = {c.name: i for i, c in enumerate(cases)}
     rows = []
-    for i, d in enumerate(PoolResults(_safe, [(c, realism) for c in cases], workers), start=1):
+    for i, d in enumerate(PoolResults(_safe, [(c, realism, adapt) for c in cases], workers), start=1):
         rows.append(d)
         rows.sort(key=lambda r: order[r["case"]])
         stream.write(f"[{i}/{len(cases)}] {d['case']:<24} "

@@ -7,12 +7,15 @@ state and their model is the plant) or `{preset: realistic}`: every factor on wi
 below. Each factor's flag (None: the preset's) and each number may be set on its own, e.g.
 `{preset: ideal, actuators: true, actuator: {delay: 0.002}}` (the error budget runs the factors
 one at a time this way). The factors and their sources:
-- `encoders`: joint encoders of a 14-bit class (0.38 mrad steps, 0.1 mrad noise) and a driver's
-  rate estimate (0.01 rad/s noise) (systems.sensing.joint_encoders);
+- `encoders`: joint encoders of a 14-bit class (0.38 mrad steps, 0.1 mrad noise); the rates
+  differenced from the motor-side encoder (19 bits at the joint) and low-passed at 100 Hz, as a
+  motor driver does (systems.sensing.joint_encoders);
 - `estimator`: a MEMS IMU of the BMI088 class (1.5e-3 m/s^2/sqrt(Hz), 2.5e-4 rad/s/sqrt(Hz),
   ~2 mg and 0.06 deg/s turn-on biases that drift) through Drake's Accelerometer and Gyroscope
   on the trunk (systems.sensing.imu_noise), and the kinematic-inertial EKF of the trunk
-  (systems.sensing.trunk_state_estimator) in place of the true trunk state;
+  (systems.sensing.trunk_state_estimator) in place of the true trunk state, started from a pose
+  drawn around the truth (5 mm in x and y, 0.2 deg roll and pitch, 0.5 deg yaw; 1 sigma) at the
+  height of its feet on the ground it sees;
 - `actuators`: 1.5 ms command-to-torque delay, a 100 Hz torque loop, 0.5 N m Coulomb and
   0.05 N m s/rad viscous joint friction (systems.sensing.actuator_model; quadruped actuators of the
   MIT mini-cheetah / ANYdrive class);
@@ -20,13 +23,15 @@ one at a time this way). The factors and their sources:
   +-5 mm per axis and link lengths +-0.5 % (uniform, `models.robots.robot.PerturbedGeometry`, seeded by
   the scenario's random_seed);
 - `camera`: the gripper and the target seen in the trunk frame at 30 Hz, 33 ms latency, 1 mm
-  noise (systems.sensing.gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target);
+  noise, through a hand-eye calibration off by 1.5 mm and 0.2 deg per axis (seeded; systems.sensing.
+  gripper_camera), closing the arm's loop (systems.sensing.visual_servo_target);
 - `compute`: each MPC's output applied `compute_latency` after the state it was computed from
   (default 2 ms: the walking leg MPC's p99 solve time with daqp, scaled to an 11.5x-floor
   machine and rounded up to the plant step), or after each tick's own measured solve time (`compute_latency: measured`); the
   fast loops (swing legs, impedance, whole-body command) are not delayed
   (systems.sensing.compute_latency).
-Joint torques are taken as commanded (the controllers do not read torque sensors).
+Joint torques are taken as commanded by the controllers; the soil estimator reads the torques
+the actuators deliver (the joint torque sensing of the robot's drives).
 On a ground map the controllers see the ground's shape as perception gives it: the true map plus a
 seeded, band-limited error field (0.5 m wavelengths) of `map_noise` m at its largest (default
 under `realistic` 1 cm, an elevation map's typical error; 0 under `ideal`); never its soils
@@ -125,14 +130,19 @@ def ValidateRealism(r: Realism) -> None:
     c = r.compute_latency
     if c != "measured" and not (isinstance(c, (int, float)) and not isinstance(c, bool) and 0.0 <= c <= 0.1):
         bad("compute_latency", c, "[0, 0.1] s or measured")
-    checks = [("encoder.bits", r.encoder.bits, 0, 32), ("encoder.noise", r.encoder.noise, 0, 0.1),
-              ("encoder.velocity_noise", r.encoder.velocity_noise, 0, 10), ("imu.accel_noise", r.imu.accel_noise, 0, 1),
+    v_c = r.encoder.velocity_cutoff
+    if v_c is not None and not (isinstance(v_c, (int, float)) and 1.0 <= v_c <= 1000.0):
+        bad("encoder.velocity_cutoff", v_c, "[1, 1000] Hz or null (the true rates)")
+    checks = [("encoder.bits", r.encoder.bits, 0, 32), ("encoder.velocity_bits", r.encoder.velocity_bits, 1, 40), ("encoder.noise", r.encoder.noise, 0, 0.1),
+              ("imu.accel_noise", r.imu.accel_noise, 0, 1),
               ("imu.gyro_noise", r.imu.gyro_noise, 0, 1), ("actuator.delay", r.actuator.delay, 0, 0.05),
               ("actuator.bandwidth", r.actuator.bandwidth, 0, 10000), ("actuator.coulomb", r.actuator.coulomb, 0, 50),
               ("actuator.viscous", r.actuator.viscous, 0, 50), ("model.mass", r.model.mass, 0, 0.5),
               ("model.com", r.model.com, 0, 0.05), ("model.length", r.model.length, 0, 0.1),
               ("camera_params.noise", r.camera_params.noise, 0, 0.1), ("camera_params.latency", r.camera_params.latency, 0, 0.2),
               ("camera_params.rate", r.camera_params.rate, 1, 1000), ("camera_gain", r.camera_gain, 1e-3, 1),
+              ("camera_params.hand_eye_position", r.camera_params.hand_eye_position, 0, 0.05),
+              ("camera_params.hand_eye_rotation", r.camera_params.hand_eye_rotation, 0, 0.1),
               ("imu.period", r.imu.period, 1e-4, 0.02), ("ekf.foot_noise", r.ekf.foot_noise, 0, 1),
               ("ekf.kinematic_noise", r.ekf.kinematic_noise, 1e-6, 0.1),
               ("ekf.foot_velocity_noise", r.ekf.foot_velocity_noise, 1e-6, 10),

@@ -78,6 +78,10 @@ class ControllerConfig:
     leg: LegForceMpcParams = dataclasses.field(default_factory=LegForceMpcParams)  # the leg-force MPC
     arm: ArmMotionMpcParams = dataclasses.field(default_factory=ArmMotionMpcParams)  # the arm-motion MPC
     command: WholeBodyCommandParams = dataclasses.field(default_factory=WholeBodyCommandParams)  # damping, wrist PD
+    # The walking loops (walk, fetch, push, courses): each foot's soil learnt online (systems/
+    # estimation) feeds the leg MPC's soil model and friction pyramids; False: the fixed model
+    # (controller_model.terrain, leg.friction). The reach loop's standing feet keep the fixed model.
+    adapt: bool = True
 
 
 @dataclasses.dataclass
@@ -249,6 +253,8 @@ def _check_horizon(field: str, h):
 def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
     """Raises ParameterError naming the first controller field outside its range."""
     leg, arm, cmd = c.leg, c.arm, c.command
+    if not isinstance(c.adapt, bool):
+        raise ParameterError(f"{path}.adapt = {c.adapt!r} is out of range: allowed true or false")
     _check_horizon(f"{path}.leg.horizon", leg.horizon)
     _check_horizon(f"{path}.arm.horizon", arm.horizon)
     for name in ("q_position", "q_orientation", "q_velocity", "q_angular_velocity", "r_rate", "r_reference"):

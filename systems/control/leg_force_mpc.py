@@ -20,12 +20,16 @@ model is the trunk's dynamics with the robot-soil interaction:
   limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max_sinkage;
 - re-linearization rule: (A, B) are rebuilt when a foot's lever arm r_i moved more than
   `relinearize_distance`, or the trunk rotated more than `relinearize_angle`, since the last
-  linearization, or the stance set changed (walking); the constraints (J, tau_g) are updated
-  every tick.
+  linearization, or the stance set changed (walking), or a foot's estimated stiffness moved by
+  more than `relinearize_soil`; the constraints (J, tau_g, the pyramids) are updated every tick;
+- the soil per foot: the optional input `soil_estimate` (systems.soil.soil_estimate's layout, a
+  SoilEstimator's) gives each foot's normal law and its pyramid's friction (a share of a
+  coefficient measured by slipping, the prior's where it is only bounded); unconnected, every
+  foot has the constructor's soil and params.friction.
 The forces become leg torques by eq. 12 with the OSF gravity and Coriolis terms compensated:
     tau_leg = -J_c,leg^T f - tau_g,leg + C_leg.
 
-Ports: input `state`; outputs `leg_torque` (12, N m, actuation order of the legs), `foot_forces`
+Ports: inputs `state`, `soil_estimate` (60, optional); outputs `leg_torque` (12, N m, actuation order of the legs), `foot_forces`
 (12, N, the commanded f), `status` ([solver status, solve time (ms), linearization count]).
 State (Context, see MpcController): the held outputs, d_hat, the last measurement and drift, the
 trunk pose it holds (p_ref, q_ref: measured at its first tick), and the model in use.
@@ -45,6 +49,7 @@ from locosoil.systems.control.condensed_model import zoh_discretize
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.sensing.terrain_view import height as ground_height
+from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, FromEstimate, foot_rows
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 
 N_FEET = len(LEG_NAMES)
@@ -70,6 +75,7 @@ class LegForceMpcParams:
     # slow roll oscillation that grows over ~3 s; 0.1 and 0.03 hold, measured on sand)
     relinearize_distance: float = 0.005  # m
     relinearize_angle: float = 0.01  # rad
+    relinearize_soil: float = 0.1  # the `soil_estimate`'s K_N moved by more than this fraction
     # The QP's solver when the unconstrained minimizer breaks a constraint: "daqp" (the program's
     # QP less its fixed variables, by an active-set solver; the `fast` extra, else osqp), "osqp"
     # or "clarabel" (through Drake; the reference path, tests/test_dense_qp.py).
@@ -131,6 +137,7 @@ class LegForceMpc(MpcController):
         self._params = params
         self._law = SoilLaw.FromParameters(soil, reference_depth)
         self._ctx = plant.CreateDefaultContext()
+        self._half_weight = 0.5 * 9.81 * plant.CalcTotalMass(self._ctx)  # N
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         self._T = params.horizon.period
         self._leg_v = np.array([plant.GetJointByName(leg_joint_name(l, j)).velocity_start()
@@ -157,6 +164,7 @@ class LegForceMpc(MpcController):
             G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
         )
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        self._estimate_port = self.DeclareVectorInputPort("soil_estimate", ESTIMATE_SIZE)
         # Discrete state: held outputs, the estimator, the last measurement and drift, the
         # trunk pose held (position, quaternion).
         self._DeclarePackedState(dict(tau=12, f=12, status=3, d_hat=6, x_prev=NX, a0=6, p_ref=3, q_ref=4,
@@ -179,6 +187,21 @@ class LegForceMpc(MpcController):
             raise RuntimeError(f"{self.get_name()}: no model yet (simulate at least one tick)")
         Psi, K, Bs = model.terms
         return Psi, list(K), list(Bs)
+
+    def _FootSoils(self, context):
+        """(SoilLaw per foot, friction pyramid coefficient per foot): from the `soil_estimate`
+        input where it is connected (systems.soil.soil_estimate.FromEstimate, the constructor's
+        soil and params.friction its prior), else the constructor's for every foot."""
+        if not self._estimate_port.HasValue(context):
+            return [self._law] * N_FEET, [self._params.friction] * N_FEET
+        rows = foot_rows(self._estimate_port.Eval(context))
+        out = [FromEstimate(row, self._law, self._params.friction) for row in rows]
+        # A law under which a stance foot of a trot (half the weight) would sink past half the
+        # sinkage bound is not taken: the bound would make the QP infeasible (a plastic soil's
+        # sinkage, tens of millimetres, is not the elastic spring the model has); the prior stays.
+        laws = [law if (self._half_weight / law.K_N) ** (1.0 / law.n) <= 0.5 * self._params.max_sinkage
+                else self._law for law, _ in out]
+        return laws, [o[1] for o in out]
 
     # ---- hooks (the walking controller overrides them) ----------------------------------------
     def _Stance(self, context) -> np.ndarray:
@@ -246,6 +269,7 @@ class LegForceMpc(MpcController):
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks, stance)
+        laws, mu = self._FootSoils(context)
         r, d, K, Bs, J_leg = [], [], [], [], []
         for i, name in enumerate(self._feet):
             task = osf.task(name)
@@ -254,17 +278,19 @@ class LegForceMpc(MpcController):
             di = max(depth, 0.0)
             d_dot = -task.v_W[2]
             d.append(depth)
-            k, b = normal_force_derivatives(self._law, max(di, 1e-7), max(d_dot, 1e-9))
+            k, b = normal_force_derivatives(laws[i], max(di, 1e-7), max(d_dot, 1e-9))
             K.append(k)
             Bs.append(max(b, 1e-9))
             J_leg.append(task.J[:, self._leg_v[3 * i:3 * i + 3]])
-        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix()), stance.astype(float)])
+        lin = np.concatenate([np.ravel(r), rotation_error(R_WB, RotationMatrix()), stance.astype(float),
+                              np.log([law.K_N for law in laws])])
         model = memory.model
         linearizations = xd[S["status"]][2]
         if (model is None
                 or np.max(np.abs(lin[:12] - model.point[:12])) > P.relinearize_distance
                 or np.max(np.abs(lin[12:15] - model.point[12:15])) > P.relinearize_angle
-                or np.any(lin[15:] != model.point[15:])):  # a foot lifted or touched down
+                or np.any(lin[15:19] != model.point[15:19])  # a foot lifted or touched down
+                or np.max(np.abs(lin[19:] - model.point[19:])) > np.log1p(P.relinearize_soil)):
             model = self._Linearize(Psi, K, Bs, lin)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
@@ -290,9 +316,11 @@ class LegForceMpc(MpcController):
         if u_prev is None:
             u_prev = u_ref
         # Constraints per move: friction pyramid and torque limits through J^T.
-        # Per foot 10 rows: the friction pyramid (constant, 4) and -tau_max <= -J^T f - tau_g <=
-        # tau_max (6); the pyramid rows are built once, the torque rows every tick.
+        # Per foot 10 rows: the friction pyramid (4, at the foot's friction) and -tau_max <= -J^T f - tau_g <=
+        # tau_max (6); the rows are rebuilt every tick.
         G = self._G_static.copy()
+        for i in range(N_FEET):  # each foot's pyramid at its soil's friction
+            G[10 * i:10 * i + 4, 3 * i + 2] = -mu[i]
         g = np.zeros(self._n_general)
         tau_max = self._tau_max
         for i in range(N_FEET):

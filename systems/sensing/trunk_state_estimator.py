@@ -74,6 +74,9 @@ class EstimatorParams:
     # unobservable, and on soil each stance adds its unobserved sinkage and rebound: measured
     # without it, the height estimate drifted 24-66 mm over a 5 m trot on gravel. 0: off.
     ground_noise: float = 0.005  # m
+    initial_position_sigma: float = 0.005  # m per horizontal axis: the start is known to this (1 sigma)
+    initial_tilt_sigma: float = 0.0035  # rad (0.2 deg) roll and pitch: an IMU-levelled start
+    initial_yaw_sigma: float = 0.0087  # rad (0.5 deg)
     initial_accel_bias_sigma: float = 0.05  # m/s^2, the bias's prior
     initial_gyro_bias_sigma: float = 0.005  # rad/s
 
@@ -101,8 +104,9 @@ class TrunkStateEstimator(LeafSystem):
     IMU's output period, which each prediction integrates over), terrain (the ground's shape as the
     robot sees it, a HeightMap, or None: flat at z = 0)."""
 
-    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002, terrain=None):
+    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002, terrain=None, seed: int = 0):
         super().__init__()
+        self._seed = int(seed)
         self._terrain = terrain
         self._p = params or EstimatorParams()
         self._h = float(period)
@@ -148,12 +152,24 @@ class TrunkStateEstimator(LeafSystem):
 
     def _Initialize(self, context, discrete_state):
         x = self._truth.Eval(context)
-        R = rotation_from_quaternion(x[0:4])
-        p = np.asarray(x[4:7], float)
+        # The start pose drawn around the truth (the truth is read here only, to draw it): x, y
+        # and the attitude; the height is what the robot measures standing on the ground it sees
+        # (its feet, by kinematics from the drawn attitude, on the map: their mean height on it 0).
+        prm = self._p
+        rng = np.random.default_rng([self._seed, 0xE0F])
+        dtheta = np.array([prm.initial_tilt_sigma, prm.initial_tilt_sigma, prm.initial_yaw_sigma]) * rng.standard_normal(3)
+        R = rotation_from_quaternion(x[0:4]) @ exp_so3(dtheta)
+        p = np.asarray(x[4:7], float) + prm.initial_position_sigma * np.append(rng.standard_normal(2), 0.0)
         s, _ = self._feet_in_trunk(x[7:self._nq], np.zeros(self._nv - 6))
+        f = (p[:, None] + R @ s.T).T
+        p[2] -= float(np.mean([f[i, 2] - height(self._terrain, f[i, 0], f[i, 1]) for i in range(N_FEET)]))
         f = (p[:, None] + R @ s.T).T.ravel()
-        xe = np.concatenate([p, x[self._nq + 3:self._nq + 6], x[0:4] / np.linalg.norm(x[0:4]), f, np.zeros(6)])
+        xe = np.concatenate([p, x[self._nq + 3:self._nq + 6], RotationMatrix(R).ToQuaternion().wxyz(), f, np.zeros(6)])
         P0 = np.full(NE, 1e-8)
+        P0[0:2] = max(prm.initial_position_sigma, 1e-4) ** 2
+        P0[2] = 1e-3 ** 2  # m: the height from the feet on the map (their sinkage, the map's error)
+        P0[6:9] = np.array([max(prm.initial_tilt_sigma, 1e-4)] * 2 + [max(prm.initial_yaw_sigma, 1e-4)]) ** 2
+        P0[9:21] = max(prm.initial_position_sigma, 1e-4) ** 2  # the feet: from the drawn pose
         P0[3:6] = 0.01 ** 2  # m/s: the robot may be moving at the start
         P0[21:24] = self._p.initial_accel_bias_sigma ** 2
         P0[24:27] = self._p.initial_gyro_bias_sigma ** 2
