@@ -19,7 +19,6 @@ interrupted run keeps what it finished.
 """
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 
@@ -158,7 +157,3 @@ def RunSoilLearning(parts=PARTS, workers: int = 2, out_dir=None, stream=None) ->
         if out_dir is not None:
             WriteReport(Path(out_dir), rows)
     return rows
-
-
-def LoadRows(path) -> list:
-    return json.loads(Path(path).read_text())["rows"]
