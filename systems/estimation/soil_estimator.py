@@ -17,7 +17,7 @@ and runs the regressions of `soil_regression` (the normal law by a bank of RLS) 
 `traction_fit` (the friction from slipping samples, or a lower bound, and the shear curve). No true soil, no true state under `realistic`.
 
 Ports: inputs `state` (nq + nv), `actuation` (na), `contact` (4); outputs `soil_estimate` (60,
-systems.soil.soil_estimate's layout) and `foot_forces` (12, N, world: the observer's forces).
+systems.soil.soil_estimate's layout; current at multiples of READ_PERIOD, 5 ms, held between) and `foot_forces` (12, N, world: the observer's forces).
 State (Context, discrete): the last sample's state, the banks' coefficients, covariances,
 residuals and counts, the friction statistics, and the two outputs.
 """
@@ -36,6 +36,7 @@ from locosoil.systems.sensing.terrain_view import gradient, height
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, F, FIELDS_PER_FOOT
 
 N_FEET = len(LEG_NAMES)
+READ_PERIOD = 0.005  # s: the `soil_estimate` output is current at multiples of this (held between)
 
 
 def _layout(nx: int) -> dict:
@@ -68,6 +69,7 @@ class SoilEstimator(LeafSystem):
                  traction: TractionParams = TractionParams(), feedback=None):
         super().__init__()
         self._h, self._terrain, self._params, self._traction = period, terrain, params, traction
+        self._pack_every = max(1, int(round(READ_PERIOD / period)))
         self._feedback = None if feedback is None else np.asarray(feedback, float)
         # The ratios |f_t| / f_n of feet carrying less than this are left out of the friction:
         # the observer's error (~10 N) over a light load is no ratio (N).
@@ -154,7 +156,12 @@ class SoilEstimator(LeafSystem):
                              f_n, f_t, v_t, kin.p[:, 0:2], self._traction, f_n > self._heavy_load)
         xd[S["theta"]], xd[S["R"]], xd[S["z"]], xd[S["J"]], xd[S["N"]] = theta.ravel(), R.ravel(), z.ravel(), J.ravel(), N
         xd[S["friction"]] = fr.ravel()
-        xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, prm, Y), *traction_estimate(fr, self._traction), N)
+        # The estimate is read at multiples of READ_PERIOD (the MPC's ticks, the logger): it is
+        # packed by the update one period before each, which those reads see (a read at T sees
+        # the update at T - h); the regressions themselves run every step.
+        k = int(round(context.get_time() / self._h))
+        if (k + 1) % self._pack_every == 0:
+            xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, prm, Y), *traction_estimate(fr, self._traction), N)
         xd[S["forces"]] = f.ravel()
         xd[S["x_prev"]] = x
         discrete_state.get_mutable_vector(self._xd).SetFromVector(xd)
