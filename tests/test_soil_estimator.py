@@ -228,6 +228,53 @@ def sand_trot():
     return result, logs, extra["f"].FindLog(root).data(), extra["cs"].FindLog(root).data()
 
 
+def test_the_observer_s_compiled_pieces_match_drake_s_multibody_terms():
+    """At a random state: the observer's right-hand side (one inverse-dynamics pass) equals
+    M v_dot + C v - tau_g - B u from Drake's mass matrix, bias and gravity terms, and the compiled
+    leg solve recovers chosen foot forces from J_leg^T f with the feet's points and velocities
+    Drake's (to rounding: 1e-9 relative)."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from locosoil.models.robots.robot import AddRobot, LEG_NAMES, foot_frame_name
+    from locosoil.systems.estimation.foot_force_observer import FootForceObserver, leg_forces
+    from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
+
+    plant = MultibodyPlant(H)
+    AddRobot(plant)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    x0 = plant.GetPositionsAndVelocities(ctx) + 0.05 * rng.standard_normal(nq + nv)
+    x0[0:4] /= np.linalg.norm(x0[0:4])
+    x1 = x0.copy()
+    x1[nq:] += H * rng.standard_normal(nv)
+    u = rng.standard_normal(plant.num_actuators())
+    mid = 0.5 * (x0 + x1)
+    mid[0:4] /= np.linalg.norm(mid[0:4])
+    plant.SetPositionsAndVelocities(ctx, mid)
+    ref = (plant.CalcMassMatrix(ctx) @ ((x1[nq:] - x0[nq:]) / H) + plant.CalcBiasTerm(ctx)
+           - plant.CalcGravityGeneralizedForces(ctx) - plant.MakeActuationMatrix() @ u)
+    rhs = FootForceObserver(plant).residual(x0, x1, u, H)
+    assert np.max(np.abs(rhs - ref)) <= 1e-9 * np.max(np.abs(ref))
+    chain, qi, vi = SerialChainArrays(plant, PaperLegs(plant))
+    plant.SetPositionsAndVelocities(ctx, x1)
+    f_true, rhs = 100.0 * rng.standard_normal((4, 3)), np.zeros(nv)
+    p, v = np.zeros((4, 3)), np.zeros((4, 3))
+    for i, leg in enumerate(LEG_NAMES):
+        frame = plant.GetFrameByName(foot_frame_name(leg))
+        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                    plant.world_frame(), plant.world_frame())
+        rhs[vi[i]] = J[:, vi[i]].T @ f_true[i]
+        p[i] = plant.CalcPointsPositions(ctx, frame, np.zeros(3), plant.world_frame())[:, 0]
+        v[i] = J @ x1[nq:]
+    out = np.zeros((4, 9))
+    leg_forces(x1, nq, chain, qi, vi, rhs, out)
+    assert np.allclose(out[:, 0:3], f_true, rtol=0, atol=1e-9 * np.abs(f_true).max())
+    assert np.allclose(out[:, 3:6], p, rtol=0, atol=1e-12) and np.allclose(out[:, 6:9], v, rtol=0, atol=1e-9)
+
+
 def test_the_force_observer_sees_the_soil_s_force(sand_trot):
     """The foot forces from the joint torques and the model against the soil's own, over stance
     samples above 20 N: median error under 1 N, 95th percentile under 10 N (measured 0.1 N and

@@ -8,72 +8,85 @@ hold the three unknowns of each foot alone (a foot's force reaches no other leg'
 v_dot = (v(t) - v(t - h)) / h and M, C v, tau_g at the step's midpoint, per leg
     J_i,leg^T f_i = [M v_dot + C v - tau_g - B u]_leg,
 a 3 x 3 solve; u is the actuation applied over the step (what the robot commands, or its joint
-torque sensing). Exact but for the variation of M, C over 0.5 ms and of the state-feedback part
-of u within the step; measured against the soil's own force in tests/test_soil_estimator.py.
+torque sensing). The right-hand side is one inverse-dynamics pass of the plant (O(n), no mass
+matrix: `FootForceObserver.residual`); the feet's points, velocities and leg Jacobians come from
+the legs' serial chains (systems/multibody/serial_leg, compiled) and the solves from
+`leg_forces`, compiled. Exact but for the variation of M, C over 0.5 ms and of the state-feedback
+part of u within the step; measured against the soil's own force in tests/test_soil_estimator.py.
 """
 
-import dataclasses
+import math
 
 import numpy as np
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import MultibodyForces
 
+# Called by their own names (see systems/soil/soil_kernel.py: a dispatcher bound to another name is slower).
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers, leg_jacobian_body, serial_foot_kinematics
 
-@dataclasses.dataclass
-class FootKinematics:
-    """At the sample's end state: the foot points p_WF (4 x 3, m), their velocities v_WF (4 x 3,
-    m/s) and the legs' Jacobian blocks (4 x 3 x 3)."""
-
-    p: np.ndarray
-    v: np.ndarray
-    J_leg: np.ndarray
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 
 class FootForceObserver:
-    """Evaluates foot forces on a scratch context of `plant` (overwritten by every call).
+    """The plant's part of the observer, on a scratch context of `plant` (overwritten by every call).
 
     Args:
         plant: the robot model the estimator believes (the controllers' plant).
-        feet: the foot frames' names, LEG_NAMES order.
-        leg_v: (4, 3) the legs' joints' velocity indices.
     """
 
-    def __init__(self, plant, feet, leg_v):
+    def __init__(self, plant):
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
-        self._frames = [plant.GetFrameByName(name) for name in feet]
-        self._world = plant.world_frame()
-        self._leg_v = np.asarray(leg_v, int)
+        self._forces = MultibodyForces(plant)
         self._B = plant.MakeActuationMatrix()
         self._nq = plant.num_positions()
 
-    def kinematics(self, x) -> FootKinematics:
-        """The feet at state x (sets the scratch context to x)."""
-        plant, ctx = self._plant, self._ctx
-        plant.SetPositionsAndVelocities(ctx, x)
-        v = x[self._nq:]
-        p = np.zeros((len(self._frames), 3))
-        vf = np.zeros_like(p)
-        J_leg = np.zeros((len(self._frames), 3, 3))
-        for i, frame in enumerate(self._frames):
-            p[i] = plant.CalcPointsPositions(ctx, frame, np.zeros(3), self._world)[:, 0]
-            J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3),
-                                                        self._world, self._world)
-            vf[i] = J @ v
-            J_leg[i] = J[:, self._leg_v[i]]
-        return FootKinematics(p, vf, J_leg)
-
-    def forces(self, x_prev, x, u, h: float, J_leg) -> np.ndarray:
-        """f_i (4 x 3, N, world) held over the step from x_prev to x (h s) under actuation u, with
-        the legs' Jacobian blocks J_leg (4 x 3 x 3, at the step's end: 0.5 ms changes them little)."""
+    def residual(self, x_prev, x, u, h: float) -> np.ndarray:
+        """M v_dot + C v - tau_g - B u (nv) over the step from x_prev to x (h s) under actuation
+        u, with M, C v and tau_g at the step's midpoint (its quaternion normalized)."""
         plant, ctx, nq = self._plant, self._ctx, self._nq
         mid = 0.5 * (x_prev + x)
-        quat = mid[0:4]
-        mid[0:4] = quat / np.linalg.norm(quat)
+        mid[0:4] *= 1.0 / math.sqrt(mid[0] * mid[0] + mid[1] * mid[1] + mid[2] * mid[2] + mid[3] * mid[3])
         plant.SetPositionsAndVelocities(ctx, mid)
-        M = plant.CalcMassMatrix(ctx)
-        rhs = M @ ((x[nq:] - x_prev[nq:]) / h) + plant.CalcBiasTerm(ctx) \
-            - plant.CalcGravityGeneralizedForces(ctx) - self._B @ u
-        out = np.zeros((len(self._frames), 3))
-        for i in range(len(self._frames)):
-            out[i] = np.linalg.solve(J_leg[i].T, rhs[self._leg_v[i]])
-        return out
+        plant.CalcForceElementsContribution(ctx, self._forces)  # gravity
+        return plant.CalcInverseDynamics(ctx, (x[nq:] - x_prev[nq:]) / h, self._forces) - self._B @ u
+
+
+@njit(cache=True)
+def leg_forces(x, nq, chain, qi, vi, rhs, out):
+    """Per leg i, at state x: f_i (N, world) solving (R_WB J_i)^T f_i = rhs[vi[i]] (J_i the leg's
+    Jacobian in the trunk's frame at the foot's centre, at the step's end: 0.5 ms changes it
+    little), the foot's lowest point p_WF (m: where the sinkage is measured) and its centre's
+    velocity v_WF (m/s), into out[i] = [f (3), p (3), v (3)]."""
+    R = serial_foot_kinematics(x, nq, chain, qi, vi, out)  # p and v into out[:, 3:9]
+    J = np.empty((3, 3))
+    A = np.empty((3, 3))
+    for i in range(chain.shape[0]):
+        leg_jacobian_body(x, chain, qi, i, J)
+        for r in range(3):  # A = (R J)^T
+            for c in range(3):
+                A[r, c] = R[c, 0] * J[0, r] + R[c, 1] * J[1, r] + R[c, 2] * J[2, r]
+        b0, b1, b2 = rhs[vi[i, 0]], rhs[vi[i, 1]], rhs[vi[i, 2]]
+        # Cramer's rule on the 3 x 3 (a leg's Jacobian away from its singular stretch)
+        c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+        c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+        c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+        det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+        if det == 0.0 or not math.isfinite(det):
+            out[i, 0], out[i, 1], out[i, 2] = 0.0, 0.0, 0.0
+            continue
+        c10 = A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]
+        c11 = A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+        c12 = A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
+        c20 = A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]
+        c21 = A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]
+        c22 = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        out[i, 0] = (c00 * b0 + c10 * b1 + c20 * b2) / det
+        out[i, 1] = (c01 * b0 + c11 * b1 + c21 * b2) / det
+        out[i, 2] = (c02 * b0 + c12 * b1 + c22 * b2) / det
+
+
+FlushStaleCallers(leg_forces)  # its cache holds serial_leg's kinematics

@@ -14,7 +14,9 @@ and per foot in stance
   end (the soil's implicit step evaluates its law there);
 - the force's normal and tangential parts, and whether the foot slides (tangential speed);
 and runs the regressions of `soil_regression` (the normal law by a bank of RLS) and
-`traction_fit` (the friction from slipping samples, or a lower bound, and the shear curve). No true soil, no true state under `realistic`.
+`traction_fit` (the friction from slipping samples, or a lower bound, and the shear curve). No
+true soil, no true state under `realistic`. Per step: the observer's inverse-dynamics pass (Drake)
+and one compiled call (`estimator_step`) for the rest; ~90 us a step (was 700 in numpy).
 
 Ports: inputs `state` (nq + nv), `actuation` (na), `contact` (4); outputs `soil_estimate` (60,
 systems.soil.soil_estimate's layout; current at multiples of READ_PERIOD, 5 ms, held between) and `foot_forces` (12, N, world: the observer's forces).
@@ -25,14 +27,15 @@ residuals and counts, the friction statistics, and the two outputs.
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from locosoil.models.robots.robot import LEG_JOINTS, LEG_NAMES, foot_frame_name, leg_joint_name
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.estimation.estimator_step import estimator_step
 from locosoil.systems.estimation.foot_force_observer import FootForceObserver
 from locosoil.systems.estimation.soil_regression import (N_CANDIDATES, RegressionParams, initial_normal,
-                                                         normal_estimate, reset_changed, update_force_scale,
-                                                         update_normal)
+                                                         normal_estimate, regression_array)
 from locosoil.systems.estimation.traction_fit import (FIELDS as TRACTION_FIELDS, TractionParams, initial_traction,
-                                                      traction_estimate, update_traction)
-from locosoil.systems.sensing.terrain_view import gradient, height
+                                                      traction_array, traction_estimate)
+from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
+from locosoil.systems.soil.ground_frames import NoMap
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, F, FIELDS_PER_FOOT
 
 N_FEET = len(LEG_NAMES)
@@ -63,10 +66,11 @@ class SoilEstimator(LeafSystem):
             K x evaluated continuously (the whole-body command's joint damping and wrist PD): the
             sample at the period's end is moved to the period's mean state. None: the actuation
             is held over the period (an actuator model's output).
+        legs: the legs as serial_leg.SerialChainArrays takes them (LEG_NAMES order); None: the paper's.
     """
 
     def __init__(self, plant, period: float, terrain=None, params: RegressionParams = RegressionParams(),
-                 traction: TractionParams = TractionParams(), feedback=None):
+                 traction: TractionParams = TractionParams(), feedback=None, legs=None):
         super().__init__()
         self._h, self._terrain, self._params, self._traction = period, terrain, params, traction
         self._pack_every = max(1, int(round(READ_PERIOD / period)))
@@ -74,12 +78,14 @@ class SoilEstimator(LeafSystem):
         # The ratios |f_t| / f_n of feet carrying less than this are left out of the friction:
         # the observer's error (~10 N) over a light load is no ratio (N).
         weight = plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81  # N
-        self._friction_load = traction.load * weight / N_FEET
-        self._heavy_load = traction.usable_load * weight / 2  # N, of a trot's stance foot
+        # and the usable traction's least load, of a trot's stance foot (N)
+        self._loads = np.array([traction.load * weight / N_FEET, traction.usable_load * weight / 2])
+        self._normal_prm, self._traction_prm = regression_array(params), traction_array(traction)
+        self._grid, self._meta = NoMap()[0:2] if terrain is None else terrain.kernel_arrays()
         nq, nv = plant.num_positions(), plant.num_velocities()
         self._nq, self._nx = nq, nq + nv
-        leg_v = [[plant.GetJointByName(leg_joint_name(l, j)).velocity_start() for j in LEG_JOINTS] for l in LEG_NAMES]
-        self._observer = FootForceObserver(plant, [foot_frame_name(l) for l in LEG_NAMES], leg_v)
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or PaperLegs(plant))
+        self._observer = FootForceObserver(plant)
         self._S = _layout(self._nx)
         x0 = np.zeros(self._S["forces"].stop)
         x0[self._S["x_prev"]] = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
@@ -112,56 +118,30 @@ class SoilEstimator(LeafSystem):
         out[:, F["usable_mu"]], out[:, F["usable_is_bound"]] = usable, usable_is_bound.astype(float)
         return np.nan_to_num(out.ravel(), posinf=1e9)
 
-    def _Surface(self, p):
-        """(d (4, m), normals (4 x 3)) of the foot points p (4 x 3) below the ground seen."""
-        d, normals = np.zeros(N_FEET), np.zeros((N_FEET, 3))
-        for i in range(N_FEET):
-            gx, gy = gradient(self._terrain, p[i, 0], p[i, 1])
-            n = np.array([-gx, -gy, 1.0])
-            n /= np.linalg.norm(n)
-            d[i] = (height(self._terrain, p[i, 0], p[i, 1]) - p[i, 2]) * n[2]
-            normals[i] = n
-        return d, normals
-
     def _Update(self, context, discrete_state):
-        S, prm = self._S, self._params
-        xd = context.get_discrete_state(self._xd).value().copy()
-        x = self._state.Eval(context)
+        S = self._S
+        # In place: Drake hands the update the current discrete state's values (a copy of them).
+        xd = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        x = np.array(self._state.Eval(context))
         if xd[S["started"]][0] == 0.0:
             xd[S["x_prev"]], xd[S["started"]] = x, 1.0
-            discrete_state.get_mutable_vector(self._xd).SetFromVector(xd)
             return
-        kin = self._observer.kinematics(x)
-        x_prev, u = xd[S["x_prev"]], np.array(self._actuation.Eval(context))
+        x_prev, u = xd[S["x_prev"]].copy(), np.array(self._actuation.Eval(context))
         if self._feedback is not None:  # the state-feedback part of u, averaged over the period
             u += self._feedback @ (0.5 * (x_prev + x) - x)
-        f = self._observer.forces(x_prev, np.array(x), u, self._h, kin.J_leg)
-        d, normals = self._Surface(kin.p)
-        d_dot = -np.einsum("ij,ij->i", normals, kin.v)
-        f_n = np.einsum("ij,ij->i", normals, f)
-        f_t = np.linalg.norm(f - f_n[:, None] * normals, axis=1)
-        v_t = np.linalg.norm(kin.v + d_dot[:, None] * normals, axis=1)
-        stance = self._contact.Eval(context) > 0.5
-        # A sliding foot is left out of the normal law: the soil's step caps its shear after its
-        # implicit solve, so its normal force is not the law's at the step's end.
-        active = stance & (f_n > prm.min_force) & (d > 0.0) & (v_t <= self._traction.slip_speed)
         shape = (N_FEET, N_CANDIDATES)
-        theta, R, z, J, N, misses = reset_changed(
-            xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2)), xd[S["z"]].reshape(shape + (2,)),
-            xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["misses"]], active, d, d_dot, f_n, prm)
-        Y = update_force_scale(np.where(N > 0, xd[S["Y"]], 0.0), active, f_n, prm)  # a reset bank: afresh
-        theta, R, z, J, N = update_normal(theta, R, z, J, N, active, d, d_dot, f_n, prm)
-        xd[S["misses"]], xd[S["Y"]] = misses, Y
-        fr = update_traction(xd[S["friction"]].reshape(N_FEET, -1), stance, f_n > self._friction_load,
-                             f_n, f_t, v_t, kin.p[:, 0:2], self._traction, f_n > self._heavy_load)
-        xd[S["theta"]], xd[S["R"]], xd[S["z"]], xd[S["J"]], xd[S["N"]] = theta.ravel(), R.ravel(), z.ravel(), J.ravel(), N
-        xd[S["friction"]] = fr.ravel()
+        theta, R, z = xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2)), xd[S["z"]].reshape(shape + (2,))
+        J, N, Y, fr = xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["Y"]], xd[S["friction"]].reshape(N_FEET, -1)
+        samples = np.zeros((N_FEET, 9))
+        estimator_step(x, self._nq, self._chain, self._qi, self._vi, self._observer.residual(x_prev, x, u, self._h),
+                       np.array(self._contact.Eval(context)), self._grid, self._meta, self._normal_prm,
+                       self._traction_prm, self._loads, theta, R, z, J, N, Y, xd[S["misses"]], fr, samples)
         # The estimate is read at multiples of READ_PERIOD (the MPC's ticks, the logger): it is
         # packed by the update one period before each, which those reads see (a read at T sees
         # the update at T - h); the regressions themselves run every step.
         k = int(round(context.get_time() / self._h))
         if (k + 1) % self._pack_every == 0:
-            xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, prm, Y), *traction_estimate(fr, self._traction), N)
-        xd[S["forces"]] = f.ravel()
+            xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, self._params, Y),
+                                           *traction_estimate(fr, self._traction), N)
+        xd[S["forces"]] = samples[:, 0:3].ravel()
         xd[S["x_prev"]] = x
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(xd)

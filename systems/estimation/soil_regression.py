@@ -17,8 +17,15 @@ the parabola's curvature, sd_n = sqrt(J_min / (N_eff a)). The forgetting is dire
 """
 
 import dataclasses
+import math
 
 import numpy as np
+
+try:  # numba is the `fast` extra; without it the kernels are plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 N_GRID = np.round(np.arange(0.5, 2.5001, 0.05), 10)
 CANDIDATE_N = np.concatenate([[1.0], N_GRID])  # candidate 0: eq. 3; then eq. 4 on the grid
@@ -58,31 +65,93 @@ def initial_normal(n_feet: int, p0: float):
     return theta, R, np.zeros_like(theta), np.zeros((n_feet, N_CANDIDATES)), np.zeros(n_feet)
 
 
-def regressors(d, d_dot):
-    """phi (F, C, 2) of depths d (F, m) and rates d_dot (F, m/s) for every candidate."""
-    ds = np.maximum(np.asarray(d, float), 0.0)[:, None] * D_SCALE
-    dn = ds ** CANDIDATE_N[None, :]
-    vs = np.maximum(np.asarray(d_dot, float), 0.0)[:, None] * D_SCALE
-    g = np.where(CANDIDATE_NONLINEAR[None, :], dn, 1.0)
-    return np.stack([dn, g * vs], axis=-1)
+def regression_array(params: RegressionParams) -> np.ndarray:
+    """The parameters the compiled steps read, as floats (in this order)."""
+    return np.array([params.forgetting, params.selection_forgetting, params.p0, params.min_force, params.huber,
+                     params.reset_error, params.reset_samples, params.min_samples, params.max_sd_K,
+                     params.max_residual])
+
+
+_NONLINEAR = CANDIDATE_NONLINEAR.astype(np.float64)
+
+
+@njit(cache=True)
+def _phi(d, d_dot, c):
+    """Candidate c's regressor (2 floats) at (d, d_dot) (regressors' row)."""
+    ds = max(d, 0.0) * D_SCALE
+    dn = ds ** CANDIDATE_N[c]
+    g = dn if _NONLINEAR[c] != 0.0 else 1.0
+    return dn, g * max(d_dot, 0.0) * D_SCALE
+
+
+@njit(cache=True)
+def foot_reset(theta, R, z, J, N, misses, f, d, d_dot, y, prm):
+    """The change detector on foot f's sample (d, d_dot, y = f_n), in place (reset_changed's)."""
+    p0, reset_error, reset_samples, min_samples = prm[2], prm[5], prm[6], prm[7]
+    if N[f] <= min_samples:
+        return
+    c = 0
+    for k in range(1, J.shape[1]):
+        if J[f, k] < J[f, c]:  # argmin of J / N: N is the foot's, the same for every candidate
+            c = k
+    a, b = _phi(d, d_dot, c)
+    e = y - (a * theta[f, c, 0] + b * theta[f, c, 1])
+    misses[f] = misses[f] + 1.0 if abs(e) > reset_error * abs(y) else 0.0
+    if misses[f] >= reset_samples:
+        theta[f] = 0.0
+        R[f] = 0.0
+        for k in range(R.shape[1]):
+            R[f, k, 0, 0] = 1.0 / p0
+            R[f, k, 1, 1] = 1.0 / p0
+        z[f] = 0.0
+        J[f] = 0.0
+        N[f], misses[f] = 0.0, 0.0
+
+
+@njit(cache=True)
+def foot_update(theta, R, z, J, N, f, d, d_dot, y, prm):
+    """One least-squares step of foot f's candidates on its sample (d, d_dot, y = f_n), in place
+    (update_normal's)."""
+    lam, lam_j, huber, min_samples = prm[0], prm[1], prm[4], prm[7]
+    n_f = N[f]
+    for c in range(theta.shape[1]):
+        a, b = _phi(d, d_dot, c)
+        t0, t1 = theta[f, c, 0], theta[f, c, 1]
+        r00, r01, r10, r11 = R[f, c, 0, 0], R[f, c, 0, 1], R[f, c, 1, 0], R[f, c, 1, 1]
+        z0, z1 = z[f, c, 0], z[f, c, 1]
+        e = y - (a * t0 + b * t1)  # a-priori residual
+        g0, g1 = r00 * a + r01 * b, r10 * a + r11 * b  # R phi
+        q = max(a * g0 + b * g1, 1e-300)
+        k = (1.0 - lam) / q
+        r00, r01, r10, r11 = r00 - k * g0 * g0, r01 - k * g0 * g1, r10 - k * g1 * g0, r11 - k * g1 * g1
+        s = k * (g0 * t0 + g1 * t1)
+        z0, z1 = z0 - s * g0, z1 - s * g1
+        limit = huber * math.sqrt(J[f, c] / max(n_f, 1e-12))
+        w = 1.0
+        if n_f > min_samples and abs(e) > limit:
+            w = limit / max(abs(e), 1e-300)
+        r00, r01, r10, r11 = r00 + w * a * a, r01 + w * a * b, r10 + w * b * a, r11 + w * b * b
+        z0, z1 = z0 + w * y * a, z1 + w * y * b
+        det = r00 * r11 - r01 * r10
+        theta[f, c, 0], theta[f, c, 1] = (r11 * z0 - r01 * z1) / det, (r00 * z1 - r10 * z0) / det
+        R[f, c, 0, 0], R[f, c, 0, 1], R[f, c, 1, 0], R[f, c, 1, 1] = r00, r01, r10, r11
+        z[f, c, 0], z[f, c, 1] = z0, z1
+        # A residual counts at most half the force (10 N at least) in the law's choice: a transient
+        # that no candidate explains (the first samples of a put-down) must not outweigh the rest.
+        cap = max(0.5 * abs(y), 10.0)
+        J[f, c] = lam_j * J[f, c] + min(limit * limit if w < 1.0 else e * e, cap * cap)
+    N[f] = lam_j * n_f + 1.0
 
 
 def reset_changed(theta, R, z, J, N, misses, active, d, d_dot, f_n, params: RegressionParams):
     """The change detector: per active foot, whether the best candidate's a-priori error exceeds
     `reset_error` of the force; `misses` counts such samples in a row (F); a foot at
     `reset_samples` has its banks reset to the prior. Returns (theta, R, z, J, N, misses)."""
-    theta, R, z, J, N, misses = theta.copy(), R.copy(), z.copy(), J.copy(), N.copy(), np.array(misses, float)
-    fresh = initial_normal(1, params.p0)
+    out = [np.array(a, float) for a in (theta, R, z, J, N, misses)]
+    prm = regression_array(params)
     for f in np.flatnonzero(active):
-        if N[f] <= params.min_samples:
-            continue
-        c = int(np.argmin(J[f] / N[f]))
-        phi = regressors(np.array([d[f]]), np.array([d_dot[f]]))[0, c]
-        e = float(f_n[f] - phi @ theta[f, c])
-        misses[f] = misses[f] + 1.0 if abs(e) > params.reset_error * abs(f_n[f]) else 0.0
-        if misses[f] >= params.reset_samples:
-            theta[f], R[f], z[f], J[f], N[f], misses[f] = fresh[0][0], fresh[1][0], fresh[2][0], fresh[3][0], 0.0, 0.0
-    return theta, R, z, J, N, misses
+        foot_reset(*out, int(f), float(d[f]), float(d_dot[f]), float(f_n[f]), prm)
+    return tuple(out)
 
 
 def update_normal(theta, R, z, J, N, active, d, d_dot, f_n, params: RegressionParams):
@@ -92,93 +161,79 @@ def update_normal(theta, R, z, J, N, active, d, d_dot, f_n, params: RegressionPa
     Directional forgetting, in information form: before a sample with regressor phi the
     information along phi is scaled by `forgetting` (R -= (1 - lambda) R phi phi^T R / phi^T R phi,
     z likewise, so theta is unchanged), then the sample is added (R += w phi phi^T, z += w phi f,
-w Huber's weight of its a-priori residual).
+    w Huber's weight of its a-priori residual: a sample beyond `huber` residual scales, a hard
+    impact where the soil's implicit step is furthest from its law, is taken at that many scales).
     Information in a direction the data stop exciting (the damper, while the foot stands still)
     is kept until new data excite it; what they do excite follows a new soil within ~1 / (1 -
     lambda) samples."""
-    theta, R, z, J, N = theta.copy(), R.copy(), z.copy(), J.copy(), N.copy()
-    if not np.any(active):
-        return theta, R, z, J, N
-    lam = params.forgetting
-    phi = regressors(np.asarray(d)[active], np.asarray(d_dot)[active])  # (A, C, 2)
-    th, Ra, za = theta[active], R[active], z[active]
-    y = np.asarray(f_n, float)[active][:, None]
-    e = y - np.einsum("acj,acj->ac", phi, th)  # a-priori residual
-    Rphi = np.einsum("acij,acj->aci", Ra, phi)
-    q = np.maximum(np.einsum("aci,aci->ac", phi, Rphi), 1e-300)
-    Ra = Ra - (1.0 - lam) * Rphi[..., :, None] * Rphi[..., None, :] / q[..., None, None]
-    za = za - (1.0 - lam) * Rphi * (np.einsum("aci,aci->ac", Rphi, th) / q)[..., None]
-    # Huber's weight: a sample beyond `huber` residual scales (a hard impact, where the soil's
-    # implicit step is furthest from its law) is taken at that many scales.
-    Na = N[active][:, None]
-    scale = np.sqrt(J[active] / np.maximum(Na, 1e-12))
-    limit = params.huber * scale
-    w = np.where((Na > params.min_samples) & (np.abs(e) > limit), limit / np.maximum(np.abs(e), 1e-300), 1.0)
-    Ra = Ra + w[..., None, None] * phi[..., :, None] * phi[..., None, :]
-    za = za + (w * y)[..., None] * phi
-    det = Ra[..., 0, 0] * Ra[..., 1, 1] - Ra[..., 0, 1] * Ra[..., 1, 0]
-    th = np.stack([Ra[..., 1, 1] * za[..., 0] - Ra[..., 0, 1] * za[..., 1],
-                   Ra[..., 0, 0] * za[..., 1] - Ra[..., 1, 0] * za[..., 0]], axis=-1) / det[..., None]
-    theta[active], R[active], z[active] = th, Ra, za
-    lam_j = params.selection_forgetting
-    # A residual counts at most half the force (10 N at least) in the law's choice: a transient
-    # that no candidate explains (the first samples of a put-down) must not outweigh the rest.
-    cap = np.maximum(0.5 * np.abs(y), 10.0)
-    J[active] = lam_j * J[active] + np.minimum(np.where(w < 1.0, limit * limit, e * e), cap * cap)
-    N[active] = lam_j * N[active] + 1.0
-    return theta, R, z, J, N
+    out = [np.array(a, float) for a in (theta, R, z, J, N)]
+    prm = regression_array(params)
+    for f in np.flatnonzero(active):
+        foot_update(*out, int(f), float(d[f]), float(d_dot[f]), float(f_n[f]), prm)
+    return tuple(out)
 
 
-def _physical(theta_c, n, nonlinear):
+_STEP = float(N_GRID[1] - N_GRID[0])
+ESTIMATE_KEYS = ("K", "damping", "n", "nonlinear", "valid", "sd_K", "sd_b", "sd_n")
+
+
+@njit(cache=True)
+def _physical(t0, t1, n, nonlinear):
     """(K (N/m^n), damping: B_N (N s/m) or lambda (N s/m^(n+1))) from scaled coefficients."""
-    return theta_c[..., 0] * D_SCALE**n, theta_c[..., 1] * D_SCALE ** ((n + 1.0) if nonlinear else 1.0)
+    return t0 * D_SCALE**n, t1 * D_SCALE ** ((n + 1.0) if nonlinear else 1.0)
 
 
-def update_force_scale(Y, active, f_n, params: RegressionParams):
-    """The forces' exponentially weighted sum of squares (F), forgotten as the residuals are."""
-    Y = np.array(Y, float)
-    Y[active] = params.selection_forgetting * Y[active] + np.asarray(f_n, float)[active] ** 2
-    return Y
+@njit(cache=True)
+def foot_estimate(theta, R, J, N, Y, f, prm, out):
+    """Foot f's law into out (ESTIMATE_KEYS' order; prm: regression_array; Y[f] <= 0: the
+    residual's share unchecked): see normal_estimate."""
+    min_samples, max_sd_K, max_residual = prm[7], prm[8], prm[9]
+    if N[f] <= 2.0:
+        out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7] = 0.0, 0.0, 1.0, 0.0, 0.0, np.inf, np.inf, np.inf
+        return
+    c = 0
+    for k in range(1, J.shape[1]):
+        if J[f, k] < J[f, c]:
+            c = k
+    s2 = J[f, c] / N[f]
+    n, nonlinear = CANDIDATE_N[c], _NONLINEAR[c] != 0.0
+    K, b = _physical(theta[f, c, 0], theta[f, c, 1], n, nonlinear)
+    sd_n = 0.0
+    if nonlinear and 1 < c < N_CANDIDATES - 1:
+        j0, j1, j2 = J[f, c - 1] / N[f], s2, J[f, c + 1] / N[f]
+        a = (j0 - 2.0 * j1 + j2) / (2.0 * _STEP * _STEP)  # J ~ J_min + a (n - n*)^2
+        if a > 0:
+            shift = min(max((j0 - j2) / (2.0 * (j0 - 2.0 * j1 + j2)), -0.5), 0.5) * _STEP
+            n = CANDIDATE_N[c] + shift
+            nb = c + (1 if shift > 0 else -1)
+            w = abs(shift) / _STEP
+            K0, b0 = _physical(theta[f, c, 0], theta[f, c, 1], CANDIDATE_N[c], True)
+            K1, b1 = _physical(theta[f, nb, 0], theta[f, nb, 1], CANDIDATE_N[nb], True)
+            if min(K0, K1) > 0:
+                K = math.exp((1 - w) * math.log(K0) + w * math.log(K1))
+            if min(b0, b1) > 0:
+                b = math.exp((1 - w) * math.log(b0) + w * math.log(b1))
+            sd_n = math.sqrt(max(j1, 1e-300) / (N[f] * a))
+        else:
+            sd_n = _STEP
+    det = R[f, c, 0, 0] * R[f, c, 1, 1] - R[f, c, 0, 1] * R[f, c, 1, 0]  # diag(R^-1) = (R11, R00) / det
+    sd_K = math.sqrt(s2 * R[f, c, 1, 1] / det) / abs(theta[f, c, 0]) if theta[f, c, 0] != 0 else np.inf
+    sd_b = math.sqrt(s2 * R[f, c, 0, 0] / det) / abs(theta[f, c, 1]) if theta[f, c, 1] != 0 else np.inf
+    explained = Y[f] <= 0.0 or math.sqrt(s2 * N[f] / Y[f]) <= max_residual
+    valid = N[f] >= min_samples and sd_K <= max_sd_K and K > 0 and explained
+    out[0], out[1], out[2], out[3] = K, b, n, 1.0 if nonlinear else 0.0
+    out[4], out[5], out[6], out[7] = 1.0 if valid else 0.0, sd_K, sd_b, sd_n
 
 
 def normal_estimate(theta, R, J, N, params: RegressionParams, Y=None):
-    """Per foot (arrays of F): K, damping, n, nonlinear, valid, sd_K_rel, sd_damping_rel, sd_n.
-    `Y` (update_force_scale's, F): with it a law whose residual is not under `max_residual` of
-    the force is not valid."""
+    """Per foot (arrays of F): K, damping, n, nonlinear, valid, sd_K_rel, sd_damping_rel, sd_n
+    (ESTIMATE_KEYS). `Y` (F: the forces' sum of squares, forgotten as the residuals are:
+    estimator_step's): with it a law whose residual is not under `max_residual` of the force is
+    not valid."""
     F = theta.shape[0]
-    out = {k: np.zeros(F) for k in ("K", "damping", "n", "nonlinear", "valid", "sd_K", "sd_b", "sd_n")}
+    rows = np.zeros((F, len(ESTIMATE_KEYS)))
+    Y = np.zeros(F) if Y is None else np.asarray(Y, float)
+    prm = regression_array(params)
     for f in range(F):
-        if N[f] <= 2.0:
-            out["n"][f], out["sd_K"][f], out["sd_b"][f], out["sd_n"][f] = 1.0, np.inf, np.inf, np.inf
-            continue
-        Jm = J[f] / N[f]
-        c = int(np.argmin(Jm))
-        s2 = Jm[c]
-        n, nonlinear = CANDIDATE_N[c], bool(CANDIDATE_NONLINEAR[c])
-        K, b = _physical(theta[f, c], n, nonlinear)
-        sd_n = 0.0
-        if nonlinear and 1 < c < N_CANDIDATES - 1:
-            j0, j1, j2 = Jm[c - 1], Jm[c], Jm[c + 1]
-            step = N_GRID[1] - N_GRID[0]
-            a = (j0 - 2.0 * j1 + j2) / (2.0 * step * step)  # J ~ J_min + a (n - n*)^2
-            if a > 0:
-                shift = float(np.clip((j0 - j2) / (2.0 * (j0 - 2.0 * j1 + j2)), -0.5, 0.5)) * step
-                n = CANDIDATE_N[c] + shift
-                nb = c + (1 if shift > 0 else -1)
-                w = abs(shift) / step
-                ks = [_physical(theta[f, k], CANDIDATE_N[k], True) for k in (c, nb)]
-                if min(ks[0][0], ks[1][0]) > 0:
-                    K = float(np.exp((1 - w) * np.log(ks[0][0]) + w * np.log(ks[1][0])))
-                if min(ks[0][1], ks[1][1]) > 0:
-                    b = float(np.exp((1 - w) * np.log(ks[0][1]) + w * np.log(ks[1][1])))
-                sd_n = float(np.sqrt(max(j1, 1e-300) / (N[f] * a)))
-            else:
-                sd_n = step
-        var = s2 * np.diag(np.linalg.inv(R[f, c]))
-        sd_K = float(np.sqrt(var[0]) / abs(theta[f, c, 0])) if theta[f, c, 0] != 0 else np.inf
-        sd_b = float(np.sqrt(var[1]) / abs(theta[f, c, 1])) if theta[f, c, 1] != 0 else np.inf
-        out["K"][f], out["damping"][f], out["n"][f], out["nonlinear"][f] = K, b, n, float(nonlinear)
-        out["sd_K"][f], out["sd_b"][f], out["sd_n"][f] = sd_K, sd_b, sd_n
-        explained = Y is None or Y[f] <= 0.0 or np.sqrt(Jm[c] * N[f] / Y[f]) <= params.max_residual
-        out["valid"][f] = float(N[f] >= params.min_samples and sd_K <= params.max_sd_K and K > 0 and explained)
-    return out
+        foot_estimate(theta, R, J, np.asarray(N, float), Y, f, prm, rows[f])
+    return {k: rows[:, i] for i, k in enumerate(ESTIMATE_KEYS)}

@@ -33,8 +33,15 @@ A softer soil is seen within STANCES_KEPT + 1 stances.
 """
 
 import dataclasses
+import math
 
 import numpy as np
+
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 SHEAR_K = np.array([2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2])  # m, the shear curve's K_j grid
 STANCES_KEPT = 2
@@ -46,8 +53,6 @@ _SUMS = ("s_gg", "s_gf", "s_ff", "b_g", "b_f")  # per K_j: sum g^2, g^2 f_n, (g 
 FIELDS = _SCALARS + tuple(f"{name}{k}" for name in _SUMS for k in range(len(SHEAR_K)))
 _R = {name: i for i, name in enumerate(FIELDS)}
 _NK = len(SHEAR_K)
-_SUM = {name: slice(len(_SCALARS) + m * _NK, len(_SCALARS) + (m + 1) * _NK) for m, name in enumerate(_SUMS)}
-_ALL_SUMS = slice(len(_SCALARS), len(FIELDS))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,66 +79,123 @@ def update_traction(state, stance, loaded, f_n, f_t, speed, p_xy, params: Tracti
     normal and tangential force f_n, f_t (N), tangential `speed` (m/s) and the foot's point p_xy
     (F x 2, m); `heavy` (F bools, default `loaded`): the samples whose ratio counts for the usable
     traction (a stance's full load: at a light one a cohesive soil's ratio A c / f_n + tan(phi)
-    is larger than the load it must carry allows). Returns the new state."""
+    is larger than the load it must carry allows). Returns the new state (`foot_traction` per foot)."""
     heavy = loaded if heavy is None else heavy
-    s = state.copy()
-    R = _R
+    s = np.array(state, float)
+    prm = traction_array(params)
+    p_xy = np.asarray(p_xy, float)
     for f in range(s.shape[0]):
-        if not stance[f]:
-            if s[f, R["in_stance"]] > 0.5:  # the stance just ended: keep its figures
-                for name in ("max", "slid", "use", "far"):
-                    for k in range(STANCES_KEPT - 1, 0, -1):
-                        s[f, R[f"{name}{k}"]] = s[f, R[f"{name}{k - 1}"]]
-                    s[f, R[f"{name}0"]] = s[f, R[{"max": "cur_max", "slid": "cur_slid"}.get(name, f"cur_{name}")]]
-                s[f, [R["s_tt"], R["count"]]] *= params.stance_forgetting
-                s[f, _ALL_SUMS] *= params.stance_forgetting
-            s[f, [R["cur_max"], R["cur_slid"], R["cur_use"], R["cur_far"], R["in_stance"]]] = 0.0
-            s[f, [R["r1"], R["r2"], R["v1"], R["v2"]]] = -1.0
-            continue
-        if s[f, R["in_stance"]] < 0.5:  # touchdown: the shear displacement's origin
-            s[f, R["p0x"]], s[f, R["p0y"]] = p_xy[f]
-        s[f, R["in_stance"]] = 1.0
-        r = float(f_t[f] / f_n[f]) if loaded[f] else -1.0
-        v = float(speed[f]) if loaded[f] else -1.0
-        r_f = min(r, s[f, R["r1"]], s[f, R["r2"]])
-        v_f = min(v, s[f, R["v1"]], s[f, R["v2"]])
-        s[f, R["r2"]], s[f, R["r1"]], s[f, R["v2"]], s[f, R["v1"]] = s[f, R["r1"]], r, s[f, R["v1"]], v
-        if r_f < 0.0:
-            continue
-        s[f, R["cur_max"]] = max(s[f, R["cur_max"]], r_f)
-        j = float(np.hypot(p_xy[f][0] - s[f, R["p0x"]], p_xy[f][1] - s[f, R["p0y"]]))  # m, from touchdown
-        if heavy[f] and j <= params.usable_slip:  # the usable traction: loaded, within the slip
-            s[f, R["cur_use"]] = max(s[f, R["cur_use"]], r_f)
-        if v_f > params.slip_speed and j > params.usable_slip:
-            s[f, R["cur_far"]] = 1.0
-        if v_f > params.slip_speed:
-            s[f, R["cur_slid"]] = max(s[f, R["cur_slid"]], r_f)  # the largest sliding ratio
-            g = 1.0 - np.exp(-j / SHEAR_K)
-            fn, ft = float(f_n[f]), float(f_t[f])
-            s[f, R["s_tt"]] += ft * ft
-            s[f, R["count"]] += 1.0
-            s[f, _SUM["s_gg"]] += g * g
-            s[f, _SUM["s_gf"]] += g * g * fn
-            s[f, _SUM["s_ff"]] += (g * fn) ** 2
-            s[f, _SUM["b_g"]] += g * ft
-            s[f, _SUM["b_f"]] += g * fn * ft
+        foot_traction(s[f], bool(stance[f]), bool(loaded[f]), bool(heavy[f]), float(f_n[f]), float(f_t[f]),
+                      float(speed[f]), p_xy[f, 0], p_xy[f, 1], prm)
     return s
+
+
+_I_R1, _I_R2, _I_V1, _I_V2 = _R["r1"], _R["r2"], _R["v1"], _R["v2"]
+_I_MAX, _I_SLID, _I_USE, _I_FAR = _R["cur_max"], _R["cur_slid"], _R["cur_use"], _R["cur_far"]
+_I_IN, _I_P0X, _I_P0Y, _I_STT, _I_COUNT = _R["in_stance"], _R["p0x"], _R["p0y"], _R["s_tt"], _R["count"]
+# per kept figure (max, slid, use, far): its column in stance k = 0..STANCES_KEPT-1, and the current's
+_KEPT = np.array([[_R[f"{name}{k}"] for k in range(STANCES_KEPT)] for name in ("max", "slid", "use", "far")], np.int64)
+_CURRENT = np.array([_I_MAX, _I_SLID, _I_USE, _I_FAR], np.int64)
+_SUM0 = len(_SCALARS)  # the shear sums' first column; sum m of K_j k at _SUM0 + m * _NK + k
+
+
+@njit(cache=True)
+def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm):
+    """One foot's sample (update_traction's, in place on its row s; prm: traction_array)."""
+    slip_speed, stance_forgetting, usable_slip = prm[0], prm[1], prm[2]
+    if not stance:
+        if s[_I_IN] > 0.5:  # the stance just ended: keep its figures
+            for m in range(4):
+                for k in range(STANCES_KEPT - 1, 0, -1):
+                    s[_KEPT[m, k]] = s[_KEPT[m, k - 1]]
+                s[_KEPT[m, 0]] = s[_CURRENT[m]]
+            s[_I_STT] *= stance_forgetting
+            s[_I_COUNT] *= stance_forgetting
+            for c in range(_SUM0, s.shape[0]):
+                s[c] *= stance_forgetting
+        s[_I_MAX], s[_I_SLID], s[_I_USE], s[_I_FAR], s[_I_IN] = 0.0, 0.0, 0.0, 0.0, 0.0
+        s[_I_R1], s[_I_R2], s[_I_V1], s[_I_V2] = -1.0, -1.0, -1.0, -1.0
+        return
+    if s[_I_IN] < 0.5:  # touchdown: the shear displacement's origin
+        s[_I_P0X], s[_I_P0Y] = px, py
+    s[_I_IN] = 1.0
+    r = f_t / f_n if loaded else -1.0
+    v = speed if loaded else -1.0
+    r_f = min(r, s[_I_R1], s[_I_R2])
+    v_f = min(v, s[_I_V1], s[_I_V2])
+    s[_I_R2], s[_I_R1], s[_I_V2], s[_I_V1] = s[_I_R1], r, s[_I_V1], v
+    if r_f < 0.0:
+        return
+    s[_I_MAX] = max(s[_I_MAX], r_f)
+    j = math.hypot(px - s[_I_P0X], py - s[_I_P0Y])  # m, from touchdown
+    if heavy and j <= usable_slip:  # the usable traction: loaded, within the slip
+        s[_I_USE] = max(s[_I_USE], r_f)
+    if v_f > slip_speed and j > usable_slip:
+        s[_I_FAR] = 1.0
+    if v_f > slip_speed:
+        s[_I_SLID] = max(s[_I_SLID], r_f)  # the largest sliding ratio
+        s[_I_STT] += f_t * f_t
+        s[_I_COUNT] += 1.0
+        for k in range(_NK):
+            g = 1.0 - math.exp(-j / SHEAR_K[k])
+            s[_SUM0 + k] += g * g  # s_gg
+            s[_SUM0 + _NK + k] += g * g * f_n  # s_gf
+            s[_SUM0 + 2 * _NK + k] += (g * f_n) ** 2  # s_ff
+            s[_SUM0 + 3 * _NK + k] += g * f_t  # b_g
+            s[_SUM0 + 4 * _NK + k] += g * f_n * f_t  # b_f
+
+
+@njit(cache=True)
+def foot_shear_fit(s, ridge):
+    """(A c (N), tan(phi), K_j (m)) of the best K_j of one foot's row s, or nans where it never slid."""
+    if s[_I_COUNT] <= 0:
+        return np.nan, np.nan, np.nan
+    best, best_res, best_ac, best_tp = 0, np.inf, 0.0, 0.0
+    for k in range(_NK):
+        gg, gf, ff = s[_SUM0 + k], s[_SUM0 + _NK + k], s[_SUM0 + 2 * _NK + k]
+        bg, bf = s[_SUM0 + 3 * _NK + k], s[_SUM0 + 4 * _NK + k]
+        a11, a22 = gg * (1.0 + ridge) + 1e-12, ff * (1.0 + ridge) + 1e-12  # each column's own scale
+        det = a11 * a22 - gf * gf
+        ac, tp = (a22 * bg - gf * bf) / det, (a11 * bf - gf * bg) / det
+        residual = s[_I_STT] - (ac * bg + tp * bf)
+        if residual < best_res:
+            best, best_res, best_ac, best_tp = k, residual, ac, tp
+    return best_ac, best_tp, SHEAR_K[best]
 
 
 def shear_fit(state, params: TractionParams):
     """Per foot: (A c (N), tan(phi), K_j (m)) of the best K_j, or nans where no foot slid."""
-    gg, gf, ff = state[:, _SUM["s_gg"]], state[:, _SUM["s_gf"]], state[:, _SUM["s_ff"]]
-    bg, bf = state[:, _SUM["b_g"]], state[:, _SUM["b_f"]]
-    a11, a22 = gg * (1.0 + params.ridge) + 1e-12, ff * (1.0 + params.ridge) + 1e-12  # each column's own scale
-    det = a11 * a22 - gf * gf
-    ac = (a22 * bg - gf * bf) / det
-    tp = (a11 * bf - gf * bg) / det
-    residual = state[:, [_R["s_tt"]]] - (ac * bg + tp * bf)
-    best = np.argmin(residual, axis=1)
-    rows = np.arange(state.shape[0])
-    slid = state[:, _R["count"]] > 0
-    return (np.where(slid, ac[rows, best], np.nan), np.where(slid, tp[rows, best], np.nan),
-            np.where(slid, SHEAR_K[best], np.nan))
+    fits = np.array([foot_shear_fit(np.asarray(row, float), params.ridge) for row in state]).reshape(-1, 3)
+    return fits[:, 0], fits[:, 1], fits[:, 2]
+
+
+def traction_array(params: TractionParams) -> np.ndarray:
+    """The parameters the compiled steps read, as floats (in this order)."""
+    return np.array([params.slip_speed, params.stance_forgetting, params.usable_slip, params.consistency,
+                     params.min_fit_samples, params.ridge, params.consistency_floor, params.far_stances])
+
+
+@njit(cache=True)
+def foot_traction_estimate(s, prm, out):
+    """One foot's traction_estimate into out: (mu, is_bound, spread, shear_K, usable, usable_is_bound)."""
+    consistency, min_fit, ridge, floor, far_stances = prm[3], prm[4], prm[5], prm[6], prm[7]
+    largest, sliding, usable = s[_I_MAX], s[_I_SLID], s[_I_USE]
+    far = 1.0 if s[_I_FAR] > 0.5 else 0.0
+    for k in range(STANCES_KEPT):
+        largest, sliding = max(largest, s[_KEPT[0, k]]), max(sliding, s[_KEPT[1, k]])
+        usable = max(usable, s[_KEPT[2, k]])
+        far += 1.0 if s[_KEPT[3, k]] > 0.5 else 0.0
+    is_bound = not (sliding > 0.0 and sliding >= consistency * largest)
+    smallest = largest
+    for k in range(STANCES_KEPT + 1):
+        m = s[_I_MAX] if k == 0 else s[_KEPT[0, k - 1]]
+        if m > 0:
+            smallest = min(smallest, m)
+    _, _, K_j = foot_shear_fit(s, ridge)
+    fitted = s[_I_COUNT] >= min_fit and math.isfinite(K_j)
+    far_value = far >= far_stances and usable >= floor * largest
+    out[0], out[1], out[2] = largest, 1.0 if is_bound else 0.0, 0.0 if is_bound else largest - smallest
+    out[3], out[4], out[5] = K_j if fitted else 0.0, usable, 0.0 if far_value else 1.0
 
 
 def traction_estimate(state, params: TractionParams):
@@ -144,17 +206,9 @@ def traction_estimate(state, params: TractionParams):
     (else 0); usable the largest ratio held under load within `usable_slip` of the touchdown
     point, a value where the loaded foot slid past it (the soil gave no more within that slip),
     else a lower bound."""
-    R = _R
-    cols = [R["cur_max"], *(R[f"max{k}"] for k in range(STANCES_KEPT))]
-    slid = [R["cur_slid"], *(R[f"slid{k}"] for k in range(STANCES_KEPT))]
-    maxima = state[:, cols]
-    largest = maxima.max(axis=1)
-    sliding = state[:, slid].max(axis=1)
-    is_bound = ~((sliding > 0.0) & (sliding >= params.consistency * largest))
-    spread = np.where(is_bound, 0.0, largest - np.where(maxima > 0, maxima, largest[:, None]).min(axis=1))
-    _, _, K_j = shear_fit(state, params)
-    fitted = (state[:, R["count"]] >= params.min_fit_samples) & np.isfinite(K_j)
-    usable = state[:, [R["cur_use"], *(R[f"use{k}"] for k in range(STANCES_KEPT))]].max(axis=1)
-    far = (state[:, [R["cur_far"], *(R[f"far{k}"] for k in range(STANCES_KEPT))]] > 0.5).sum(axis=1) >= params.far_stances
-    far &= usable >= params.consistency_floor * largest
-    return largest, is_bound, spread, np.where(fitted, np.nan_to_num(K_j), 0.0), usable, ~far
+    rows = np.zeros((len(state), 6))
+    prm = traction_array(params)
+    for f in range(len(state)):
+        foot_traction_estimate(np.asarray(state[f], float), prm, rows[f])
+    bound, usable_bound = rows[:, 1] > 0.5, rows[:, 5] > 0.5
+    return rows[:, 0], bound, rows[:, 2], rows[:, 3], rows[:, 4], usable_bound
