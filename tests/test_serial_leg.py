@@ -15,7 +15,8 @@ from locosoil.models.robots.loader import StandingPlant
 from locosoil.models.robots.spec import LoadRobotSpec
 from locosoil.systems.multibody import serial_leg
 from locosoil.systems.multibody.serial_leg import (
-    FlushStaleCallers, PaperLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics, serial_generalized_force)
+    FlushStaleCallers, FIRST_ORIGIN, PaperLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics,
+    serial_generalized_force, serial_leg_jacobians_world)
 
 
 def _legs(plant, spec):
@@ -40,6 +41,8 @@ def _check(plant, ctx, legs, rng, states=5):
         R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
         np.testing.assert_allclose(R, legs[0][0].EvalPoseInWorld(ctx).rotation().matrix(), atol=1e-12)  # R_WB
         f = rng.normal(size=(len(legs), 3)) * 100.0
+        J_world = np.zeros((len(legs), 3, 3))
+        serial_leg_jacobians_world(x, chain, qi, R, J_world)
         tau_drake = np.zeros(nv)
         for i, (_, _, body, offset, *radius) in enumerate(legs):
             p = np.asarray(offset, float)
@@ -48,6 +51,10 @@ def _check(plant, ctx, legs, rng, states=5):
             # The foot's lowest point (its sphere's centre less the radius), the centre's velocity.
             np.testing.assert_allclose(out[i, 3:6], p_W - [0.0, 0.0, radius[0] if radius else 0.0], atol=1e-12)
             np.testing.assert_allclose(out[i, 6:9], J @ x[nq:], atol=1e-12)
+            np.testing.assert_allclose(J_world[i], J[:, vi[i]], atol=1e-12)  # the leg's columns, world axes
+            hip = legs[i][0].EvalPoseInWorld(ctx).multiply(chain[i, FIRST_ORIGIN])  # the first joint's origin
+            joint = plant.get_joint(plant.GetJointByName(legs[i][1][0]).index())
+            np.testing.assert_allclose(hip, joint.frame_on_child().CalcPoseInWorld(ctx).translation(), atol=1e-12)
             tau_drake += J.T @ f[i]
         out[:, 0:3] = f
         tau = np.zeros(nv)

@@ -122,11 +122,19 @@ def minimum_jerk(s: float):
 
 def blend(p0, p1, s: float, s0: float, s1: float, T: float):
     """(p, v, a): the minimum-jerk blend from p0 to p1 over the fraction [s0, s1] of a motion of
-    T s, at the fraction s (held at the ends outside it)."""
-    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    T s, at the fraction s (held at the ends outside it). In plain floats (numpy's per-element
+    overhead is most of a 3-vector's cost; the swing legs call this every 2 ms)."""
     w = s1 - s0
     r, rd, rdd = minimum_jerk((s - s0) / w)
-    return p0 + (p1 - p0) * r, (p1 - p0) * rd / (w * T), (p1 - p0) * rdd / (w * w * T * T)
+    vs, As = w * T, w * w * T * T
+    p, v, a = [], [], []
+    for a0, a1 in zip(p0, p1):
+        a0 = float(a0)
+        dp = float(a1) - a0
+        p.append(a0 + dp * r)
+        v.append(dp * rd / vs)
+        a.append(dp * rdd / As)
+    return np.array(p), np.array(v), np.array(a)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,12 +167,13 @@ def raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_duration: float, trunk_hei
     """The touchdown point (x, y) on the ground: under the hip at touchdown, half a stance of the
     commanded velocity ahead, plus the capture-point feedback sqrt(h / g) (v - v_cmd), clipped
     to `max_step` (m) around the hip's projection."""
-    v, vc = np.asarray(v_trunk, float)[:2], np.asarray(v_cmd, float)[:2]
-    step = 0.5 * stance_duration * vc + math.sqrt(trunk_height / gravity) * (v - vc)
-    n = float(np.linalg.norm(step))
+    half, k = 0.5 * stance_duration, math.sqrt(trunk_height / gravity)
+    sx = half * float(v_cmd[0]) + k * (float(v_trunk[0]) - float(v_cmd[0]))
+    sy = half * float(v_cmd[1]) + k * (float(v_trunk[1]) - float(v_cmd[1]))
+    n = math.sqrt(sx * sx + sy * sy)
     if n > max_step:
-        step *= max_step / n
-    return np.asarray(p_hip_td, float)[:2] + step
+        sx, sy = sx * (max_step / n), sy * (max_step / n)
+    return np.array([float(p_hip_td[0]) + sx, float(p_hip_td[1]) + sy])
 
 
 STEP_OVER = (0.35, 0.2, 0.8, 0.65)  # fractions of the swing: lift ends, travel starts, travel ends, descent starts

@@ -38,9 +38,10 @@ from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule, StepOverTrajectory, SwingTrajectory, raibert_foothold
-from locosoil.systems.multibody.leg_kinematics import LegChain, leg_jacobian_world, rotation_from_quaternion
+from locosoil.systems.multibody.leg_kinematics import rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
-from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
+from locosoil.systems.multibody.serial_leg import (FIRST_ORIGIN, PaperLegs, SerialChainArrays, serial_foot_kinematics,
+                                                  serial_leg_jacobians_world)
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
 from locosoil.systems.sensing.terrain_view import EDGE_SLOPE, clear_foothold, height, path_peak, steepest
 
@@ -81,11 +82,12 @@ class SwingLegController(LeafSystem):
         if self._p.below_ground is None:
             self._p.below_ground = BELOW_GROUND[schedule.params.gait]
         self._schedule, self._command = schedule, command
-        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
         # The feet's kinematics, compiled (the legs as serial chains; ~15x cheaper from here than
         # leg_kinematics.foot_kinematics in Python); `_fk` is its scratch output.
         self._fk_args = SerialChainArrays(plant, PaperLegs(plant))
         self._fk = np.zeros((N_FEET, 9))
+        self._J = np.zeros((N_FEET, 3, 3))  # scratch: the legs' world Jacobians (serial_leg_jacobians_world)
+        self._p_BH = self._fk_args[0][:, FIRST_ORIGIN].copy()  # m, the hips in the trunk's frame
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
@@ -107,6 +109,9 @@ class SwingLegController(LeafSystem):
         serial_foot_kinematics(x, self._nq, *self._fk_args, self._fk)
         P, U = self._fk[:, 3:6].tolist(), self._fk[:, 6:9].tolist()
         R_WB = rotation_from_quaternion(x[0:4])
+        serial_leg_jacobians_world(x, self._fk_args[0], self._fk_args[1], R_WB, self._J)
+        p_hips = [x[4:7] + R_WB @ p_BH for p_BH in self._p_BH]
+        commands = {}  # the command at each touchdown time asked (both feet of a pair share one)
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = schedule.stance_duration()
@@ -120,7 +125,7 @@ class SwingLegController(LeafSystem):
                 s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
             if stance:
                 if P[i][2] > ground + p.liftoff_height:  # bounced off (or not yet down): reach down
-                    J = leg_jacobian_world(self._chains[i], x, self._nq, R_WB)
+                    J = self._J[i]
                     F = p.kp * (np.array([0.0, 0.0, ground - p.below_ground - P[i][2]])) - p.kd * np.asarray(U[i])
                     tau[3 * i:3 * i + 3] += J.T @ F
                     contact[i] = 0.0
@@ -129,9 +134,10 @@ class SwingLegController(LeafSystem):
             if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
                 s[0], s[1], s[2:5], s[5], s[6], s[7] = 1.0, t0, P[i], 0.0, 0.0, 0.0
             # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
-            v_cmd, _ = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)
-            c = self._chains[i]
-            p_hip = np.asarray(x[4:7]) + R_WB @ np.asarray(c.p_BH)
+            if t1 not in commands:
+                commands[t1] = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)[0]
+            v_cmd = commands[t1]
+            p_hip = p_hips[i]
             ahead = max(t1 - t, 0.0)
             p_hip_td = p_hip + np.array([v_cmd[0] * ahead, v_cmd[1] * ahead, 0.0])
             xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
@@ -163,8 +169,7 @@ class SwingLegController(LeafSystem):
                     and U[i][2] > -p.touchdown_speed):
                 s[0], s[5] = 0.0, 1.0  # touched down: stance from now on in this window
                 continue
-            J = leg_jacobian_world(c, x, self._nq, R_WB)
-            tau[3 * i:3 * i + 3] += J.T @ F
+            tau[3 * i:3 * i + 3] += self._J[i].T @ F
             contact[i] = 0.0
         discrete_state.get_mutable_vector(self._feet).SetFromVector(feet)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)

@@ -37,6 +37,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 
 JOINT_WIDTH = 15  # R (9), p (3), axis (3)
 CHAIN_WIDTH = 3 * JOINT_WIDTH + 4  # the joints, p_F (3), the foot's radius
+FIRST_ORIGIN = slice(9, 12)  # a chain row's first joint's origin in the trunk's frame (m): the hip
 
 
 def FlushStaleCallers(*dispatchers, sources=()):
@@ -278,3 +279,15 @@ def serial_generalized_force(x, nq, chain, qi, vi, R, out, tau):
         g2 = R[0, 2] * f0 + R[1, 2] * f1 + R[2, 2] * f2
         for c in range(3):
             tau[vi[i, c]] += J[0, c] * g0 + J[1, c] * g1 + J[2, c] * g2
+
+
+@njit(cache=True)
+def serial_leg_jacobians_world(x, chain, qi, R, out):
+    """out[i] = R_WB J_i (3 x 3): each leg's foot translational Jacobian w.r.t. its three joints'
+    rates, in world axes, the trunk held (R: R_WB)."""
+    J = np.empty((3, 3))
+    for i in range(chain.shape[0]):
+        leg_jacobian_body(x, chain, qi, i, J)
+        for r in range(3):
+            for c in range(3):
+                out[i, r, c] = R[r, 0] * J[0, c] + R[r, 1] * J[1, c] + R[r, 2] * J[2, c]
