@@ -74,6 +74,32 @@ def test_anchor_moves_when_the_foot_slips():
     np.testing.assert_array_equal(update[3:5], a[3:5])
 
 
+def test_a_foot_released_in_the_soil_takes_its_anchor_along():
+    """A foot 2 mm into sand whose anchor is 2 cm ahead: the implicit step's normal force comes out
+    negative through the feet's coupling (measured), so the foot is released: no force, and, as
+    Coulomb's law has it for a zero normal force, its anchor follows it (the slip is the anchor's
+    move). With the anchor left 2 cm away the foot stayed released, sinking with no force, for 35
+    ms of a walk (3 mm deep, then 5 kN when it was caught). The next step loads it."""
+    station, info, context, plant, soil = _station()
+    station.GetInputPort("actuation").FixValue(context, np.zeros(18))
+    _sink(plant, plant.GetMyMutableContextFromRoot(context), 2e-3, velocity=(0, 0, -0.1))
+    sc = soil.GetMyMutableContextFromRoot(context)
+    cs = soil.GetOutputPort("contact_state").Eval(sc)
+    a = np.zeros(12)
+    for i, leg in enumerate(LEG_NAMES):
+        a[3 * i: 3 * i + 2] = foot_position(cs, leg)[:2]
+    p_fl = foot_position(cs, "front_left")[:2]
+    a[0:2] = p_fl + np.array([0.02, 0.0])
+    sc.SetDiscreteState(0, a)
+    assert np.all(foot_force(soil.GetOutputPort("contact_state").Eval(sc), "front_left") == 0.0)
+    update = soil.NextAnchors(sc)
+    np.testing.assert_allclose(update[0:2], p_fl, atol=1e-12)
+    assert update[2] == pytest.approx(0.02, rel=1e-9)
+    np.testing.assert_array_equal(update[3:], a[3:])  # the loaded feet keep theirs
+    sc.SetDiscreteState(0, update)
+    assert foot_force(soil.GetOutputPort("contact_state").Eval(sc), "front_left")[2] > 0.0
+
+
 @pytest.mark.parametrize("terrain", ["loose_clay", "sand", "concrete"])
 @pytest.mark.parametrize("rate", [0.0, 0.1])  # m/s of the trunk into the ground
 def test_force_is_the_law_at_the_end_of_the_step(terrain, rate):

@@ -161,6 +161,8 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, laws, rects, grid, meta, h, im
                 fx, fy = fx * s, fy * s
                 slipping[i] = True
             out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
+        elif contact[i]:  # released in the soil: no normal force, so no shear (Coulomb), and its
+            slipping[i] = True  # anchor follows it (a stale one left it released: measured 35 ms, 3 mm deep)
     update_anchors(out, slipping, anchors, kh, anchors_out)
     if mapped:
         to_world(out, frames, world, anchors_out, 3, 0)

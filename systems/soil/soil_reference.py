@@ -177,4 +177,7 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
         fx, fy, slip = cap_friction(mu * fz, fx, fy)
         force[i] = [fx, fy, fz]
         slipping[i] = slip
+    for i in contact:  # released in the soil: no force, its anchor follows it (soil_kernel.soil_step)
+        if i not in active:
+            slipping[i] = True
     return force, slipping
