@@ -313,17 +313,19 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
 
 @pytest.mark.slow
 def test_adaptation_keeps_a_trot_up_on_a_slippery_soil():
-    """Sand with mu 0.4, below the leg MPC's fixed pyramid (0.6): with the fixed model the trot
-    falls (measured at 2.25 s); learning mu from the feet's slides (0.40) and taking 0.85 of it
-    holds the 2.5 s trot."""
+    """Sand with mu 0.3, below the leg MPC's fixed pyramid (0.6): with the fixed model the trot
+    misses the walking targets (measured: tilt 15.4 deg, speed 0.443 m/s of 0.5); learning mu from
+    the feet's slides (0.30) and taking 0.85 of it meets them (tilt 3.4 deg, 0.500 m/s). At mu
+    0.4, since the soil's release fix, neither falls (learnt: tilt 11.8 deg; fixed: speed -12 %);
+    at 0.35 the fixed model falls at 2.5 s and the learnt one holds."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
 
     walk, _ = WalkPlan("trot", 0.5, duration=2.5)
-    scenario = Scenario(terrain="sand", soil=SoilOverrides(friction=0.4), duration=2.5)
+    scenario = Scenario(terrain="sand", soil=SoilOverrides(friction=0.3), duration=2.5)
     learnt, _ = RunWalk(scenario, walk)
     scenario.controller.adapt = False
     fixed, _ = RunWalk(scenario, walk)
-    assert not learnt.fell and fixed.fell
+    assert learnt.success and not fixed.success, (learnt.failure, fixed.failure)
     mus = [learnt.soil_estimate["soil_estimate"][leg]["mu"] for leg in learnt.soil_estimate["soil_estimate"]]
-    assert np.all(np.abs(np.array(mus) - 0.4) <= 0.1), mus
+    assert np.all(np.abs(np.array(mus) - 0.3) <= 0.1), mus

@@ -96,6 +96,7 @@ class ArmMotionMpc(MpcController):
             6, 3, 6, params.horizon, Q=np.r_[np.full(3, params.q_position), np.full(3, params.q_velocity)],
             R=params.r_rate, u_min=np.full(3, -f), u_max=np.full(3, f), solver=params.solver,
         )
+        self._mpc.Prepare()  # the QP's program built now, not in the first tick that needs it
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._target_port = self.DeclareVectorInputPort("target", 3)
         # Optional: the target's velocity (m/s, world), for a target that moves (carried with the

@@ -163,6 +163,7 @@ class LegForceMpc(MpcController):
             u_min=u_min, u_max=u_max, y_max=y_max,
             G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
         )
+        self._mpc.Prepare()  # the QP's program built now, not in the first tick that needs it
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._estimate_port = self.DeclareVectorInputPort("soil_estimate", ESTIMATE_SIZE)
         # Discrete state: held outputs, the estimator, the last measurement and drift, the

@@ -217,27 +217,39 @@ class LinearMpc:
         return y.reshape(self.N, self.ny)
 
     # ---- the program (scratch) ------------------------------------------------------------------
+    def Prepare(self, H=None, Gam=None):
+        """Builds the scratch program (and daqp's reader of it) now, with H and Gam as its first
+        coefficients (default: identity and zeros; every solve sets its own): a controller calls
+        this at construction, so that its first solve does not pay the program's set-up (24 ms,
+        a deadline miss at the first constrained tick of a trot, measured)."""
+        n = self.Nc * self.nu
+        H = np.eye(n) if H is None else H
+        Gam = np.zeros((self.N * self.ny, n)) if Gam is None else Gam
+        prog = MathematicalProgram()
+        U = prog.NewContinuousVariables(n, "U")
+        self._cost = prog.AddQuadraticCost(H, np.zeros(len(U)), U, is_convex=True)
+        self._box = prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
+        self._general = None
+        if self.G_u is not None:  # the constructor's G_u fixes the row count
+            # One binding per move, on that move's inputs: G_u u_j <= g_u (its coefficients, the
+            # same for every move, updated per solve: 10 small updates cost a third of one
+            # block-diagonal (Nc r) x (Nc nu) update, measured).
+            r, nu = len(self.g_u), self.nu
+            self._general = [prog.AddLinearConstraint(np.zeros((r, nu)), np.full(r, -np.inf), np.zeros(r),
+                                                      U[j * nu:(j + 1) * nu]) for j in range(self.Nc)]
+        self._output = None
+        if self._has_output:
+            n = self.N * self.ny
+            self._output = prog.AddLinearConstraint(Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
+        self._prog, self._U, self._loaded = prog, U, None
+        if self._solver_name == "daqp":
+            self._reader, self._reader_prog = ProgramQpReader(prog), prog
+
     def _Program(self, model: CondensedModel, G_u, g_u):
         """The program, with `model`'s Hessian and output rows and the general constraints
         (G_u, g_u) loaded (each only when it differs from what is loaded)."""
         if self._prog is None:
-            prog = MathematicalProgram()
-            U = prog.NewContinuousVariables(self.Nc * self.nu, "U")
-            self._cost = prog.AddQuadraticCost(model.H, np.zeros(len(U)), U, is_convex=True)
-            self._box = prog.AddBoundingBoxConstraint(self._U_lb, self._U_ub, U)
-            self._general = None
-            if self.G_u is not None:  # the constructor's G_u fixes the row count
-                # One binding per move, on that move's inputs: G_u u_j <= g_u (its coefficients, the
-                # same for every move, updated per solve: 10 small updates cost a third of one
-                # block-diagonal (Nc r) x (Nc nu) update, measured).
-                r, nu = len(self.g_u), self.nu
-                self._general = [prog.AddLinearConstraint(np.zeros((r, nu)), np.full(r, -np.inf), np.zeros(r),
-                                                          U[j * nu:(j + 1) * nu]) for j in range(self.Nc)]
-            self._output = None
-            if self._has_output:
-                n = self.N * self.ny
-                self._output = prog.AddLinearConstraint(model.Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
-            self._prog, self._U, self._loaded = prog, U, model
+            self.Prepare(model.H, model.Gam)
         if self._loaded is not model:
             self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu), 0.0, True)
             if self._output is not None:
