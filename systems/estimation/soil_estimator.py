@@ -72,7 +72,7 @@ class SoilEstimator(LeafSystem):
     def __init__(self, plant, period: float, terrain=None, params: RegressionParams = RegressionParams(),
                  traction: TractionParams = TractionParams(), feedback=None, legs=None):
         super().__init__()
-        self._h, self._terrain, self._params, self._traction = period, terrain, params, traction
+        self._h, self._params, self._traction = period, params, traction
         self._pack_every = max(1, int(round(READ_PERIOD / period)))
         self._feedback = None if feedback is None else np.asarray(feedback, float)
         # The ratios |f_t| / f_n of feet carrying less than this are left out of the friction:

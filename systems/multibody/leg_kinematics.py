@@ -81,20 +81,6 @@ def foot_kinematics(chains, x: list, nq: int, sin=math.sin, cos=math.cos):
     return P, U
 
 
-def leg_jacobian_world(chain, x, nq, R_WB) -> np.ndarray:
-    """d(p_WF)/d(q_leg) (3 x 3, world): the foot's translational Jacobian w.r.t. the leg's hip_roll,
-    hip_pitch and knee rates, with the trunk held (R_WB: 3 x 3)."""
-    qr, qa, qk = x[chain.qi[0]], x[chain.qi[1]], x[chain.qi[2]]
-    b = qa + qk
-    sa, ca, sb, cb = math.sin(qa), math.cos(qa), math.sin(b), math.cos(b)
-    sr, cr = math.sin(qr), math.cos(qr)
-    sx = -chain.l1 * sa - chain.l2 * sb
-    sz = -chain.l1 * ca - chain.l2 * cb
-    cols = np.array([[0.0, -cr * sz, -sr * sz], [sz, sr * sx, -cr * sx],
-                     [-chain.l2 * cb, -sr * chain.l2 * sb, cr * chain.l2 * sb]]).T
-    return np.asarray(R_WB) @ cols
-
-
 def rotation_from_quaternion(q) -> np.ndarray:
     """R (3 x 3) of a quaternion (w, x, y, z), normalized here (in plain floats: numpy's scalar
     arithmetic costs ~10x more, and this runs several times a plant step while walking)."""
