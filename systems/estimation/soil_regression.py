@@ -13,7 +13,7 @@ n_c). Variances: sigma^2 P per
 coefficient (sigma^2 the best candidate's mean residual, P the inverse information); for n, from
 the parabola's curvature, sd_n = sqrt(J_min / (N_eff a)). The forgetting is directional (see
 `update_normal`): no wind-up in a direction the data stop exciting. A change of soil under a foot
-(its best law's prediction off by 50 % for 20 ms) resets that foot's banks (`reset_changed`).
+(its best law's prediction off by 50 % for 20 ms) resets that foot's banks (`foot_reset`).
 """
 
 import dataclasses
@@ -77,7 +77,7 @@ _NONLINEAR = CANDIDATE_NONLINEAR.astype(np.float64)
 
 @njit(cache=True)
 def _phi(d, d_dot, c):
-    """Candidate c's regressor (2 floats) at (d, d_dot) (regressors' row)."""
+    """Candidate c's regressor phi = (d^n, g(d) d_dot+) (2 floats, scaled units) at (d, d_dot)."""
     ds = max(d, 0.0) * D_SCALE
     dn = ds ** CANDIDATE_N[c]
     g = dn if _NONLINEAR[c] != 0.0 else 1.0
@@ -86,7 +86,9 @@ def _phi(d, d_dot, c):
 
 @njit(cache=True)
 def foot_reset(theta, R, z, J, N, misses, f, d, d_dot, y, prm):
-    """The change detector on foot f's sample (d, d_dot, y = f_n), in place (reset_changed's)."""
+    """The change detector on foot f's sample (d, d_dot, y = f_n), in place: whether the best
+    candidate's a-priori error exceeds `reset_error` of the force; `misses` counts such samples in
+    a row; at `reset_samples` the foot's banks go back to the prior."""
     p0, reset_error, reset_samples, min_samples = prm[2], prm[5], prm[6], prm[7]
     if N[f] <= min_samples:
         return
@@ -141,17 +143,6 @@ def foot_update(theta, R, z, J, N, f, d, d_dot, y, prm):
         cap = max(0.5 * abs(y), 10.0)
         J[f, c] = lam_j * J[f, c] + min(limit * limit if w < 1.0 else e * e, cap * cap)
     N[f] = lam_j * n_f + 1.0
-
-
-def reset_changed(theta, R, z, J, N, misses, active, d, d_dot, f_n, params: RegressionParams):
-    """The change detector: per active foot, whether the best candidate's a-priori error exceeds
-    `reset_error` of the force; `misses` counts such samples in a row (F); a foot at
-    `reset_samples` has its banks reset to the prior. Returns (theta, R, z, J, N, misses)."""
-    out = [np.array(a, float) for a in (theta, R, z, J, N, misses)]
-    prm = regression_array(params)
-    for f in np.flatnonzero(active):
-        foot_reset(*out, int(f), float(d[f]), float(d_dot[f]), float(f_n[f]), prm)
-    return tuple(out)
 
 
 def update_normal(theta, R, z, J, N, active, d, d_dot, f_n, params: RegressionParams):
