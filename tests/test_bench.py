@@ -61,7 +61,8 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
         assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9, key
         assert {row["entry"] for row in p["rows"]} >= must, key
         assert all(row["us_per_step"] > 0 for row in p["rows"] if not row["entry"].startswith("Drake")), key
-    assert set(b["robots"]) == {"paper", "go2_z1"} and all(v > 0 for v in b["robots"].values())
+    assert set(b["robots"]) == {"paper", "go2_z1"}
+    assert all(v["stand_realtime_factor"] > 0 and v["closed_loop"]["realtime_factor"] > 0 for v in b["robots"].values())
     assert set(b["walking"]) == {"trot", "pace", "walk"}
     for gait, w in b["walking"].items():
         assert w["realtime_factor"] > 0 and not w["fell"], gait

@@ -81,7 +81,13 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["reach", "--robot", "go2_z1"], "robot = 'go2_z1': only `stand` builds another robot yet; allowed paper here"),
+    (["push", "--robot", "go2_z1"], "push.impulse = 50.0 with robot 'go2_z1': a payload and a push are built"),
+    (["fetch", "--robot", "go2_z1", "--target", "2.0", "0.0", "1.0"], "robot = 'go2_z1' with fetch: its stance"),
+    (["reach", "--robot", "b1_z1", "--realism", "realistic"], "realism = 'realistic' with robot 'b1_z1': the sensors"),
+    (["reach", "--robot", "go2_z1", "--target", "1.5", "0.0", "0.5"],
+     "target = [1.5, 0.0, 0.5] is unreachable by robot go2_z1: 1.400 m from the shoulder at [0.1, 0.0, 0.4839]; "
+     "allowed 0.097 to 0.842 m"),
+    (["reproduce", "--robot", "b1_z1", "--suite", "loco"], "--suite = 'loco' with --robot b1_z1: another robot's"),
     (["stand", "--robot", "b1_z1", "--scenario-text", "{payload: 1.0}"], "payload = 1.0 with robot 'b1_z1': a payload"),
     (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
      "target with robot 'b1_z1': the arm's inverse"),

@@ -15,7 +15,7 @@ from locosoil.models.robots.loader import StandingPlant
 from locosoil.models.robots.spec import LoadRobotSpec
 from locosoil.systems.multibody import serial_leg
 from locosoil.systems.multibody.serial_leg import (
-    FlushStaleCallers, FIRST_ORIGIN, PaperLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics,
+    FlushStaleCallers, FIRST_ORIGIN, RobotLegs, SerialChainArrays, SerialLegChain, serial_foot_kinematics,
     serial_generalized_force, serial_leg_jacobians_world)
 
 
@@ -63,7 +63,7 @@ def _check(plant, ctx, legs, rng, states=5):
 
 
 def test_the_paper_robots_legs_match_drake(robot_plant, rng):
-    _check(robot_plant, robot_plant.CreateDefaultContext(), PaperLegs(robot_plant), rng)
+    _check(robot_plant, robot_plant.CreateDefaultContext(), RobotLegs(robot_plant), rng)
 
 
 @pytest.mark.parametrize("name", ["b1_z1", "go2_z1"])
@@ -74,7 +74,7 @@ def test_a_unitree_robots_legs_match_drake(name, rng, example_robot_data):
 
 
 def test_a_leg_named_with_the_wrong_joints_is_refused(robot_plant):
-    (trunk, joints, foot, offset), *_ = PaperLegs(robot_plant)
+    (trunk, joints, foot, offset, _), *_ = RobotLegs(robot_plant)
     with pytest.raises(ValueError, match=r"moves at \['front_left_hip_roll', 'front_left_hip_pitch', "
                                          r"'front_left_knee'\], not at the leg's joints"):
         SerialLegChain(robot_plant, trunk, [joints[0], joints[2], joints[1]], foot, offset)

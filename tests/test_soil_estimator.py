@@ -238,7 +238,7 @@ def test_the_observer_s_compiled_pieces_match_drake_s_multibody_terms():
 
     from locosoil.models.robots.robot import AddRobot, LEG_NAMES, foot_frame_name
     from locosoil.systems.estimation.foot_force_observer import FootForceObserver, leg_forces
-    from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
+    from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays
 
     plant = MultibodyPlant(H)
     AddRobot(plant)
@@ -258,7 +258,7 @@ def test_the_observer_s_compiled_pieces_match_drake_s_multibody_terms():
            - plant.CalcGravityGeneralizedForces(ctx) - plant.MakeActuationMatrix() @ u)
     rhs = FootForceObserver(plant).residual(x0, x1, u, H)
     assert np.max(np.abs(rhs - ref)) <= 1e-9 * np.max(np.abs(ref))
-    chain, qi, vi = SerialChainArrays(plant, PaperLegs(plant))
+    chain, qi, vi = SerialChainArrays(plant, RobotLegs(plant))
     plant.SetPositionsAndVelocities(ctx, x1)
     f_true, rhs = 100.0 * rng.standard_normal((4, 3)), np.zeros(nv)
     p, v = np.zeros((4, 3)), np.zeros((4, 3))

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from locosoil.diagrams.builders.closed_loop import check_reachable
+from locosoil.diagrams.scenario.robot import check_reachable
 from locosoil.diagrams.experiments.reproduce import LoadFinished, RunCases, WriteDiagramSvg, WriteReport
 from locosoil.diagrams.experiments.table_iii import (
     TARGET_AZIMUTH_DEG,

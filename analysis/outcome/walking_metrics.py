@@ -103,11 +103,11 @@ def touchdown_errors(times, contact, schedule) -> np.ndarray:
 def end_effector_deviation_series(plant, state, frame: str = "world"):
     """(distance (m), rotation (deg)) per sample of the end effector from where it was at the
     first sample (the point it is held at), measured in world or in the trunk frame."""
-    from locosoil.models.robots.robot import END_EFFECTOR
+    from locosoil.models.robots.robot import END_EFFECTOR, floating_body
 
     ctx = plant.CreateDefaultContext()
     ee = plant.GetFrameByName(END_EFFECTOR)
-    ref = plant.world_frame() if frame == "world" else plant.GetBodyByName("trunk").body_frame()
+    ref = plant.world_frame() if frame == "world" else floating_body(plant).body_frame()
     nq = plant.num_positions()
     p, R = [], []
     for k in range(state.shape[1]):

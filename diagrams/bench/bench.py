@@ -88,11 +88,11 @@ def StandRealtimeFactor(terrain: str, duration: float, repeats: int = 1, robot: 
     return _best(once, repeats)[0]
 
 
-def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1) -> dict:
-    """(c): the closed loop reaching the default target; its RTF and the MPCs' solve times (ms),
-    from the fastest of `repeats` runs."""
+def ClosedLoopFigures(terrain: str, duration: float, repeats: int = 1, robot: str = "paper") -> dict:
+    """(c): the closed loop of `robot` (a spec) reaching its default target (ScenarioTarget); its RTF
+    and the MPCs' solve times (ms), from the fastest of `repeats` runs."""
     def once():
-        scenario = Scenario(terrain=terrain, duration=duration, target=list(DEFAULT_TARGET))
+        scenario = Scenario(robot=robot, terrain=terrain, duration=duration)
         diagram, _, loggers = MakeClosedLoop(scenario)
         rtf, simulator = _rtf(diagram, duration, scenario)
         return rtf, (simulator, loggers)
@@ -226,14 +226,6 @@ def _warm_worker_barrier() -> float:
     return took
 
 
-class _Null:
-    def write(self, s):
-        pass
-
-    def flush(self):
-        pass
-
-
 def _case_peak_memory(duration, queue):
     from locosoil.diagrams.builders.closed_loop import RunReach
 
@@ -265,7 +257,7 @@ class BenchConfig:
     repeats: int = 2  # RTF figures: the fastest of this many runs
     profile: bool = False  # also the per-method profiles of the reach and the walking trot (bench_profile)
     solvers: bool = False  # also the solver comparison on the walking leg MPC's QPs (bench_solvers)
-    robots: tuple = ()  # also the standing loop's RTF on sand of these robots (specs), beside the paper's
+    robots: tuple = ()  # also the standing and reach loops' RTF on sand of these robots, beside the paper's
 
 
 def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
@@ -312,9 +304,10 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
         note("solvers: the walking leg MPC's QPs of a trot on sand, solved by each ...")
         out["solvers"] = CompareSolvers(max(config.duration, 1.5))
     if config.robots:
-        note(f"robots: the standing loop on sand of paper, {', '.join(config.robots)} ...")
-        out["robots"] = {r: StandRealtimeFactor("sand", config.duration, config.repeats, r)
-                         for r in ("paper", *config.robots)}
+        note(f"robots: the standing loop and the reach loop on sand of paper, {', '.join(config.robots)} ...")
+        out["robots"] = {r: {"stand_realtime_factor": StandRealtimeFactor("sand", config.duration, config.repeats, r),
+                             "closed_loop": ClosedLoopFigures("sand", config.duration, config.repeats, r)} for r in
+                         ("paper", *config.robots)}
     if config.profile:
         note("profile of a reach second and a walking trot's 2 s ...")
         out["profile"] = ProfileLoop("reach", config.terrains[0] if config.terrains else "sand")
@@ -389,8 +382,12 @@ def FormatBench(b: dict) -> str:
                      f"{st.get('2', float('nan')):.1f} s")
     lines.append(f"peak memory of one case: {b['case_peak_memory_mb']:.0f} MB")
     if "robots" in b:
-        lines.append("standing loop (b) on sand per robot: " + ", ".join(
-            f"{r} {v:.2f}x ({v / b['floor_realtime_factor']:.2f} of the paper robot's floor)" for r, v in b["robots"].items()))
+        floor = b["floor_realtime_factor"]
+        lines.append("per robot on sand (of the paper robot's floor): " + "; ".join(
+            f"{r} standing (b) {v['stand_realtime_factor']:.2f}x ({v['stand_realtime_factor'] / floor:.2f}), reach (c) "
+            f"{v['closed_loop']['realtime_factor']:.2f}x ({v['closed_loop']['realtime_factor'] / floor:.2f}), leg MPC p50/"
+            f"p99 {v['closed_loop']['leg_mpc_ms']['p50']:.2f}/{v['closed_loop']['leg_mpc_ms']['p99']:.2f} ms" for r, v in
+            b["robots"].items()))
     if "profile" in b:
         from locosoil.diagrams.bench.bench_profile import FormatProfile
 

@@ -17,6 +17,8 @@ from pydrake.systems.framework import DiagramBuilder
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
+from locosoil.diagrams.scenario.robot import (RefuseForSpecRobot, RobotArm, RobotConfig, RobotDefaultTarget,
+                                              RobotFallHeight, ScenarioRobot, check_reachable)
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation, StationInfo
@@ -38,19 +40,35 @@ LOG_PERIOD = 0.005  # s
 FALL_HEIGHT = 0.2  # m: a trunk centre below this is on the ground (standing: 0.735 m)
 
 
-def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry()):
+def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry(), robot=None):
     """The controllers' own model of the robot: a finalized continuous MultibodyPlant of
-    `geometry` (the nominal robot, or a model error's). It has the simulated plant's state layout but none of the scenario's
-    disturbances (no payload), which is what makes them unknown to the controllers."""
+    `geometry` (the nominal robot, or a model error's), or of the RobotSpec `robot`. It has the
+    simulated plant's state layout but none of the scenario's disturbances (no payload), which is
+    what makes them unknown to the controllers."""
     from pydrake.multibody.plant import MultibodyPlant
 
     from locosoil.models.robots.robot import AddRobot
 
     plant = MultibodyPlant(0.0)
     plant.set_name("controller_plant")
-    AddRobot(plant, geometry)
+    if robot is not None:
+        from locosoil.models.robots.loader import AddRobotFromSpec
+
+        AddRobotFromSpec(plant, robot)
+    else:
+        AddRobot(plant, geometry)
     plant.Finalize()
     return plant
+
+
+def ControllerRobot(scenario: Scenario, robot):
+    """(plant, foot radii (m, or None: point feet), mass (kg)) of what the controllers believe the
+    robot is: the paper robot's ControllerGeometry (perturbed under model error), or the spec `robot`."""
+    if robot is None:
+        plant, radii = MakeControllerPlant(ControllerGeometry(scenario)), None
+    else:
+        plant, radii = MakeControllerPlant(robot=robot), [leg.foot.radius for leg in robot.legs.by_name().values()]
+    return plant, radii, plant.CalcTotalMass(plant.CreateDefaultContext())
 
 
 def ControllerSoil(scenario: Scenario):
@@ -59,19 +77,6 @@ def ControllerSoil(scenario: Scenario):
     m = scenario.controller_model
     base = terrain(m.terrain)
     return terrain(m.terrain, K_N=base.K_N * (1.0 + m.stiffness_error), K_H=base.K_H * (1.0 + m.stiffness_error))
-
-
-def check_reachable(target, geometry: RobotGeometry = RobotGeometry()):
-    """Raises ParameterError when the target is outside the arm's workspace from the standing
-    pose (farther than 95 % of the stretched arm, or closer than 0.2 m to the shoulder)."""
-    shoulder = geometry.shoulder_position_standing()
-    dist = float(np.linalg.norm(np.asarray(target, float) - shoulder))
-    reach = geometry.arm_reach
-    if not (0.2 <= dist <= 0.95 * reach):
-        raise ParameterError(
-            f"target = {list(target)} is unreachable: {dist:.3f} m from the shoulder at "
-            f"{np.round(shoulder, 4).tolist()}; allowed 0.2 to {0.95 * reach:.3f} m (95 % of the reach)"
-        )
 
 
 def ControllerTerrain(scenario, info):
@@ -102,16 +107,18 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
         "contact_state", "actuation" (every 5 ms); "leg_status", "arm_status", "foot_forces",
         "ee_force", "saturation_count" (every controller period).
     """
-    config = scenario.controller
+    robot = ScenarioRobot(scenario)
+    config = RobotConfig(scenario, robot)
     builder = DiagramBuilder()
-    station, info = MakeStation(scenario, meshcat=meshcat, allow_height_map=True)
+    if robot is not None:
+        RefuseForSpecRobot(scenario, robot)
+    station, info = MakeStation(scenario, meshcat=meshcat, allow_height_map=True, robot=robot)
     terrain = ControllerTerrain(scenario, info)  # the ground's shape the controllers see (None: flat)
     builder.AddSystem(station)
-    geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
-    plant = MakeControllerPlant(geometry)
+    plant, radii, mass = ControllerRobot(scenario, robot)
     model_soil = ControllerSoil(scenario)
-    ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
-    leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth, terrain))
+    ref_depth = model_soil.static_sinkage(mass * GRAVITY / 4)
+    leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth, terrain, radii))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
@@ -207,9 +214,16 @@ def AddWholeBodyCommand(builder, plant, params):
 
 
 def ScenarioTarget(scenario: Scenario) -> np.ndarray:
-    """The scenario's end-effector target (m, world; the paper's sand target 1 when unset),
-    checked reachable by the robot's own model (ControllerGeometry: perturbed under model error;
+    """The scenario's end-effector target (m, world; the paper's sand target 1 when unset, or that
+    target moved into another robot's workspace), checked reachable by the robot's own model
+    (ControllerGeometry: perturbed under model error; a robot spec's inverse kinematics;
     ParameterError otherwise)."""
+    robot = ScenarioRobot(scenario)
+    if robot is not None:
+        target = np.asarray(scenario.target if scenario.target is not None else RobotDefaultTarget(robot, DEFAULT_TARGET),
+                            float)
+        RobotArm(robot).check_reachable(target)
+        return target
     target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
     check_reachable(target, ControllerGeometry(scenario))
     return target
@@ -265,7 +279,7 @@ class ReachResult:
     duration: float  # s
     success: bool
     failure: Optional[str] = None  # why the run stopped early, if it did
-    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
+    robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)
@@ -289,6 +303,7 @@ def SimulateReach(scenario: Scenario, meshcat=None):
         # Advance in chunks to stop a diverging run early, keeping the partial log.
         t, chunk = 0.0, 0.25
         root = simulator.get_context()
+        fall_height = RobotFallHeight(ScenarioRobot(scenario), FALL_HEIGHT)
         while t < scenario.duration - 1e-12:
             t_next = min(t + chunk, scenario.duration)
             try:
@@ -301,11 +316,11 @@ def SimulateReach(scenario: Scenario, meshcat=None):
             if not np.all(np.isfinite(x)):
                 failure = f"non-finite state at t = {_first_bad_time(loggers['state'].FindLog(root)):.4f} s"
                 break
-            if x[6] < FALL_HEIGHT:
+            if x[6] < fall_height:
                 log = loggers["state"].FindLog(root)
-                low = np.nonzero(log.data()[6] < FALL_HEIGHT)[0]
+                low = np.nonzero(log.data()[6] < fall_height)[0]
                 t_fall = float(log.sample_times()[low[0]]) if len(low) else t
-                failure = f"trunk on the ground (height < {FALL_HEIGHT} m) at t = {t_fall:.3f} s"
+                failure = f"trunk on the ground (height < {fall_height:.3g} m) at t = {t_fall:.3f} s"
                 break
     wall = time.perf_counter() - t0
     log = {k: v.FindLog(root) for k, v in loggers.items()}
@@ -369,7 +384,7 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         mpc_fallbacks=fallbacks, first_fallback_time=first_fallback, saturation_ticks=int(logs.saturation_count),
         realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,
-        duration=simulated, success=success, failure=failure,
+        duration=simulated, success=success, failure=failure, robot=scenario.robot,
     )
 
 

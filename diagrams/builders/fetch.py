@@ -174,6 +174,9 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
     """Simulates the plan (scenario.duration is set to plan.duration); returns (FetchResult, logs)."""
     from locosoil.analysis.outcome import walking_metrics as wm
 
+    if scenario.robot != DEFAULT_ROBOT:
+        raise ParameterError(f"robot = {scenario.robot!r} with fetch: its stance planner is the paper robot arm's "
+                             f"closed form so far; allowed {DEFAULT_ROBOT}")
     scenario = dataclasses.replace(scenario, duration=plan.duration)
     walk_result, logs = RunWalk(scenario, plan.walk)
     times, state = logs["times"], logs["state"]

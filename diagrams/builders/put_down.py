@@ -14,7 +14,7 @@ flat ground (the legs along gravity, as the walking controllers place them) at t
 
 import numpy as np
 
-from locosoil.models.robots.robot import LEG_NAMES, TRUNK, foot_frame_name
+from locosoil.models.robots.robot import LEG_NAMES, floating_body, foot_frame_name
 from locosoil.systems.control.joint_pd_controller import StaticBalance
 
 # Rounds of (the static loads at the pose, the pose at those loads' sinkage): the pitch the
@@ -41,7 +41,7 @@ def PutDownAtStaticSinkage(plant, sinkage, legs=None, height_map=None, soil_of=N
 
     ctx = plant.CreateDefaultContext()
     if legs is None:
-        trunk = plant.GetBodyByName(TRUNK)
+        trunk = floating_body(plant)
         feet = [(plant.GetFrameByName(foot_frame_name(leg)), np.zeros(3), 0.0) for leg in LEG_NAMES]
     else:
         trunk = legs[0][0]
@@ -106,9 +106,9 @@ def PutDownAtStaticSinkage(plant, sinkage, legs=None, height_map=None, soil_of=N
 
 
 def _LegJoints(plant, legs):
-    from locosoil.systems.multibody.serial_leg import PaperLegs
+    from locosoil.systems.multibody.serial_leg import RobotLegs
 
-    return [plant.GetJointByName(name) for leg in (legs or PaperLegs(plant)) for name in leg[1]]
+    return [plant.GetJointByName(name) for leg in (legs or RobotLegs(plant)) for name in leg[1]]
 
 
 def _UnderHips(plant, ctx, trunk, X, feet, legs) -> list:

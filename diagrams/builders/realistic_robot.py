@@ -42,7 +42,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     from pydrake.math import RigidTransform
     from pydrake.systems.sensors import Accelerometer, Gyroscope
 
-    from locosoil.models.robots.robot import TRUNK, effort_limits
+    from locosoil.models.robots.robot import effort_limits, floating_body
     from locosoil.systems.sensing.actuator_model import ActuatorModel
     from locosoil.systems.sensing.gripper_camera import GripperCamera, latency_frames
     from locosoil.systems.sensing.imu_noise import ImuNoise
@@ -62,7 +62,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         enc = builder.AddNamedSystem("joint_encoders", JointEncoders(nq, nv, enc_p, seed, info.time_step))
         builder.Connect(state, enc.GetInputPort("state"))
         if r.on("estimator"):
-            trunk = true_plant.GetBodyByName(TRUNK)
+            trunk = floating_body(true_plant)
             g = true_plant.gravity_field().gravity_vector()
             acc = builder.AddNamedSystem("accelerometer", Accelerometer(trunk, RigidTransform(), g))
             gyro = builder.AddNamedSystem("gyroscope", Gyroscope(trunk, RigidTransform()))

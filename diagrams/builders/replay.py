@@ -72,7 +72,7 @@ def _get_meshcat():
 
 
 def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: float = REPLAY_FPS,
-               footprints=None, foot_radius: float = 0.05, ground=None) -> str:
+               footprints=None, foot_radius: float = 0.05, ground=None, robot=None) -> str:
     """The HTML text of a replay of logged plant states.
 
     Args:
@@ -86,6 +86,7 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
             where deeper, each shown from the time it was made.
         ground: the station's StationGround (a height map, soil patches), drawn as a mesh coloured
             by soil; None: a flat box of the terrain's colour.
+        robot: the RobotSpec whose states these are (its URDFs' visuals), or None: the paper's.
     """
     from pydrake.geometry import (
         Box,
@@ -107,7 +108,12 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
     meshcat.DeleteRecording()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
-    AddRobot(plant)
+    if robot is not None:
+        from locosoil.models.robots.loader import AddRobotFromSpec
+
+        AddRobotFromSpec(plant, robot, light_visuals=True)  # a page of 1 MB, not 120
+    else:
+        AddRobot(plant)
     plant.Finalize()
     params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1.0 / fps)
     viz = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
@@ -165,8 +171,8 @@ def ReplayHtml(times, states, target=None, terrain: str = "", ee=None, fps: floa
 
 
 def WriteReplay(path, times, states, target=None, terrain: str = "", ee=None, **footprints) -> Path:
-    """Writes ReplayHtml(...) to `path` atomically (footprints: ReplayHtml's footprints and
-    foot_radius); returns the path."""
+    """Writes ReplayHtml(...) to `path` atomically (footprints: ReplayHtml's footprints,
+    foot_radius, ground and robot); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")

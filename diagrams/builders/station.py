@@ -192,8 +192,8 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     """
     g = geometry or RobotGeometry()
     if robot is None and scenario.robot != DEFAULT_ROBOT:
-        raise ParameterError(f"robot = {scenario.robot!r}: only `stand` builds another robot yet; allowed "
-                             f"{DEFAULT_ROBOT} here")
+        raise ParameterError(f"robot = {scenario.robot!r}: only stand, reach, walk and reproduce build another robot yet; "
+                             f"allowed {DEFAULT_ROBOT} here")
     info = ResolveStation(scenario, g, robot)
     if info.ground is not None and info.ground.height_map is not None and not allow_height_map:
         raise ParameterError("ground.height with a station whose controllers assume flat ground: allowed "

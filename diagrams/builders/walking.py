@@ -19,13 +19,15 @@ from pydrake.systems.primitives import Adder
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
-from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerSoil,
-                                          ControllerTerrain, MakeControllerPlant)
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
+from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerRobot, ControllerSoil,
+                                                    ControllerTerrain)
+from locosoil.diagrams.scenario.robot import RobotFallHeight, RobotWalk, ScenarioRobot
+from locosoil.diagrams.builders.realistic_robot import AddRealism, MpcOutput
 from locosoil.diagrams.builders.soil_estimation import AddSoilEstimator
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
-from locosoil.models.robots.robot import END_EFFECTOR
+from locosoil.models.robots.robot import END_EFFECTOR, floating_body
+from locosoil.systems.multibody.serial_leg import NominalFeet, RobotLegs
 from locosoil.systems.control.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.control.whole_body_command import WholeBodyCommandGains
@@ -65,29 +67,30 @@ class WalkSettings:
 
 
 def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
-    """Returns (diagram, info, loggers, schedule)."""
-    config = scenario.controller
+    """Returns (diagram, info, loggers, schedule). Another robot than the paper's walks with the
+    walk's settings scaled by the gain rule (RobotWalk)."""
+    robot, config, walk = RobotWalk(scenario, walk)
     builder = DiagramBuilder()
-    station, info = MakeStation(scenario, allow_height_map=True)
+    station, info = MakeStation(scenario, allow_height_map=True, robot=robot)
     builder.AddSystem(station)
     terrain = ControllerTerrain(scenario, info)  # the ground's shape the controllers see
-    geometry = ControllerGeometry(scenario)  # what the controllers believe the robot is
-    plant = MakeControllerPlant(geometry)
+    plant, radii, mass = ControllerRobot(scenario, robot)  # what the controllers believe the robot is
     schedule = GaitSchedule(walk.gait)
     model_soil = ControllerSoil(scenario)
-    ref_depth = model_soil.static_sinkage(geometry.total_mass * GRAVITY / 4)
+    ref_depth = model_soil.static_sinkage(mass * GRAVITY / 4)
     h = config.leg.horizon
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
     leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
                                      f_max=walk.f_max)
-    leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain))
+    leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain,
+                                          radii))
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
-    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain))
+    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain, radii))
     swing.set_name("swing_leg_controller")
     ctx = plant.CreateDefaultContext()
-    X_WB = plant.GetBodyByName("trunk").EvalPoseInWorld(ctx)
+    X_WB = floating_body(plant).EvalPoseInWorld(ctx)
     p_WE = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation()
     if walk.hold not in ("trunk", "world"):
         raise ValueError(f"hold = {walk.hold!r} is unknown: allowed trunk, world")
@@ -148,7 +151,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     sensed = real.applied_torque if real is not None else None  # the actuators' torque, or the command's
     estimator = AddSoilEstimator(builder, plant, info.time_step, terrain, measured, swing.GetOutputPort("contact"),
                                  sensed or cmd.GetOutputPort("actuation"),
-                                 None if sensed else WholeBodyCommandGains.Of(plant, config.command).K)
+                                 None if sensed else WholeBodyCommandGains.Of(plant, config.command).K,
+                                 legs=RobotLegs(plant, radii))
     logged["soil_estimate"] = estimator.GetOutputPort("soil_estimate")
     if config.adapt:  # the learnt soil feeds the leg MPC (else it is only reported)
         builder.Connect(estimator.GetOutputPort("soil_estimate"), leg.GetInputPort("soil_estimate"))
@@ -205,7 +209,7 @@ class WalkResult:
     duration: float  # s simulated
     success: bool
     failure: Optional[str] = None
-    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
+    robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
     # On a ground map, the trunk's height (its rms error) and tilt are taken from the ground plane
     # under the feet (analysis/outcome/ground_metrics.py); `regions`: the figures per soil region
     # crossed (the terrain's, each patch's), None on a scene of one soil.
@@ -219,11 +223,11 @@ class WalkResult:
         return dataclasses.asdict(self)
 
 
-def SimulateWalk(diagram, loggers, duration: float, height_map=None):
+def SimulateWalk(diagram, loggers, duration: float, height_map=None, fall_height: float = FALL_HEIGHT):
     """Advances a walking loop `duration` s in 0.25 s pieces, stopping at a fall (trunk below
-    FALL_HEIGHT or tilted past FALL_TILT_DEG, from the ground plane under it on a `height_map`) or a
-    simulation error. Returns (plant, root context, logs {name: VectorLog}, failure (None or one
-    line), wall-clock s)."""
+    `fall_height` (scenario.robot.RobotFallHeight) or tilted past FALL_TILT_DEG, from the ground plane under it on a
+    `height_map`) or a simulation error. Returns (plant, root context, logs {name: VectorLog},
+    failure (None or one line), wall-clock s)."""
     from locosoil.analysis.outcome.ground_metrics import ground_under_trunk, tilt_from_ground
     sim = Simulator(diagram)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
@@ -244,7 +248,7 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None):
                 break
             z0, normal = ground_under_trunk(height_map, x[:, None], hips)
             tilt = np.degrees(float(tilt_from_ground(x[0:4, None], normal)[0]))
-            if x[6] - z0[0] < FALL_HEIGHT or tilt > FALL_TILT_DEG:
+            if x[6] - z0[0] < fall_height or tilt > FALL_TILT_DEG:
                 failure = f"fell at t = {t:.2f} s (trunk height {x[6] - z0[0]:.3f} m, tilt {tilt:.1f} deg)"
     wall = time.perf_counter() - wall0
     root = sim.get_context()
@@ -252,11 +256,9 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None):
 
 
 def Hips(plant) -> list:
-    """The feet's nominal points: the hips' x, y in the trunk frame (m), LEG_NAMES order."""
-    from locosoil.models.robots.robot import LEG_NAMES
-    from locosoil.systems.multibody.leg_kinematics import LegChain
-
-    return [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]
+    """The feet's nominal points: x, y in the trunk frame (m), LEG_NAMES order (the paper robot's
+    hips; serial_leg.NominalFeet)."""
+    return list(NominalFeet(plant))
 
 
 def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
@@ -267,7 +269,8 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
 
     diagram, info, loggers, schedule = MakeWalkingLoop(scenario, walk)
     true_map = info.ground.height_map if info.ground is not None else None
-    plant, root, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration, true_map)
+    plant, root, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration, true_map,
+                                                    RobotFallHeight(ScenarioRobot(scenario), FALL_HEIGHT))
     times, state = logs["state"].sample_times(), logs["state"].data()
     contact, cs = logs["contact"].data(), logs["contact_state"].data()
     cmd = walk.command
@@ -325,7 +328,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         fell=fell, mpc_solve_ms_p50=solve["leg"][0]["p50"], mpc_solve_ms_p99=solve["leg"][0]["p99"],
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
-        duration=float(times[-1]), success=success, failure=failure)
+        duration=float(times[-1]), success=success, failure=failure, robot=scenario.robot)
     if info.ground is not None:
         asked = np.array([float(np.hypot(*body_velocity(cmd, start, ti)[:2])) for ti in times])
         result.regions = gm.patch_figures(times, state, contact, cs, info.ground.patches.index,

@@ -108,10 +108,10 @@ def cmd_stand(args):
 
 
 def cmd_reach(args):
-    from locosoil.diagrams.builders.closed_loop import DEFAULT_TARGET, RunReach, ScenarioTarget
+    from locosoil.diagrams.builders.closed_loop import RunReach, ScenarioTarget
     from locosoil.diagrams.scenario.schema import Scenario
 
-    s = _scenario(args, Scenario(duration=REACH_DURATION, target=list(DEFAULT_TARGET)))
+    s = _scenario(args, Scenario(duration=REACH_DURATION))  # no target: the robot's default (ScenarioTarget)
     ScenarioTarget(s)  # refuses an unreachable target before the run
     meshcat = _live_meshcat(s)
     if args.html:
@@ -234,7 +234,12 @@ def cmd_reproduce(args):
         raise ParameterError(f"--workers = {args.workers} is out of range: allowed an integer >= 1")
     suite = getattr(args, "suite", "table3")
     cases = []
-    if suite != "loco":
+    robot = getattr(args, "robot", None)
+    if robot not in (None, "paper"):
+        from locosoil.diagrams.experiments.table_iii import RobotReproductionCases
+
+        cases = RobotReproductionCases(robot, suite, args.random_targets, getattr(args, "realism", None), args.duration)
+    elif suite != "loco":
         defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
         if getattr(args, "realism", None) not in (None, "ideal"):
             ApplyRealismFlags(args, defaults)  # the realism and its seed (--seed)
@@ -255,7 +260,8 @@ def cmd_reproduce(args):
     out = Path(args.out)
     workers = args.workers or reproduce.DefaultWorkers(len(cases))
     what = {"table3": "Table III", "loco": "the loco-manipulation suite", "all": "Table III and the loco-manipulation suite"}
-    print(f"reproducing {what[suite]}: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
+    who = f" of robot {robot}" if robot not in (None, "paper") else ""
+    print(f"reproducing {what[suite]}{who}: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
     t0 = time.perf_counter()
     try:
         rows = reproduce.RunCases(cases, out, workers, replay=not args.no_replay, resume=not args.no_resume,
@@ -278,7 +284,7 @@ def cmd_reproduce(args):
             print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
     if loco:
         wrote += commands_loco.ReportLoco(loco, out)
-    svg = reproduce.WriteDiagramSvg(out)
+    svg = reproduce.WriteDiagramSvg(out, Scenario(robot=robot) if robot not in (None, "paper") else Scenario())
     wrote.append(str(commands_loco.WriteIndex(out)))
     failed = [r["case"] for r in rows + loco if not r["success"]]
     print(f"{len(rows) + len(loco) - len(failed)} of {len(rows) + len(loco)} cases succeeded"

@@ -40,7 +40,7 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
     """The flags that set Scenario fields; each overrides the scenario only when passed."""
     p.add_argument("--robot", default=None, metavar="NAME|FILE.yaml",
                    help="a built-in robot (locosoil robots) or a robot spec file (scenario: robot; default paper; "
-                        "only stand builds another robot yet)")
+                        "stand, reach and walk build another robot so far)")
     p.add_argument("--terrain", default=None,
                    help=f"one of {', '.join(TERRAIN_NAMES)}, or a YAML file of soil fields (scenario: terrain)")
     p.add_argument("--duration", type=float, default=None,
@@ -99,6 +99,8 @@ def BuildParser() -> argparse.ArgumentParser:
     p.set_defaults(func=C.cmd_reach)
     p = sub.add_parser("walk", help="walk on the soil: start standing, accelerate, walk, stop, settle")
     for flag, kw in (("--terrain", dict(default=None, help=f"one of {', '.join(TERRAIN_NAMES)}, or a YAML file")),
+                     ("--robot", dict(default=None, metavar="NAME|FILE.yaml", help="a built-in robot (locosoil robots) "
+                                      "or a robot spec file (scenario: robot; default paper)")),
                      ("--gait", dict(default="trot", help="trot (default), pace or walk")),
                      ("--speed", dict(type=float, default=0.5, help="forward speed (m/s; default 0.5)")),
                      ("--lateral", dict(type=float, default=0.0, help="lateral speed, left positive (m/s)")),
@@ -181,6 +183,9 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--cases", nargs="+", default=None, help="run only these cases (e.g. sand_1 gravel_2)")
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat HTML replays")
     p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
+    p.add_argument("--robot", default=None, metavar="NAME|FILE.yaml",
+                   help="another robot's Table-III-style suite (its twelve targets in its arm's workspace; "
+                        "diagrams/scenarios/table_III_<robot>.yaml); default paper")
     p.set_defaults(func=C.cmd_reproduce)
     p = sub.add_parser("sweep", help="Monte Carlo: random targets x terrains x disturbances, resumable")
     p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS), help="default: the four soft terrains")

@@ -122,8 +122,10 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
         if replay:
             from locosoil.diagrams.builders.replay import WriteReplay
 
+            from locosoil.diagrams.builders.closed_loop import ScenarioRobot
+
             WriteReplay(out_dir / "replays" / f"{case.name}.html", logs.times, logs.state, result.target,
-                        result.terrain, logs.ee)
+                        result.terrain, logs.ee, robot=ScenarioRobot(case.scenario))
         d = {**base, **result.to_json()}
     except Exception as e:  # noqa: BLE001  (a case must not take the reproduction down)
         return _error_outcome(case, out_dir, f"{type(e).__name__}: {e}", traceback.format_exc(),

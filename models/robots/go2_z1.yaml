@@ -29,6 +29,11 @@ arm:
   locked: [jointGripper]
   end_effector: {body: gripperStator, offset: [0.1, 0.0, 0.0]}  # between the jaws (chosen, as for b1_z1)
 standing:  # legs: the SRDF's "standing" (go2_description/srdf/go2.srdf); arm: the Z1 SRDF's "home"
+  # except joint2 and joint3 (an override, issue 22): the SRDF's arm home folds the Z1 onto both
+  # joints' limits (joint2 in [0, 2.97], joint3 in [-2.88, 0] rad), where the arm's task torques press
+  # into the limits and a reach to a low target never leaves them (measured: 3 of B1 + Z1's 12 suite
+  # cases stuck 0.4 m short). Raised off them to 0.8 / -0.5 rad: the gripper 0.32 m from the
+  # shoulder (0.36 of the reach, as the paper robot's standing arm holds it).
   FL_hip_joint: 0.068
   FL_thigh_joint: 0.785
   FL_calf_joint: -1.44
@@ -42,8 +47,8 @@ standing:  # legs: the SRDF's "standing" (go2_description/srdf/go2.srdf); arm: t
   RR_thigh_joint: 0.785
   RR_calf_joint: -1.44
   joint1: 0.0
-  joint2: 0.0
-  joint3: 0.0
+  joint2: 0.8
+  joint3: -0.5
   joint4: 0.0
   joint5: 0.0
   joint6: 0.0

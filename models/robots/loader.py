@@ -4,7 +4,15 @@ figures `locosoil robots` lists.
 `AddRobotFromSpec(plant, spec)` resolves the URDF (a file beside the spec, or inside an installed
 distribution such as example-robot-data) and its `package://` folders, adds it (and the arm's URDF,
 welded at the mount), adds the actuators, effort limits and damping the URDF lacks, and sets the
-standing pose as the plant's default (the floating body at the origin). Every name the spec gives is looked up in the
+standing pose as the plant's default (the floating body at the origin). It makes the plant read as
+the paper robot's does, which is what every controller relies on:
+- the actuation order is the legs' (LEG_ORDER, each from the trunk out) then the arm's, base to
+  wrist (the URDF's transmissions name which joints are actuated, `actuators` adds joints without
+  one; effort limits from the URDF's `<limit effort>` unless `effort_limits` names the joint);
+- a locked joint (`arm.locked`) is welded at its standing value: the plant has 24 degrees of
+  freedom, as the paper robot has;
+- frames named as the paper robot's (`robot.foot_frame_name(leg)`, `robot.END_EFFECTOR`) sit at each
+  foot's point (its sphere's centre; the radius is the spec's) and at the end-effector point. Every name the spec gives is looked up in the
 plant first: one that the URDF does not have is a ParameterError naming the field and listing what
 the URDF does have.
 
@@ -18,13 +26,13 @@ import contextlib
 import importlib.metadata
 import logging
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from locosoil.models.errors import ParameterError
 from locosoil.models.robots.spec import RobotSpec
+from locosoil.models.robots.urdf_text import UrdfText
 
 ARM_REACH_SAMPLES = 4096
 ARM_REACH_SEED = 0
@@ -73,28 +81,6 @@ def _QuietParser():
         log.setLevel(level)
 
 
-def _UrdfText(path: Path, arm: bool = False) -> str:
-    """The URDF as locosoil adds it: without its <collision> geometry (the soil system is the only
-    contact, and Drake takes convex hulls of .obj, .vtk and .gltf meshes only, not the Unitree
-    models' .stl), its relative mesh paths made absolute; an arm's without any `world` link (and
-    the joints to it): it is welded at the mount."""
-    root = ET.parse(path).getroot()
-    for link in root.findall("link"):
-        for collision in link.findall("collision"):
-            link.remove(collision)
-    for mesh in root.iter("mesh"):
-        name = mesh.get("filename", "")
-        if name and "://" not in name and not Path(name).is_absolute():
-            mesh.set("filename", str((path.parent / name).resolve()))
-    if arm:
-        for link in [e for e in root.findall("link") if e.get("name") == "world"]:
-            root.remove(link)
-        for joint in [e for e in root.findall("joint") if e.find("parent") is not None
-                      and e.find("parent").get("link") == "world"]:
-            root.remove(joint)
-    return ET.tostring(root, encoding="unicode")
-
-
 def _Listing(names, limit: int = 40) -> str:
     names = sorted(names)
     return ", ".join(names[:limit]) + (f", ... ({len(names)} in all)" if len(names) > limit else "")
@@ -122,6 +108,9 @@ def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
     bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
     movable = {plant.get_joint(j).name() for i in instances for j in plant.GetJointIndices(i)
                if plant.get_joint(j).num_velocities() == 1}
+    welded = {plant.get_joint(j).name() for i in instances for j in plant.GetJointIndices(i)
+              if plant.get_joint(j).num_velocities() == 0}
+    locked = set(spec.arm.locked) & welded  # welded by _UrdfText at their standing value
 
     def need(name, field, universe, what):
         if name not in universe:
@@ -136,10 +125,10 @@ def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
     for k, j in enumerate(spec.arm.joints):
         need(j, f"arm.joints[{k}]", movable, "one-DoF joint")
     for k, j in enumerate(spec.arm.locked):
-        need(j, f"arm.locked[{k}]", movable, "one-DoF joint")
+        need(j, f"arm.locked[{k}]", movable | locked, "one-DoF joint")
     need(spec.arm.end_effector.body, "arm.end_effector.body", bodies, "body")
     for j in spec.standing:
-        need(j, f"standing.{j}", movable, "one-DoF joint")
+        need(j, f"standing.{j}", movable | locked, "one-DoF joint")
     for field in ("effort_limits", "damping"):
         values = getattr(spec, field)
         for j in (values.values if values is not None else {}):
@@ -148,8 +137,9 @@ def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
         need(j, f"actuators.joints.{j}", movable, "one-DoF joint")
 
 
-def AddRobotFromSpec(plant, spec: RobotSpec) -> RobotModel:
-    """Adds the robot to `plant` (not yet finalized); see the module docstring."""
+def AddRobotFromSpec(plant, spec: RobotSpec, light_visuals: bool = False) -> RobotModel:
+    """Adds the robot to `plant` (not yet finalized); see the module docstring. `light_visuals`:
+    draw the links by their collision geometry (a replay's page stays small; _LightVisuals)."""
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.multibody.parsing import Parser
 
@@ -158,14 +148,19 @@ def AddRobotFromSpec(plant, spec: RobotSpec) -> RobotModel:
     for name, folder in packages.items():
         if not parser.package_map().Contains(name):
             parser.package_map().Add(name, folder)
+    locked = {name: spec.standing.get(name, 0.0) for name in spec.arm.locked}
     with _QuietParser():
-        instances = list(parser.AddModelsFromString(_UrdfText(path), "urdf"))
+        text, actuated, efforts = UrdfText(path, locked=locked, light=packages if light_visuals else None)
+        instances = list(parser.AddModelsFromString(text, "urdf"))
         if spec.arm_urdf is not None:
             arm_path, arm_packages = ResolveUrdf(spec, "arm_urdf")
             for name, folder in arm_packages.items():
                 if not parser.package_map().Contains(name):
                     parser.package_map().Add(name, folder)
-            arm = list(parser.AddModelsFromString(_UrdfText(arm_path, arm=True), "urdf"))
+            text, arm_actuated, arm_efforts = UrdfText(arm_path, arm=True, locked=locked,
+                                                        light=arm_packages if light_visuals else None)
+            actuated, efforts = actuated + arm_actuated, {**efforts, **arm_efforts}
+            arm = list(parser.AddModelsFromString(text, "urdf"))
             base_bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
             if spec.mount.parent not in base_bodies:
                 raise ParameterError(f"robot {spec.name}: mount.parent = {spec.mount.parent!r} is not a body of "
@@ -179,13 +174,32 @@ def AddRobotFromSpec(plant, spec: RobotSpec) -> RobotModel:
                              _Body(plant, spec.mount.child, arm).body_frame(), X_PC)
             instances += arm
     _CheckNames(plant, spec, instances, path.name if spec.arm_urdf is None else f"{path.name} + {arm_path.name}")
-    _AddActuation(plant, spec, instances)
+    _AddActuation(plant, spec, instances, actuated, efforts)
     for name, q in spec.standing.items():
-        _Joint(plant, name, instances).set_default_angle(q)
-    for name in spec.arm.locked:
-        joint = _Joint(plant, name, instances)
-        joint.set_position_limits([spec.standing.get(name, 0.0)], [spec.standing.get(name, 0.0)])
+        if name not in locked:
+            _Joint(plant, name, instances).set_default_angle(q)
+    _AddNamedFrames(plant, spec, instances)
     return RobotModel(spec, instances)
+
+
+def _AddNamedFrames(plant, spec: RobotSpec, instances):
+    """The paper robot's frame names on this robot: each foot's point and the end-effector point."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import FixedOffsetFrame
+
+    from locosoil.models.robots.robot import END_EFFECTOR, foot_frame_name
+
+    points = [(foot_frame_name(leg), s.foot) for leg, s in spec.legs.by_name().items()]
+    for name, point in points + [(END_EFFECTOR, spec.arm.end_effector)]:
+        body = _Body(plant, point.body, instances)
+        if plant.HasFrameNamed(name, body.model_instance()):  # the paper robot's URDF has them
+            frame = plant.GetFrameByName(name, body.model_instance())
+            X = frame.GetFixedPoseInBodyFrame()
+            if frame.body().index() == body.index() and np.allclose(X.translation(), point.offset, atol=1e-12):
+                continue
+            raise ParameterError(f"robot {spec.name}: the URDF has a frame named {name!r} elsewhere than the spec's "
+                                 "point, a name locosoil gives that point: allowed a URDF without it")
+        plant.AddFrame(FixedOffsetFrame(name, body.body_frame(), RigidTransform(np.asarray(point.offset, float))))
 
 
 def _Body(plant, name, instances):
@@ -202,20 +216,23 @@ def _Joint(plant, name, instances):
     raise KeyError(name)
 
 
-def _AddActuation(plant, spec: RobotSpec, instances):
-    """Actuators for the spec's `actuators.joints` that the URDF lacks; the spec's effort limits
-    and damping on every joint it names."""
-    actuated = {plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()}
+def _AddActuation(plant, spec: RobotSpec, instances, actuated: list, efforts: dict):
+    """One actuator per leg and arm joint, in locosoil's actuation order (the legs in LEG_ORDER, then
+    the arm), for the joints the URDF's transmissions name (`actuated`) or the spec's `actuators`
+    adds; the effort limit from the spec's `effort_limits`, else the URDF's (`efforts`), else none;
+    the spec's damping on every joint it names."""
     limits = spec.effort_limits.values if spec.effort_limits is not None else {}
-    for name in (spec.actuators.joints if spec.actuators is not None else []):
-        if name not in actuated:
-            joint = _Joint(plant, name, instances)
-            effort = limits.get(name, math.inf)
-            plant.AddJointActuator(f"{name}_actuator", joint, effort)
-    for a in plant.GetJointActuatorIndices():
-        actuator = plant.get_joint_actuator(a)
-        if actuator.joint().name() in limits:
-            actuator.set_effort_limit(limits[actuator.joint().name()])
+    extra = spec.actuators.joints if spec.actuators is not None else []
+    wanted = spec.leg_joints() + list(spec.arm.joints)
+    for name in sorted(set(actuated) - set(wanted)):
+        raise ParameterError(f"robot {spec.name}: the URDF actuates {name!r}, which is neither a leg's nor the "
+                             "arm's joint: allowed transmissions on legs.*.joints and arm.joints only")
+    for name in wanted:
+        if name not in actuated and name not in extra:
+            raise ParameterError(f"robot {spec.name}: joint {name!r} has no transmission in the URDF: allowed "
+                                 "listing it in actuators.joints (with its source)")
+        effort = limits.get(name, efforts.get(name, math.inf))
+        plant.AddJointActuator(f"{name}_actuator", _Joint(plant, name, instances), effort)
     for name, d in (spec.damping.values.items() if spec.damping is not None else []):
         _Joint(plant, name, instances).set_default_damping(d)
 

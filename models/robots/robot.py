@@ -193,13 +193,31 @@ def PerturbedGeometry(seed: int, mass: float, com: float, length: float,
 
 
 def actuated_joint_indices(plant):
-    """(position indices, velocity indices) of ACTUATED_JOINTS, in actuation order."""
-    qi, vi = [], []
-    for name in ACTUATED_JOINTS:
-        j = plant.GetJointByName(name)
-        qi.append(j.position_start())
-        vi.append(j.velocity_start())
-    return np.array(qi), np.array(vi)
+    """(position indices, velocity indices) of the actuated joints, in actuation order: the legs
+    (LEG_NAMES, each from the trunk out: ACTUATED_JOINTS for this robot) then the arm, base to wrist,
+    which is also the order models.robots.loader gives any robot spec's plant."""
+    joints = [plant.get_joint_actuator(a).joint() for a in plant.GetJointActuatorIndices()]
+    return np.array([j.position_start() for j in joints]), np.array([j.velocity_start() for j in joints])
+
+
+N_LEG_ACTUATORS = 12  # 4 legs x 3 joints: the first actuators; the arm's follow
+
+
+def leg_velocity_indices(plant) -> np.ndarray:
+    """v indices (12) of the leg joints, LEG_NAMES order, each leg's from the trunk out."""
+    return actuated_joint_indices(plant)[1][:N_LEG_ACTUATORS]
+
+
+def arm_joint_indices(plant) -> tuple:
+    """(q indices, v indices) of the arm's joints, base to wrist."""
+    qi, vi = actuated_joint_indices(plant)
+    return qi[N_LEG_ACTUATORS:], vi[N_LEG_ACTUATORS:]
+
+
+def floating_body(plant):
+    """The robot's free body (the trunk, or a spec's floating_body): the plant's one floating base."""
+    (index,) = plant.GetFloatingBaseBodies()
+    return plant.get_body(index)
 
 
 def effort_limits(plant) -> np.ndarray:

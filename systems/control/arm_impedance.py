@@ -11,7 +11,7 @@ to the point the MPC drives to, so it leaves the MPC's steady state unchanged; t
 offset-free estimate absorbs what it adds in between.
 
 Ports: inputs `state` ([q; v]), `target` (3, m), `target_velocity` (3, m/s); output `arm_torque`
-(6, N m, ARM_JOINTS order; zero on the wrist). State (discrete): the held torque.
+(6, N m, the arm's joints base to wrist; zero on the wrist). State (discrete): the held torque.
 """
 
 import dataclasses
@@ -20,9 +20,10 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
+from locosoil.models.robots.robot import END_EFFECTOR, arm_joint_indices
 
-MOVING = ("base_yaw", "shoulder_pitch", "elbow")  # the joints that move the end effector
+N_MOVING = 3  # the arm's first three joints move the end effector (the wrist orients the gripper)
+N_ARM = 6
 
 
 @dataclasses.dataclass
@@ -43,12 +44,12 @@ class ArmImpedance(LeafSystem):
         self._frame = plant.GetFrameByName(END_EFFECTOR)
         self._world, self._origin = plant.world_frame(), np.zeros(3)
         self._nq = plant.num_positions()
-        self._vi = np.array([plant.GetJointByName(arm_joint_name(j)).velocity_start() for j in MOVING])
-        self._rows = np.array([ARM_JOINTS.index(j) for j in MOVING])
+        self._vi = arm_joint_indices(plant)[1][:N_MOVING]
+        self._rows = np.arange(N_MOVING)
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._target = self.DeclareVectorInputPort("target", 3)
         self._target_velocity = self.DeclareVectorInputPort("target_velocity", 3)
-        self._tau = self.DeclareDiscreteState(len(ARM_JOINTS))
+        self._tau = self.DeclareDiscreteState(N_ARM)
         self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
         self.DeclareStateOutputPort("arm_torque", self._tau)
 
@@ -61,7 +62,7 @@ class ArmImpedance(LeafSystem):
                                                     self._world, self._world)
         v_WE = J @ x[self._nq:]
         F = self._p.kp * (np.asarray(p_WT) - p_WE) + self._p.kd * (np.asarray(v_WT) - v_WE)
-        tau = np.zeros(len(ARM_JOINTS))
+        tau = np.zeros(N_ARM)
         tau[self._rows] = J[:, self._vi].T @ F
         return tau
 

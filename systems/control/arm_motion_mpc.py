@@ -20,7 +20,7 @@ Every T = 0.02 s:
 - torques by eq. 12: tau_arm = Jbar^T F_e.
 
 Ports: input `state`, `target` (3, m, world), optional `target_velocity` (3, m/s, world: the
-state is then the end effector's motion relative to the target); outputs `arm_torque` (6, N m, ARM_JOINTS order),
+state is then the end effector's motion relative to the target); outputs `arm_torque` (6, N m, the arm's joints base to wrist),
 `ee_force` (3, N, F_e), `status` ([solver status, solve time (ms), linearization count]).
 """
 
@@ -29,7 +29,7 @@ import dataclasses
 
 import numpy as np
 
-from locosoil.models.robots.robot import ARM_JOINTS, END_EFFECTOR, arm_joint_name
+from locosoil.models.robots.robot import END_EFFECTOR, arm_joint_indices
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
 from locosoil.systems.control.condensed_model import zoh_discretize
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
@@ -89,8 +89,7 @@ class ArmMotionMpc(MpcController):
         self._ctx = plant.CreateDefaultContext()
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         self._T = params.horizon.period
-        self._arm_v = np.array([plant.GetJointByName(arm_joint_name(j)).velocity_start() for j in ARM_JOINTS])
-        self._arm_q = np.array([plant.GetJointByName(arm_joint_name(j)).position_start() for j in ARM_JOINTS])
+        self._arm_q, self._arm_v = arm_joint_indices(plant)
         f = params.f_max
         self._mpc = LinearMpc(
             6, 3, 6, params.horizon, Q=np.r_[np.full(3, params.q_position), np.full(3, params.q_velocity)],

@@ -42,7 +42,7 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 
-from locosoil.models.robots.robot import LEG_JOINTS, LEG_NAMES, effort_limits, foot_frame_name, leg_joint_name
+from locosoil.models.robots.robot import LEG_NAMES, effort_limits, foot_frame_name, leg_velocity_indices
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
 from locosoil.systems.control.condensed_model import zoh_discretize
@@ -125,23 +125,25 @@ class LegForceMpc(MpcController):
         reference_depth: d_ref for the soil's lambda mapping (m).
         terrain: the ground's shape as the controller sees it (a HeightMap, terrain_view.py), or
             None: flat at z = 0. The feet's sinkage is taken below it.
+        foot_radii: each foot's sphere (m, LEG_NAMES order; a robot spec's `foot.radius`): the
+            foot frame is its centre and its lowest point meets the soil; None: point feet.
 
     The trunk pose it holds is the one measured at its first tick.
     """
 
     def __init__(self, plant, params: LegForceMpcParams, soil: SoilParameters, reference_depth: float,
-                 terrain=None):
+                 terrain=None, foot_radii=None):
         super().__init__()
         self._plant = plant
         self._terrain = terrain
+        self._radii = np.zeros(N_FEET) if foot_radii is None else np.asarray(foot_radii, float)
         self._params = params
         self._law = SoilLaw.FromParameters(soil, reference_depth)
         self._ctx = plant.CreateDefaultContext()
         self._half_weight = 0.5 * 9.81 * plant.CalcTotalMass(self._ctx)  # N
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         self._T = params.horizon.period
-        self._leg_v = np.array([plant.GetJointByName(leg_joint_name(l, j)).velocity_start()
-                                for l in LEG_NAMES for j in LEG_JOINTS])
+        self._leg_v = leg_velocity_indices(plant)
         self._feet = [foot_frame_name(l) for l in LEG_NAMES]
         self._tau_max = effort_limits(plant)[:12]  # N m, the legs' actuators come first
         fmin, fmax = params.f_min, params.f_max
@@ -275,7 +277,7 @@ class LegForceMpc(MpcController):
         for i, name in enumerate(self._feet):
             task = osf.task(name)
             r.append(task.p_W - p_WB)
-            depth = ground_height(self._terrain, task.p_W[0], task.p_W[1]) - task.p_W[2]
+            depth = ground_height(self._terrain, task.p_W[0], task.p_W[1]) - (task.p_W[2] - self._radii[i])
             di = max(depth, 0.0)
             d_dot = -task.v_W[2]
             d.append(depth)

@@ -16,15 +16,9 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import (
-    ACTUATED_JOINTS,
-    RobotGeometry,
-    actuated_joint_indices,
-    arm_joint_name,
-    effort_limits,
-)
+from locosoil.models.robots.robot import N_LEG_ACTUATORS, actuated_joint_indices, effort_limits
 
-WRIST = tuple(arm_joint_name(j) for j in ("wrist_roll", "wrist_pitch", "wrist_yaw"))
+N_WRIST = 3  # the arm's last three joints are the wrist's (the paper's roll, pitch, yaw; a Z1's 4-6)
 
 
 @dataclasses.dataclass
@@ -49,17 +43,17 @@ class WholeBodyCommandGains:
         params = params or WholeBodyCommandParams()
         qi, vi = actuated_joint_indices(plant)
         nq, nv = plant.num_positions(), plant.num_velocities()
-        n = len(ACTUATED_JOINTS)
+        n = len(qi)
         d = np.full(n, params.leg_damping)
-        d[12:] = params.arm_damping
-        wrist = np.array([ACTUATED_JOINTS.index(j) for j in WRIST])
+        d[N_LEG_ACTUATORS:] = params.arm_damping
+        wrist = np.arange(n - N_WRIST, n)
         d[wrist] = params.wrist_kd
         K = np.zeros((n, nq + nv))
         K[np.arange(n), nq + vi] = -d
         K[wrist, qi[wrist]] -= params.wrist_kp
-        stand = RobotGeometry().standing_positions()
+        stand = plant.GetDefaultPositions()  # the standing pose (AddRobot's, a spec's `standing`)
         k0 = np.zeros(n)
-        k0[wrist] = params.wrist_kp * np.array([stand[j] for j in WRIST])
+        k0[wrist] = params.wrist_kp * stand[qi[wrist]]
         return WholeBodyCommandGains(K, k0, effort_limits(plant))
 
     def Apply(self, tau_mpc, x) -> np.ndarray:

@@ -34,7 +34,7 @@ from locosoil.systems.estimation.soil_regression import (N_CANDIDATES, Regressio
                                                          normal_estimate, regression_array)
 from locosoil.systems.estimation.traction_fit import (FIELDS as TRACTION_FIELDS, TractionParams, initial_traction,
                                                       traction_array, traction_estimate)
-from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays
+from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays
 from locosoil.systems.soil.ground_frames import NoMap
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, F, FIELDS_PER_FOOT
 
@@ -84,7 +84,7 @@ class SoilEstimator(LeafSystem):
         self._grid, self._meta = NoMap()[0:2] if terrain is None else terrain.kernel_arrays()
         nq, nv = plant.num_positions(), plant.num_velocities()
         self._nq, self._nx = nq, nq + nv
-        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or PaperLegs(plant))
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
         self._observer = FootForceObserver(plant)
         self._S = _layout(self._nx)
         x0 = np.zeros(self._S["forces"].stop)

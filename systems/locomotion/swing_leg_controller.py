@@ -40,8 +40,8 @@ from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule, StepOverTrajectory, SwingTrajectory, raibert_foothold
 from locosoil.systems.multibody.leg_kinematics import rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
-from locosoil.systems.multibody.serial_leg import (FIRST_ORIGIN, PaperLegs, SerialChainArrays, serial_foot_kinematics,
-                                                  serial_leg_jacobians_world)
+from locosoil.systems.multibody.serial_leg import (FIRST_ORIGIN, NominalFeet, RobotLegs, SerialChainArrays,
+                                                  serial_foot_kinematics, serial_leg_jacobians_world)
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
 from locosoil.systems.sensing.terrain_view import EDGE_SLOPE, clear_foothold, height, path_peak, steepest
 
@@ -70,10 +70,12 @@ class SwingParams:
 
 class SwingLegController(LeafSystem):
     """Args: plant (finalized; its leg chains), schedule (GaitSchedule), command (WalkCommand),
-    params (SwingParams), terrain (the ground's shape as the robot sees it, or None: flat)."""
+    params (SwingParams), terrain (the ground's shape as the robot sees it, or None: flat),
+    foot_radii (m per foot, LEG_NAMES order: spheres whose lowest points meet the ground; None:
+    point feet)."""
 
     def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None,
-                 terrain=None):
+                 terrain=None, foot_radii=None):
         super().__init__()
         self._terrain = terrain
         # A map with step edges: footholds kept off them and swings over them (terrain_view).
@@ -84,10 +86,11 @@ class SwingLegController(LeafSystem):
         self._schedule, self._command = schedule, command
         # The feet's kinematics, compiled (the legs as serial chains; ~15x cheaper from here than
         # leg_kinematics.foot_kinematics in Python); `_fk` is its scratch output.
-        self._fk_args = SerialChainArrays(plant, PaperLegs(plant))
+        self._fk_args = SerialChainArrays(plant, RobotLegs(plant, foot_radii))
         self._fk = np.zeros((N_FEET, 9))
         self._J = np.zeros((N_FEET, 3, 3))  # scratch: the legs' world Jacobians (serial_leg_jacobians_world)
-        self._p_BH = self._fk_args[0][:, FIRST_ORIGIN].copy()  # m, the hips in the trunk's frame
+        # m, the feet's nominal points in the trunk's frame (the paper robot's hips; NominalFeet)
+        self._p_BH = np.c_[NominalFeet(plant), self._fk_args[0][:, FIRST_ORIGIN][:, 2]]
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)

@@ -36,8 +36,7 @@ from pydrake.math import RotationMatrix, RollPitchYaw
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule
 from locosoil.systems.control.leg_force_mpc import N_FEET, NX, LegForceMpc
 from locosoil.systems.locomotion.step_trigger import clocked_schedule, recovering
-from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.multibody.leg_kinematics import LegChain
+from locosoil.systems.multibody.serial_leg import NominalFeet
 from locosoil.systems.sensing.terrain_view import support_plane
 
 
@@ -117,10 +116,10 @@ class WalkingLegMpc(LegForceMpc):
     """Args: as LegForceMpc, plus the GaitSchedule and the WalkCommand."""
 
     def __init__(self, plant, params, soil, reference_depth: float, schedule: GaitSchedule, command: WalkCommand,
-                 terrain=None):
-        super().__init__(plant, params, soil, reference_depth, terrain)
+                 terrain=None, foot_radii=None):
+        super().__init__(plant, params, soil, reference_depth, terrain, foot_radii)
         self._schedule, self._command = schedule, command
-        self._hips = [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]  # m, the feet's nominal points
+        self._hips = list(NominalFeet(plant))  # m, the feet's nominal points (the paper robot's hips)
         self._contact_port = self.DeclareVectorInputPort("contact", N_FEET)
         self._clock = self.DeclareVectorInputPort("gait_clock", 2)
         self._lo = np.tile(self._mpc.u_min, (self._mpc.Nc, 1))

@@ -30,7 +30,7 @@ import dataclasses
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from locosoil.models.robots.robot import ACTUATED_JOINTS, END_EFFECTOR, LEG_NAMES, foot_frame_name
+from locosoil.models.robots.robot import END_EFFECTOR, LEG_NAMES, actuated_joint_indices, foot_frame_name
 
 TASK_FRAMES = tuple(foot_frame_name(leg) for leg in LEG_NAMES) + (END_EFFECTOR,)
 
@@ -41,7 +41,7 @@ _PLANT_CACHE = {}  # id(plant) -> (plant, the actuated velocity indices, frames 
 def _Cached(plant):
     entry = _PLANT_CACHE.get(id(plant))
     if entry is None or entry[0] is not plant:
-        entry = (plant, np.array([plant.GetJointByName(j).velocity_start() for j in ACTUATED_JOINTS]), {})
+        entry = (plant, actuated_joint_indices(plant)[1], {})
         _PLANT_CACHE[id(plant)] = entry
     return entry
 
@@ -53,8 +53,9 @@ def _Frame(plant, name):
     return frames[name]
 
 
-def actuated_velocity_indices(plant, joints=ACTUATED_JOINTS) -> np.ndarray:
-    if joints == ACTUATED_JOINTS:
+def actuated_velocity_indices(plant, joints=None) -> np.ndarray:
+    """v indices of `joints` (names), or of the actuated joints in actuation order (None)."""
+    if joints is None:
         return _Cached(plant)[1]
     return np.array([plant.GetJointByName(j).velocity_start() for j in joints])
 

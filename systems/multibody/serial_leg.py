@@ -137,17 +137,33 @@ def SerialChainArrays(plant, legs) -> tuple:
             np.array([r[2] for r in rows], np.int64))
 
 
-def PaperLegs(plant) -> list:
-    """The paper robot's legs in SerialChainArrays' form (models.robots.robot's names; the foot
-    point is each foot frame's origin)."""
-    from locosoil.models.robots.robot import LEG_JOINTS, LEG_NAMES, TRUNK, foot_frame_name, leg_joint_name
+def RobotLegs(plant, radii=None) -> list:
+    """Any robot's legs in SerialChainArrays' form, read from its plant: the floating body, each
+    leg's three joints (the first twelve actuators', LEG_NAMES order: the paper robot's and any
+    robot spec's plant order them so, models.robots.loader), the body of its foot frame
+    (models.robots.robot.foot_frame_name) and the frame's offset in it; each foot's sphere radius
+    (m, LEG_NAMES order; a spec's `foot.radius`), None: point feet."""
+    from locosoil.models.robots.robot import LEG_NAMES, N_LEG_ACTUATORS, floating_body, foot_frame_name
 
+    joints = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()][:N_LEG_ACTUATORS]
     legs = []
-    for leg in LEG_NAMES:
+    for i, leg in enumerate(LEG_NAMES):
         frame = plant.GetFrameByName(foot_frame_name(leg))
-        legs.append((plant.GetBodyByName(TRUNK), [leg_joint_name(leg, j) for j in LEG_JOINTS], frame.body(),
-                     frame.GetFixedPoseInBodyFrame().translation()))
+        legs.append((floating_body(plant), joints[3 * i:3 * i + 3], frame.body(),
+                     frame.GetFixedPoseInBodyFrame().translation(), 0.0 if radii is None else float(radii[i])))
     return legs
+
+
+def NominalFeet(plant) -> np.ndarray:
+    """(4 x 2, m) the feet's nominal points under the trunk: x, y of each foot point (LEG_NAMES
+    order) in the floating body's frame, in the plant's default (standing) pose, rounded to 1 nm
+    (the paper robot's are its hips, to 1e-16: its standing pose puts each foot under its hip)."""
+    from locosoil.models.robots.robot import LEG_NAMES, floating_body, foot_frame_name
+
+    ctx = plant.CreateDefaultContext()
+    body = floating_body(plant).body_frame()
+    return np.array([np.round(plant.GetFrameByName(foot_frame_name(leg)).CalcPose(ctx, body).translation()[0:2], 9)
+                     for leg in LEG_NAMES])
 
 
 @njit(cache=True)

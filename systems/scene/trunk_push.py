@@ -15,7 +15,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import TRUNK
+from locosoil.models.robots.robot import floating_body
 
 
 class TrunkPush(LeafSystem):
@@ -27,7 +27,7 @@ class TrunkPush(LeafSystem):
         u = np.asarray(direction, float)
         self._F_W = impulse / duration * u / np.linalg.norm(u)  # N
         self._window = (float(start), float(start) + float(duration))
-        trunk = plant.GetBodyByName(TRUNK)
+        trunk = floating_body(plant)
         self._force = ExternallyAppliedSpatialForce()
         self._force.body_index = trunk.index()
         self._force.p_BoBq_B = trunk.default_com()

@@ -25,7 +25,7 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import END_EFFECTOR, TRUNK
+from locosoil.models.robots.robot import END_EFFECTOR, floating_body
 
 
 @dataclasses.dataclass
@@ -57,7 +57,7 @@ class GripperCamera(LeafSystem):
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
         self._ee = plant.GetFrameByName(END_EFFECTOR)
-        self._trunk = plant.GetBodyByName(TRUNK).body_frame()
+        self._trunk = floating_body(plant).body_frame()
         self._n = latency_frames(params)
         rng = np.random.default_rng([self._seed, 0xCA1])  # the calibration: one draw per robot
         self.t_c = params.hand_eye_position * rng.standard_normal(3)

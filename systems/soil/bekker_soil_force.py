@@ -43,7 +43,7 @@ from locosoil.systems.soil.bekker_kernel import FOOT_FIELDS, PRINT_FIELDS, bekke
 from locosoil.systems.soil.bekker_law import BekkerLaw
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.soil.ground_frames import FRAME_FIELDS, KernelGround, contact_frames, soil_index, touch_anchors
-from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
+from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_mobility
 
 MOBILITY_REFRESH_STEPS = 10
@@ -79,7 +79,7 @@ class BekkerSoilForce(LeafSystem):
             self._feet = [(f.body().body_frame(), f.GetFixedPoseInBodyFrame().translation()) for f in frames]
         else:  # another robot's (SoilContactForce's `legs`)
             self._feet = [(leg[2].body_frame(), np.asarray(leg[3], float)) for leg in legs]
-        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or PaperLegs(plant))
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
         self._ground = ground if ground is not None else KernelGround()
         self._laws = [law, *self._ground.patch_laws]
         self._ground_args = self._ground.arrays(law, BekkerLaw.as_vector)  # laws, rects, grid, meta

@@ -63,7 +63,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.systems.multibody.autodiff_linalg import value_of
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
-from locosoil.systems.multibody.serial_leg import PaperLegs, SerialChainArrays, serial_foot_kinematics
+from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.ground_frames import KernelGround, contact_frames, touch_anchors
 from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
 from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility
@@ -241,7 +241,7 @@ def SoilContactForce_(T):
             return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
         def _KernelConstants(self):
-            chain, qi, vi = SerialChainArrays(self._plant, self._legs or PaperLegs(self._plant))
+            chain, qi, vi = SerialChainArrays(self._plant, self._legs or RobotLegs(self._plant))
             row = lambda law: [law.K_N, law.damping, law.n, float(law.nonlinear), law.K_H, law.B_H, law.mu]
             return (chain, qi, vi, *self._ground.arrays(self._law, row))
 
