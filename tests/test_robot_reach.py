@@ -17,7 +17,7 @@ from locosoil.models.robots.loader import StandingPlant
 from locosoil.models.robots.spec import LoadRobotSpec
 from locosoil.models.robots.workspace import IK_TOLERANCE, StandingArm
 from locosoil.systems.control.gain_rule import GainFactors, ScaledControllerConfig
-from locosoil.systems.control.joint_pd_controller import PAPER_SCALES
+from locosoil.models.robots.robot import PAPER_SCALES
 
 REAL = ["b1_z1", "go2_z1"]
 

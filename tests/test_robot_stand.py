@@ -81,14 +81,14 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["push", "--robot", "go2_z1"], "push.impulse = 50.0 with robot 'go2_z1': a payload and a push are built"),
-    (["fetch", "--robot", "go2_z1", "--target", "2.0", "0.0", "1.0"], "robot = 'go2_z1' with fetch: its stance"),
+    (["fetch", "--robot", "go2_z1", "--target", "2.0", "0.0", "1.0"], "--target = [2.0, 0.0, 1.0] is too high to reach "
+     "from a stance: allowed heights 0.344 to 0.755 m (elevation -15 to 30 deg at 0.542 m from the shoulder)"),
+    (["reach", "--robot", "go2_z1", "--ground", "GROUND"], "ground.height with robot 'go2_z1': a height map is built"),
     (["reach", "--robot", "b1_z1", "--realism", "realistic"], "realism = 'realistic' with robot 'b1_z1': the sensors"),
     (["reach", "--robot", "go2_z1", "--target", "1.5", "0.0", "0.5"],
      "target = [1.5, 0.0, 0.5] is unreachable by robot go2_z1: 1.400 m from the shoulder at [0.1, 0.0, 0.4839]; "
      "allowed 0.097 to 0.842 m"),
     (["reproduce", "--robot", "b1_z1", "--suite", "loco"], "--suite = 'loco' with --robot b1_z1: another robot's"),
-    (["stand", "--robot", "b1_z1", "--scenario-text", "{payload: 1.0}"], "payload = 1.0 with robot 'b1_z1': a payload"),
     (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
      "target with robot 'b1_z1': the arm's inverse"),
     (["stand", "--robot", "anymal"], "robot 'anymal' is not a built-in robot: allowed paper, b1_z1, go2_z1"),
@@ -98,6 +98,9 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
      "robot b1_z1: legs.front_left.joints = ['FL_thigh_joint', 'FL_hip_joint', 'FL_calf_joint']: the path from"),
 ])
 def test_what_another_robot_lacks_yet_is_one_line(args, message, capsys, example_robot_data, tmp_path):
+    if "GROUND" in args:  # a height map: a 10 deg slope
+        (tmp_path / "ground.yaml").write_text("height:\n  slope: {grade_deg: 10.0, direction_deg: 0.0, start: [1.0, 0.0]}\n")
+        args = [str(tmp_path / "ground.yaml") if a == "GROUND" else a for a in args]
     if args[-1].startswith("SPEC:"):  # a copy of b1_z1.yaml with one edit (old=>new), its URDF the same
         old, new = args[-1][5:].split("=>")
         text = (Path(LoadRobotSpec("b1_z1").spec_dir) / "b1_z1.yaml").read_text()

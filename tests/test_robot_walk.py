@@ -1,5 +1,5 @@
-"""Another robot walking (issue 22): the Unitree B1 + Z1 and Go2 + Z1 trot on soft soil through the
-paper robot's walking loop, which reads the legs from the plant (systems.multibody.serial_leg.
+"""Another robot walking (issue 22): the Unitree B1 + Z1 and Go2 + Z1 trot, recover from a push by
+stepping and fetch a target on soft soil through the paper robot's walking loop, which reads the legs from the plant (systems.multibody.serial_leg.
 RobotLegs: the actuation order and the named foot frames any robot spec's plant has), with the
 feet's spheres, and the walk's settings scaled by the gain rule (systems/locomotion/walk_gains.py)."""
 
@@ -17,7 +17,7 @@ from locosoil.models.robots.spec import LoadRobotSpec
 from locosoil.systems.locomotion.gait_schedule import GAIT_TABLE
 from locosoil.systems.multibody.serial_leg import NominalFeet, RobotLegs, SerialChainArrays
 from locosoil.systems.multibody.leg_kinematics import LegChain
-from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.models.robots.robot import LEG_NAMES, PerturbedGeometry, RobotGeometry
 
 
 @pytest.mark.parametrize("name", ["b1_z1", "go2_z1"])
@@ -31,9 +31,13 @@ def test_the_legs_read_from_a_robots_plant_are_its_specs(name, example_robot_dat
         np.testing.assert_array_equal(a, b)
 
 
-def test_the_paper_robots_nominal_feet_are_its_hips():
-    """Its standing pose puts each foot under its hip: the nominal footholds are unchanged (to the bit)."""
-    plant = MakeControllerPlant()
+@pytest.mark.parametrize("seed", [None, 0, 1, 2])
+def test_the_paper_robots_nominal_feet_are_its_hips(seed):
+    """The nominal footholds (each foot with its leg straight) are the paper robot's hips to the
+    bit, as its footholds were before any other robot was built, under a model error's link
+    lengths too (seeded PerturbedGeometry: its standing feet are off the hips by up to 1.5 mm)."""
+    geometry = RobotGeometry() if seed is None else PerturbedGeometry(seed, 0.1, 0.02, 0.05)
+    plant = MakeControllerPlant(geometry)
     assert NominalFeet(plant).tolist() == [LegChain(plant, leg).p_BH[0:2] for leg in LEG_NAMES]
 
 
@@ -65,3 +69,31 @@ def test_a_unitree_robot_trots_on_sand(name, speed, example_robot_data):
     assert abs(r.speed_error) <= 0.05
     assert r.trunk_tilt_max_deg <= 3.0
     assert r.distance_travelled == pytest.approx(2.0, abs=0.05)
+
+
+def test_a_unitree_robot_recovers_from_a_push_by_stepping(example_robot_data):
+    """Issue 22's push target on one case: a velocity change of 0.6 m/s backwards (36.5 N s on the
+    60.9 kg B1 + Z1; 50 N s is the paper robot's), held on sand by stepping: no fall, tilt under
+    10 deg, at rest again by the end (measured: tilt 1.2 deg, at rest 0.9 s after the push)."""
+    import dataclasses
+
+    from locosoil.diagrams.builders.push_recovery import PushRecoveryRun, PushScenario
+
+    s = dataclasses.replace(PushScenario("sand", 36.5, 180.0), robot="b1_z1")
+    r, _ = PushRecoveryRun("sand", 36.5, 180.0, scenario=s)
+    assert r.held and not r.fell and r.robot == "b1_z1", r.failure
+    assert r.steps > 0 and r.trunk_tilt_max_deg <= 10.0
+
+
+def test_a_unitree_robot_fetches_a_target_two_metres_away(example_robot_data):
+    """Issue 22's fetch target: the stance planned in the arm's own workspace (its reach's share
+    of the paper's 1.10 of 1.80 m, checked by Drake's InverseKinematics), walked to, and the target
+    reached within 1 mm per axis (measured 0.04 mm; the plan and the walk are the paper robot's,
+    the speed by the gait's Froude rule)."""
+    from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
+
+    s = Scenario(robot="go2_z1", terrain="sand")
+    plan = PlanFetch([2.0, 0.3, 0.6], robot=LoadRobotSpec("go2_z1"))
+    r, _ = RunFetch(s, plan)
+    assert r.success and not r.fell and r.robot == "go2_z1", r.failure
+    assert max(r.error_abs) <= 1e-3, r.error_abs

@@ -64,10 +64,11 @@ def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry(), robot=None):
 def ControllerRobot(scenario: Scenario, robot):
     """(plant, foot radii (m, or None: point feet), mass (kg)) of what the controllers believe the
     robot is: the paper robot's ControllerGeometry (perturbed under model error), or the spec `robot`."""
-    if robot is None:
-        plant, radii = MakeControllerPlant(ControllerGeometry(scenario)), None
-    else:
-        plant, radii = MakeControllerPlant(robot=robot), [leg.foot.radius for leg in robot.legs.by_name().values()]
+    if robot is None:  # the geometry's mass, as summed before any other robot was built (to the bit)
+        geometry = ControllerGeometry(scenario)
+        return MakeControllerPlant(geometry), None, geometry.total_mass
+    plant = MakeControllerPlant(robot=robot)
+    radii = [leg.foot.radius for leg in robot.legs.by_name().values()]
     return plant, radii, plant.CalcTotalMass(plant.CreateDefaultContext())
 
 

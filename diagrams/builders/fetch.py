@@ -76,27 +76,57 @@ def _segment(amount: float, rate: float, accel_time: float):
     return 0.0, need / (a / 4)
 
 
-def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02) -> FetchPlan:
-    """The stance and the route for a world target; ParameterError when it cannot be fetched."""
+def _ArmOf(geometry, robot):
+    """(standing shoulder p_WS (m), the shoulder's offset from the trunk's centre (x, y, m), the
+    stance's shoulder-to-target distance (m), the speed scale, the IK check (p_WT, p_WS) -> None or
+    why not) of the paper robot's `geometry` or of a robot spec: another robot stands as far from
+    the target, in its arm's reach, as the paper robot does in its own (1.10 of 1.80 m) and walks at
+    the paper's speeds by the gait's Froude rule (systems/locomotion/walk_gains.py)."""
+    if robot is None:
+        def ik(p, p_WS, turn):  # the closed form turns its base joint: any heading
+            try:
+                ArmInverseKinematics(p, geometry, p_WS=p_WS)
+            except ValueError as e:
+                return str(e)
+            return None
+        shoulder = geometry.shoulder_position_standing()
+        return shoulder, np.asarray(geometry.arm_mount[0:2], float), STANCE_REACH, 1.0, ik
+    from locosoil.diagrams.scenario.robot import RobotArm, RobotSizes
+    from locosoil.models.robots.robot import PAPER_SCALES
+
+    arm = RobotArm(robot)
+
+    def ik(p, p_WS, turn):  # the target's offset from the stance's shoulder, in the stance's heading
+        c, s = math.cos(turn), math.sin(turn)
+        d = p - p_WS
+        d_S = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+        return None if arm.solve_ik(arm.shoulder + d_S) is not None else "no arm pose within its joint limits"
+    speed = math.sqrt(RobotSizes(robot)[0]["leg_length"] / PAPER_SCALES["leg_length"])
+    return arm.shoulder, arm.shoulder[0:2].copy(), STANCE_REACH * arm.reach / PAPER_SCALES["arm_reach"], speed, ik
+
+
+def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02, robot=None) -> FetchPlan:
+    """The stance and the route for a world target; ParameterError when it cannot be fetched.
+    `robot`: a RobotSpec (its arm's workspace, models.robots.workspace), or None: the paper's
+    `geometry` (its arm's closed-form inverse kinematics)."""
     p = np.asarray(target, float).reshape(-1)
     if p.size != 3 or not np.all(np.isfinite(p)):
         raise ParameterError(f"--target = {list(target)!r} is not a point: allowed three finite numbers (m, world)")
-    shoulder = geometry.shoulder_position_standing()
+    shoulder, mount, stance_reach, speed_scale, arm_ik = _ArmOf(geometry, robot)
     distance = float(np.hypot(p[0] - shoulder[0], p[1] - shoulder[1]))
     if distance > FETCH_MAX_DISTANCE:
         _refuse(p, f"is {distance:.2f} m away", f"up to {FETCH_MAX_DISTANCE:g} m from the robot (horizontal)")
     dz = float(p[2] - shoulder[2])
-    lo, hi = (shoulder[2] + STANCE_REACH * math.sin(math.radians(e)) for e in FETCH_ELEVATION_DEG)
+    lo, hi = (shoulder[2] + stance_reach * math.sin(math.radians(e)) for e in FETCH_ELEVATION_DEG)
     if not lo <= p[2] <= hi:
         _refuse(p, "is " + ("too high" if p[2] > hi else "too low") + " to reach from a stance",
                 f"heights {lo:.3f} to {hi:.3f} m (elevation {FETCH_ELEVATION_DEG[0]:g} to "
-                f"{FETCH_ELEVATION_DEG[1]:g} deg at {STANCE_REACH:g} m from the shoulder)")
-    r = math.sqrt(STANCE_REACH**2 - dz * dz)  # horizontal shoulder-to-target distance at the stance
+                f"{FETCH_ELEVATION_DEG[1]:g} deg at {stance_reach:.3g} m from the shoulder)")
+    r = math.sqrt(stance_reach**2 - dz * dz)  # horizontal shoulder-to-target distance at the stance
     bearing = math.atan2(p[1] - shoulder[1], p[0] - shoulder[0]) if distance > 1e-9 else 0.0
     turn = bearing if abs(math.degrees(bearing)) > TURN_TOLERANCE_DEG else 0.0
     u = np.array([math.cos(bearing), math.sin(bearing)])
     c, s = math.cos(turn), math.sin(turn)
-    mount = np.asarray(geometry.arm_mount[0:2], float)
     shoulder_xy = p[0:2] - r * u  # the stance's shoulder
     stance_xy = shoulder_xy - np.array([c * mount[0] - s * mount[1], s * mount[0] + c * mount[1]])
     d_W = stance_xy  # from the start: the trunk's centre at the origin
@@ -109,7 +139,7 @@ def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float =
                                        stop_time=t + dur))
         t += dur + a
     if abs(walk_distance) >= MIN_WALK:
-        speed = FORWARD_SPEED if walk_distance > 0 else BACKWARD_SPEED
+        speed = speed_scale * (FORWARD_SPEED if walk_distance > 0 else BACKWARD_SPEED)
         dur, scale = _segment(abs(walk_distance), speed, a)
         v = scale * speed * d_H / float(np.linalg.norm(d_H))
         segments.append(CommandSegment(speed=float(v[0]), lateral=float(v[1]), start_time=t, stop_time=t + dur))
@@ -124,10 +154,9 @@ def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float =
         gait = GaitParams(gait="stand")
         reach_time = START_TIME
     reach_time = round(reach_time / period) * period  # on a controller tick
-    try:
-        ArmInverseKinematics(p, geometry, p_WS=np.array([shoulder_xy[0], shoulder_xy[1], shoulder[2]]))
-    except ValueError as e:
-        _refuse(p, f"has no arm inverse kinematics from its stance ({e})", "a target within the arm's reach")
+    why = arm_ik(p, np.array([shoulder_xy[0], shoulder_xy[1], shoulder[2]]), turn)
+    if why is not None:
+        _refuse(p, f"has no arm inverse kinematics from its stance ({why})", "a target within the arm's reach")
     _, path = reference_path(command, START_TIME, period, reach_time)
     walk = WalkSettings(gait=gait, command=command, hold="trunk", reach=(reach_time, p.tolist()))
     return FetchPlan(target=p.tolist(), stance_pose=path[-1].tolist(), turn=float(turn),
@@ -160,7 +189,7 @@ class FetchResult:
     fell: bool
     success: bool  # no fall and every axis within ERROR_BAR
     failure: Optional[str] = None
-    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
+    robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -174,9 +203,6 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
     """Simulates the plan (scenario.duration is set to plan.duration); returns (FetchResult, logs)."""
     from locosoil.analysis.outcome import walking_metrics as wm
 
-    if scenario.robot != DEFAULT_ROBOT:
-        raise ParameterError(f"robot = {scenario.robot!r} with fetch: its stance planner is the paper robot arm's "
-                             f"closed form so far; allowed {DEFAULT_ROBOT}")
     scenario = dataclasses.replace(scenario, duration=plan.duration)
     walk_result, logs = RunWalk(scenario, plan.walk)
     times, state = logs["times"], logs["state"]
@@ -207,5 +233,6 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
         foot_slip_max=walk_result.foot_slip_max, mpc_solve_ms_p50=walk_result.mpc_solve_ms_p50,
         mpc_solve_ms_p99=walk_result.mpc_solve_ms_p99, mpc_solve_ms=walk_result.mpc_solve_ms,
         deadline_misses=walk_result.deadline_misses, realtime_factor=walk_result.realtime_factor,
-        sim_step=walk_result.sim_step, duration=walk_result.duration, fell=fell, success=success, failure=failure)
+        sim_step=walk_result.sim_step, duration=walk_result.duration, fell=fell, success=success, failure=failure,
+        robot=scenario.robot)
     return result, logs

@@ -19,7 +19,8 @@ from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.analysis.outcome import metrics
 from locosoil.analysis.outcome import walking_metrics as wm
 from locosoil.diagrams.scenario.schema import Push, Scenario
-from locosoil.diagrams.builders.walking import SUCCESS_TILT_DEG, MakeWalkingLoop, SimulateWalk, WalkSettings
+from locosoil.diagrams.builders.walking import FALL_HEIGHT, SUCCESS_TILT_DEG, MakeWalkingLoop, SimulateWalk, WalkSettings
+from locosoil.diagrams.scenario.robot import RobotFallHeight, ScenarioRobot
 from locosoil.systems.locomotion.gait_schedule import GaitParams
 from locosoil.systems.locomotion.step_trigger import StepTriggerParams
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand
@@ -48,7 +49,7 @@ class PushResult:
     mpc_solve_ms_p99: float
     realtime_factor: float
     failure: Optional[str] = None
-    robot: str = DEFAULT_ROBOT  # the robot spec: only the paper's builds this run so far (issue 22)
+    robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -75,7 +76,8 @@ def PushRecoveryRun(terrain: str, impulse: float, direction_deg: float, stepping
     """Returns (PushResult, logs). `scenario` overrides the default PushScenario (its push is used)."""
     scenario = scenario or PushScenario(terrain, impulse, direction_deg)
     diagram, info, loggers, _ = MakeWalkingLoop(scenario, PushSettings(stepping))
-    plant, _, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration)
+    plant, _, logs, failure, wall = SimulateWalk(diagram, loggers, scenario.duration,
+                                                 fall_height=RobotFallHeight(ScenarioRobot(scenario), FALL_HEIGHT))
     times, state = logs["state"].sample_times(), logs["state"].data()
     contact = logs["contact"].data()
     t_push = scenario.push.time
@@ -104,6 +106,6 @@ def PushRecoveryRun(terrain: str, impulse: float, direction_deg: float, stepping
         rest_time=rest_time, displacement=float(np.hypot(*(state[4:6, -1] - state[4:6, k0]))),
         trunk_speed_max=float(speed[after].max()), trunk_tilt_max_deg=tilt, ee_deviation_max=ee_max,
         mpc_solve_ms_p99=metrics.percentile(ms, 99), realtime_factor=float(times[-1] / wall) if wall > 0 else math.inf,
-        failure=failure)
+        failure=failure, robot=scenario.robot)
     return result, {"plant": plant, "times": times, "state": state, "contact": contact,
                     "contact_state": logs["contact_state"].data()}

@@ -181,7 +181,7 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
         soil_use_kernel: SoilContactForce's use_kernel (False: the plain-Python reference path).
         robot: a RobotSpec (models/robots/spec.py) of another robot than the paper's: its plant
             from its URDF, standing with its feet on z = 0 (on a Bekker soil, put down at their
-            static sinkage); a payload and a push are the paper robot's so far; None: the paper's.
+            static sinkage); None: the paper's.
         allow_height_map: whether the caller's controllers read a ground map's shape (every
             builder's do: stand, reach, walk, fetch, push); False refuses a `ground.height` in one
             line (soil patches on flat ground are any caller's).
@@ -209,8 +209,9 @@ def MakeStation(scenario: Scenario, geometry: RobotGeometry | None = None, meshc
     bekker = is_bekker(info.soil)
     legs = None
     if robot is not None:
-        _RefuseForSpecRobot(scenario, robot)
         model = AddRobotFromSpec(plant, robot)
+        if scenario.payload > 0.0:
+            AddPayload(plant, None, scenario.payload)
         plant.Finalize()
         legs = FootPoints(plant, robot, model)
         _CheckLegs(plant, robot, legs)
@@ -314,15 +315,6 @@ def _AddPatchSoil(builder, plant, info, legs, ground, soil, bekker):
     return merged.GetOutputPort("contact_state"), bekker_system.GetOutputPort("footprints")
 
 
-def _RefuseForSpecRobot(scenario, robot):
-    """What another robot's station does not have yet, as bad input."""
-    for field, value, ok in (("payload", scenario.payload, scenario.payload == 0.0),
-                             ("push.impulse", scenario.push.impulse, scenario.push.impulse == 0.0)):
-        if not ok:
-            raise ParameterError(f"{field} = {value!r} with robot {robot.name!r}: a payload and a push are built "
-                                 "for the paper's robot only so far; allowed payload 0, no push")
-
-
 def _CheckLegs(plant, robot, legs):
     """The spec's floating body is the plant's free base (q[0:7], v[0:6], as the soil kernels read
     it) and each leg's joints are its foot's chain to it: else one line naming the field."""
@@ -356,12 +348,13 @@ def _StandOnGround(plant, robot, model, trunk_xyz):
 def AddPayload(plant, instance, mass: float):
     """Welds a payload of `mass` kg to the gripper, centred on the end-effector point (before
     Finalize): a solid sphere of radius 3 cm, the unknown payload of the robustness protocol.
-    It adds no degree of freedom."""
+    It adds no degree of freedom. `instance`: the model instance of the end-effector frame (None:
+    the plant's one frame of that name)."""
     from pydrake.math import RigidTransform
     from pydrake.multibody.tree import SpatialInertia
 
-    ee = plant.GetFrameByName(END_EFFECTOR, instance)
-    body = plant.AddRigidBody("payload", instance, SpatialInertia.SolidSphereWithMass(mass, PAYLOAD_RADIUS))
+    ee = plant.GetFrameByName(END_EFFECTOR, instance) if instance is not None else plant.GetFrameByName(END_EFFECTOR)
+    body = plant.AddRigidBody("payload", ee.model_instance(), SpatialInertia.SolidSphereWithMass(mass, PAYLOAD_RADIUS))
     plant.WeldFrames(ee, body.body_frame(), RigidTransform())
     return body
 

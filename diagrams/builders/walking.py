@@ -20,14 +20,14 @@ from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerRobot, ControllerSoil,
-                                                    ControllerTerrain)
+                                                    ControllerTerrain, MakeControllerPlant)
 from locosoil.diagrams.scenario.robot import RobotFallHeight, RobotWalk, ScenarioRobot
 from locosoil.diagrams.builders.realistic_robot import AddRealism, MpcOutput
 from locosoil.diagrams.builders.soil_estimation import AddSoilEstimator
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
 from locosoil.models.robots.robot import END_EFFECTOR, floating_body
-from locosoil.systems.multibody.serial_leg import NominalFeet, RobotLegs
+from locosoil.systems.multibody.serial_leg import NominalFeet, RobotLegs, StandingFeet
 from locosoil.systems.control.arm_impedance import ArmImpedance, ArmImpedanceParams
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.control.whole_body_command import WholeBodyCommandGains
@@ -87,7 +87,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
-    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain, radii))
+    stance = StandingFeet(plant if robot is not None else MakeControllerPlant())  # where the nominal robot stands
+    swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain, radii, stance))
     swing.set_name("swing_leg_controller")
     ctx = plant.CreateDefaultContext()
     X_WB = floating_body(plant).EvalPoseInWorld(ctx)
@@ -232,7 +233,7 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None, fall_height
     sim = Simulator(diagram)
     plant = diagram.GetSubsystemByName("station").GetSubsystemByName("plant")
     failure, t = None, 0.0
-    hips = Hips(plant)
+    hips = list(NominalFeet(plant))  # the hips' x, y (the legs hanging straight; the paper robot's hips)
     wall0 = time.perf_counter()
     with OneBlasThread():
         while t < duration - 1e-12 and failure is None:
@@ -253,12 +254,6 @@ def SimulateWalk(diagram, loggers, duration: float, height_map=None, fall_height
     wall = time.perf_counter() - wall0
     root = sim.get_context()
     return plant, root, {k: v.FindLog(root) for k, v in loggers.items()}, failure, wall
-
-
-def Hips(plant) -> list:
-    """The feet's nominal points: x, y in the trunk frame (m), LEG_NAMES order (the paper robot's
-    hips; serial_leg.NominalFeet)."""
-    return list(NominalFeet(plant))
 
 
 def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
@@ -294,7 +289,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         travelled = float(np.hypot(state[4, -1] - state[4, 0], state[5, -1] - state[5, 0]))
         mean_speed = commanded * travelled / asked if asked > 0 else float("nan")
     m = (times >= window[0]) & (times <= window[1])
-    ground_z, normals = gm.ground_under_trunk(true_map, state, Hips(plant))
+    ground_z, normals = gm.ground_under_trunk(true_map, state, list(NominalFeet(plant)))
     above = state[6] - ground_z  # m, the trunk above the ground plane under it (z on flat ground)
     height_rms = float(np.sqrt(np.mean((above[m] - above[0]) ** 2))) if np.any(m) else float("nan")
     velocity_rms = wm.velocity_rms_error(times, state, plant.num_positions(),
@@ -341,7 +336,7 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
                     "soil_estimate": logs["soil_estimate"].data(), "soil_truths": truths,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
                     "footprints": Footprints(diagram, root), "foot_radius": FootRadius(info),
-                    "ground": info.ground}
+                    "ground": info.ground, "robot": ScenarioRobot(scenario)}
 
 
 def FootRadius(info):

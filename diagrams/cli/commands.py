@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from locosoil.models.errors import ParameterError
+from locosoil.models.robots.spec import DEFAULT_ROBOT
 
 from locosoil.models.soils.terrains import TERRAIN_NAMES
 
@@ -211,7 +212,7 @@ def cmd_walk(args):
     if args.html:
         from locosoil.diagrams.builders.replay import WriteReplay
 
-        extra = {"ground": logs["ground"]}
+        extra = {"ground": logs["ground"], "robot": logs.get("robot")}
         if logs["footprints"] is not None:
             extra.update(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
         print(f"  wrote {WriteReplay(args.html, logs['times'], logs['state'], terrain=r.terrain, **extra)}")
@@ -235,7 +236,7 @@ def cmd_reproduce(args):
     suite = getattr(args, "suite", "table3")
     cases = []
     robot = getattr(args, "robot", None)
-    if robot not in (None, "paper"):
+    if robot not in (None, DEFAULT_ROBOT):
         from locosoil.diagrams.experiments.table_iii import RobotReproductionCases
 
         cases = RobotReproductionCases(robot, suite, args.random_targets, getattr(args, "realism", None), args.duration)
@@ -260,7 +261,7 @@ def cmd_reproduce(args):
     out = Path(args.out)
     workers = args.workers or reproduce.DefaultWorkers(len(cases))
     what = {"table3": "Table III", "loco": "the loco-manipulation suite", "all": "Table III and the loco-manipulation suite"}
-    who = f" of robot {robot}" if robot not in (None, "paper") else ""
+    who = f" of robot {robot}" if robot not in (None, DEFAULT_ROBOT) else ""
     print(f"reproducing {what[suite]}{who}: {len(cases)} cases, {workers} worker(s), into {out}/", flush=True)
     t0 = time.perf_counter()
     try:
@@ -284,7 +285,7 @@ def cmd_reproduce(args):
             print(f"worst case: {worst['case']}, {1e3 * max(worst['error_abs']):.2e} mm on {axis}")
     if loco:
         wrote += commands_loco.ReportLoco(loco, out)
-    svg = reproduce.WriteDiagramSvg(out, Scenario(robot=robot) if robot not in (None, "paper") else Scenario())
+    svg = reproduce.WriteDiagramSvg(out, Scenario(robot=robot) if robot not in (None, DEFAULT_ROBOT) else Scenario())
     wrote.append(str(commands_loco.WriteIndex(out)))
     failed = [r["case"] for r in rows + loco if not r["success"]]
     print(f"{len(rows) + len(loco) - len(failed)} of {len(rows) + len(loco)} cases succeeded"

@@ -33,9 +33,11 @@ def cmd_fetch(args):
     from locosoil.diagrams.scenario.schema import Scenario
 
     from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
+    from locosoil.diagrams.scenario.robot import ScenarioRobot
 
     scenario = _scenario(args, Scenario())
-    plan = PlanFetch(args.target, ControllerGeometry(scenario))  # refuses a target it cannot fetch, before the run
+    plan = PlanFetch(args.target, ControllerGeometry(scenario), robot=ScenarioRobot(scenario))  # refuses a target
+    # it cannot fetch, before the run
     if args.duration is not None:  # the plan's duration, or longer (more time to settle)
         if not args.duration >= plan.reach_time + 0.5:
             raise ParameterError(f"--duration = {args.duration!r} is out of range: allowed at least "
@@ -55,9 +57,9 @@ def cmd_fetch(args):
     if args.html:
         from locosoil.diagrams.builders.replay import WriteReplay
 
-        extra = {}
+        extra = {"robot": logs.get("robot")}
         if logs["footprints"] is not None:
-            extra = dict(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
+            extra.update(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
         path = WriteReplay(args.html, logs["times"], logs["state"], plan.target, r.terrain, logs["end_effector_position"],
                            **extra)
         print(f"  wrote {path}")

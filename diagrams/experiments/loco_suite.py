@@ -65,8 +65,9 @@ def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED) -> List[ReachCase]:
 def _run_fetch(case, task):
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
     from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
+    from locosoil.diagrams.scenario.robot import ScenarioRobot
 
-    plan = PlanFetch(task["target"], ControllerGeometry(case.scenario))  # the robot's own model plans
+    plan = PlanFetch(task["target"], ControllerGeometry(case.scenario), robot=ScenarioRobot(case.scenario))  # its own model plans
     r, logs = RunFetch(case.scenario, plan)
     d = r.to_json()
     p = np.asarray(plan.target)
@@ -123,9 +124,9 @@ def RunLocoCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = T
         if replay:
             from locosoil.diagrams.builders.replay import WriteReplay
 
-            extra = {}
+            extra = {"robot": logs.get("robot")}
             if logs.get("footprints") is not None:
-                extra = dict(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
+                extra.update(footprints=logs["footprints"], foot_radius=logs["foot_radius"])
             WriteReplay(out_dir / "replays" / f"{case.name}.html", logs["times"], logs["state"], target,
                         case.scenario.terrain, logs.get("end_effector_position"), **extra)
     except Exception as e:  # noqa: BLE001  (a case must not take the suite down)

@@ -122,7 +122,7 @@ def RunCase(case: ReachCase, out_dir, replay: bool = True, figures: bool = True)
         if replay:
             from locosoil.diagrams.builders.replay import WriteReplay
 
-            from locosoil.diagrams.builders.closed_loop import ScenarioRobot
+            from locosoil.diagrams.scenario.robot import ScenarioRobot
 
             WriteReplay(out_dir / "replays" / f"{case.name}.html", logs.times, logs.state, result.target,
                         result.terrain, logs.ee, robot=ScenarioRobot(case.scenario))

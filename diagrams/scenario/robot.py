@@ -14,8 +14,6 @@ from locosoil.models.errors import ParameterError
 from locosoil.models.robots.robot import RobotGeometry
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 
-PAPER_STAND_HEIGHT = RobotGeometry().stand_height  # m
-
 _BUILT = {}  # per spec (by its fields, so an edited spec is built anew): its StandingArm and sizes
 
 
@@ -55,7 +53,7 @@ def RobotFallHeight(robot, paper_fall_height: float) -> float:
     same share of the standing height for another robot."""
     if robot is None:
         return paper_fall_height
-    return paper_fall_height * RobotSizes(robot)[1] / PAPER_STAND_HEIGHT
+    return paper_fall_height * RobotSizes(robot)[1] / RobotGeometry().stand_height
 
 
 def RobotConfig(scenario, robot):
@@ -74,17 +72,21 @@ def RobotWalk(scenario, walk):
     robot = ScenarioRobot(scenario)
     if robot is None:
         return None, scenario.controller, walk
-    from locosoil.systems.locomotion.walk_gains import ScaledWalkParts
+    from locosoil.systems.locomotion.walk_gains import ScaledStepTrigger, ScaledWalkParts
 
     RefuseForSpecRobot(scenario, robot)
     scales, height = RobotSizes(robot)
     gait, swing, impedance, f_max = ScaledWalkParts(walk.gait, walk.swing, walk.impedance, walk.f_max, scales, height)
+    trigger = ScaledStepTrigger(walk.step_trigger, height, RobotGeometry().stand_height)
     return robot, RobotConfig(scenario, robot), dataclasses.replace(walk, gait=gait, swing=swing, impedance=impedance,
-                                                                    f_max=f_max)
+                                                                    f_max=f_max, step_trigger=trigger)
 
 
 def RefuseForSpecRobot(scenario, robot):
     """What another robot's loops do not have yet, as bad input (one line)."""
+    if len(robot.arm.joints) != 6:
+        raise ParameterError(f"robot {robot.name}: arm.joints has {len(robot.arm.joints)} joints: the arm's "
+                             "controllers take 6 so far (a 7-joint arm's spec loads and stands); allowed 6")
     if not scenario.realism.is_ideal():
         raise ParameterError(f"realism = {scenario.realism.preset!r} with robot {robot.name!r}: the sensors, "
                              "actuators and model error are built for the paper's robot only so far; allowed ideal")

@@ -31,9 +31,9 @@ arm:
 standing:  # legs: the SRDF's "standing" (go2_description/srdf/go2.srdf); arm: the Z1 SRDF's "home"
   # except joint2 and joint3 (an override, issue 22): the SRDF's arm home folds the Z1 onto both
   # joints' limits (joint2 in [0, 2.97], joint3 in [-2.88, 0] rad), where the arm's task torques press
-  # into the limits and a reach to a low target never leaves them (measured: 3 of B1 + Z1's 12 suite
-  # cases stuck 0.4 m short). Raised off them to 0.8 / -0.5 rad: the gripper 0.32 m from the
-  # shoulder (0.36 of the reach, as the paper robot's standing arm holds it).
+  # into the limits and a reach to a low target never leaves them (measured with this Z1 on the B1:
+  # 3 of its 12 suite cases stuck 0.4 m short; on the Go2 the same 3). Raised off them to 0.8 / -0.5
+  # rad: the gripper 0.32 m from the shoulder (0.36 of the reach, as the paper robot's arm stands).
   FL_hip_joint: 0.068
   FL_thigh_joint: 0.785
   FL_calf_joint: -1.44

@@ -189,16 +189,16 @@ def _AddNamedFrames(plant, spec: RobotSpec, instances):
 
     from locosoil.models.robots.robot import END_EFFECTOR, foot_frame_name
 
-    points = [(foot_frame_name(leg), s.foot) for leg, s in spec.legs.by_name().items()]
-    for name, point in points + [(END_EFFECTOR, spec.arm.end_effector)]:
+    points = [(foot_frame_name(leg), s.foot, f"legs.{leg}.foot") for leg, s in spec.legs.by_name().items()]
+    for name, point, field in points + [(END_EFFECTOR, spec.arm.end_effector, "arm.end_effector")]:
         body = _Body(plant, point.body, instances)
         if plant.HasFrameNamed(name, body.model_instance()):  # the paper robot's URDF has them
             frame = plant.GetFrameByName(name, body.model_instance())
             X = frame.GetFixedPoseInBodyFrame()
             if frame.body().index() == body.index() and np.allclose(X.translation(), point.offset, atol=1e-12):
                 continue
-            raise ParameterError(f"robot {spec.name}: the URDF has a frame named {name!r} elsewhere than the spec's "
-                                 "point, a name locosoil gives that point: allowed a URDF without it")
+            raise ParameterError(f"robot {spec.name}: {field}: the URDF has a frame named {name!r} elsewhere than "
+                                 "this point, a name locosoil gives it: allowed a URDF without such a frame")
         plant.AddFrame(FixedOffsetFrame(name, body.body_frame(), RigidTransform(np.asarray(point.offset, float))))
 
 

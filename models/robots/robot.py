@@ -201,6 +201,12 @@ def actuated_joint_indices(plant):
 
 
 N_LEG_ACTUATORS = 12  # 4 legs x 3 joints: the first actuators; the arm's follow
+N_ARM_POSITION = 3  # the arm's first three joints place the end effector (the paper's base, shoulder, elbow)
+N_ARM_WRIST = 3  # its last three orient the gripper (the paper's spherical wrist; a Z1's joints 4-6)
+# The paper robot's sizes, which the gain rule scales from (systems/control/gain_rule.py): total
+# mass (kg), leg length (m, hip to foot, straight), the arm's mass (kg, outboard of its first
+# joint) and reach (m); Table II, as models.robots.loader.RobotScales measures any robot's.
+PAPER_SCALES = {"mass": 75.0, "leg_length": 0.8, "arm_mass": 5.0, "arm_reach": 1.8}
 
 
 def leg_velocity_indices(plant) -> np.ndarray:

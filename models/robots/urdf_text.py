@@ -83,8 +83,8 @@ def UrdfText(path: Path, arm: bool = False, locked: dict = None, light: dict = N
         for collision in link.findall("collision"):
             link.remove(collision)
     actuated = []
-    for t in root.findall("transmission"):
-        actuated += [j.get("name") for j in t.findall("joint")]
+    for t in root.findall("transmission"):  # a locked joint's is dropped with it: a weld has no actuator
+        actuated += [j.get("name") for j in t.findall("joint") if j.get("name") not in (locked or {})]
         root.remove(t)
     efforts = {}
     for joint in root.findall("joint"):
@@ -99,10 +99,14 @@ def UrdfText(path: Path, arm: bool = False, locked: dict = None, light: dict = N
             rpy = [float(v) for v in origin.get("rpy", "0 0 0").split()]
             axis = joint.find("axis")
             a = np.array([float(v) for v in (axis.get("xyz", "1 0 0") if axis is not None else "1 0 0").split()])
-            R = RollPitchYaw(rpy).ToRotationMatrix() @ RotationMatrix(AngleAxis(locked[joint.get("name")],
-                                                                              a / np.linalg.norm(a)))
-            origin.set("rpy", " ".join(repr(float(v)) for v in RollPitchYaw(R).vector()))
-            origin.set("xyz", " ".join(repr(v) for v in xyz))
+            a, q = a / np.linalg.norm(a), locked[joint.get("name")]
+            R0 = RollPitchYaw(rpy).ToRotationMatrix()
+            if joint.get("type") == "prismatic":  # welded q (m) along its axis
+                xyz = list(np.asarray(xyz) + R0.matrix() @ (q * a))
+            else:  # revolute or continuous: welded q (rad) about its axis
+                rpy = RollPitchYaw(R0 @ RotationMatrix(AngleAxis(q, a))).vector()
+            origin.set("rpy", " ".join(repr(float(v)) for v in rpy))
+            origin.set("xyz", " ".join(repr(float(v)) for v in xyz))
             joint.set("type", "fixed")
             for child in [c for c in joint if c.tag in ("axis", "limit", "dynamics", "mimic", "safety_controller")]:
                 joint.remove(child)

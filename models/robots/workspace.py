@@ -11,6 +11,7 @@ the child body) there.
 import numpy as np
 
 from locosoil.models.errors import ParameterError
+from locosoil.models.robots.robot import END_EFFECTOR
 
 IK_TOLERANCE = 1e-6  # m, per axis: the end-effector point at the target
 IK_SEEDS = 8  # attempts: the standing pose, then seeded draws within the arm's joint limits
@@ -42,7 +43,7 @@ class StandingArm:
         if q_arm is not None:
             for j, q in zip(self.joints, q_arm):
                 j.set_angle(ctx, float(q))
-        return self.plant.GetFrameByName("end_effector").CalcPoseInWorld(ctx).translation().copy()
+        return self.plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation().copy()
 
     def solve_ik(self, target):
         """Arm angles (rad, base to wrist) that put the end-effector point at `target` (m, world)
@@ -63,7 +64,7 @@ class StandingArm:
             prog = ik.get_mutable_prog()
             fixed = [i for i in range(plant.num_positions()) if i not in arm]
             prog.AddBoundingBoxConstraint(q0[fixed], q0[fixed], q[fixed])
-            ik.AddPositionConstraint(plant.GetFrameByName("end_effector"), np.zeros(3), plant.world_frame(),
+            ik.AddPositionConstraint(plant.GetFrameByName(END_EFFECTOR), np.zeros(3), plant.world_frame(),
                                      target - IK_TOLERANCE, target + IK_TOLERANCE)
             seed = q0.copy()
             if attempt:

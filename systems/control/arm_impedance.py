@@ -20,10 +20,8 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import END_EFFECTOR, arm_joint_indices
+from locosoil.models.robots.robot import END_EFFECTOR, N_ARM_POSITION, arm_joint_indices
 
-N_MOVING = 3  # the arm's first three joints move the end effector (the wrist orients the gripper)
-N_ARM = 6
 
 
 @dataclasses.dataclass
@@ -44,12 +42,14 @@ class ArmImpedance(LeafSystem):
         self._frame = plant.GetFrameByName(END_EFFECTOR)
         self._world, self._origin = plant.world_frame(), np.zeros(3)
         self._nq = plant.num_positions()
-        self._vi = arm_joint_indices(plant)[1][:N_MOVING]
-        self._rows = np.arange(N_MOVING)
+        arm_v = arm_joint_indices(plant)[1]
+        self._n_arm = len(arm_v)
+        self._vi = arm_v[:N_ARM_POSITION]  # the joints that place the end effector
+        self._rows = np.arange(N_ARM_POSITION)
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._target = self.DeclareVectorInputPort("target", 3)
         self._target_velocity = self.DeclareVectorInputPort("target_velocity", 3)
-        self._tau = self.DeclareDiscreteState(N_ARM)
+        self._tau = self.DeclareDiscreteState(self._n_arm)
         self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
         self.DeclareStateOutputPort("arm_torque", self._tau)
 
@@ -62,7 +62,7 @@ class ArmImpedance(LeafSystem):
                                                     self._world, self._world)
         v_WE = J @ x[self._nq:]
         F = self._p.kp * (np.asarray(p_WT) - p_WE) + self._p.kd * (np.asarray(v_WT) - v_WE)
-        tau = np.zeros(N_ARM)
+        tau = np.zeros(self._n_arm)
         tau[self._rows] = J[:, self._vi].T @ F
         return tau
 

@@ -26,6 +26,7 @@ from locosoil.models.robots.robot import (
     ACTUATED_JOINTS,
     ARM_JOINTS,
     LEG_NAMES,
+    PAPER_SCALES,
     actuated_joint_indices,
     effort_limits,
     foot_frame_name,
@@ -115,7 +116,6 @@ class JointPdController(LeafSystem):
 # the load its joint holds, kp ~ the weight it carries times its lever, and kd by the paper's
 # kd / kp ratio: legs kp = leg_kp (m g / 4) l_leg / (m g / 4 l_leg)_paper, the arm's first three
 # joints and its wrist kp = arm_kp (or wrist_kp) (m_arm g r_arm) / (m_arm g r_arm)_paper.
-PAPER_SCALES = {"mass": 75.0, "leg_length": 0.8, "arm_mass": 5.0, "arm_reach": 1.8}  # kg, m (Table II)
 
 
 def RobotPdGains(plant, spec, scales: dict, params: JointPdParams = JointPdParams()) -> tuple:

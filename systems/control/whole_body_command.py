@@ -16,9 +16,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import N_LEG_ACTUATORS, actuated_joint_indices, effort_limits
-
-N_WRIST = 3  # the arm's last three joints are the wrist's (the paper's roll, pitch, yaw; a Z1's 4-6)
+from locosoil.models.robots.robot import N_ARM_WRIST, N_LEG_ACTUATORS, actuated_joint_indices, effort_limits
 
 
 @dataclasses.dataclass
@@ -46,7 +44,7 @@ class WholeBodyCommandGains:
         n = len(qi)
         d = np.full(n, params.leg_damping)
         d[N_LEG_ACTUATORS:] = params.arm_damping
-        wrist = np.arange(n - N_WRIST, n)
+        wrist = np.arange(n - N_ARM_WRIST, n)  # the wrist: the arm's last joints
         d[wrist] = params.wrist_kd
         K = np.zeros((n, nq + nv))
         K[np.arange(n), nq + vi] = -d

@@ -72,10 +72,11 @@ class SwingLegController(LeafSystem):
     """Args: plant (finalized; its leg chains), schedule (GaitSchedule), command (WalkCommand),
     params (SwingParams), terrain (the ground's shape as the robot sees it, or None: flat),
     foot_radii (m per foot, LEG_NAMES order: spheres whose lowest points meet the ground; None:
-    point feet)."""
+    point feet), stance (4 x 2, m: the feet's nominal points in the trunk's frame, where Raibert's
+    rule puts them at zero speed; None: NominalFeet, each leg hanging straight)."""
 
     def __init__(self, plant, schedule: GaitSchedule, command: WalkCommand, params: SwingParams = None,
-                 terrain=None, foot_radii=None):
+                 terrain=None, foot_radii=None, stance=None):
         super().__init__()
         self._terrain = terrain
         # A map with step edges: footholds kept off them and swings over them (terrain_view).
@@ -89,8 +90,9 @@ class SwingLegController(LeafSystem):
         self._fk_args = SerialChainArrays(plant, RobotLegs(plant, foot_radii))
         self._fk = np.zeros((N_FEET, 9))
         self._J = np.zeros((N_FEET, 3, 3))  # scratch: the legs' world Jacobians (serial_leg_jacobians_world)
-        # m, the feet's nominal points in the trunk's frame (the paper robot's hips; NominalFeet)
-        self._p_BH = np.c_[NominalFeet(plant), self._fk_args[0][:, FIRST_ORIGIN][:, 2]]
+        # m, the feet's nominal points in the trunk's frame (the paper robot's hips)
+        feet = NominalFeet(plant) if stance is None else np.asarray(stance, float)
+        self._p_BH = np.c_[feet, self._fk_args[0][:, FIRST_ORIGIN][:, 2]]
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)

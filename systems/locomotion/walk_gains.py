@@ -6,14 +6,16 @@ each is 1 for the paper robot, whose walk is its own settings, not scaled):
 - the force bound per foot (WalkSettings.f_max), the swing foot's PD, its feedforward mass and its
   touchdown force by s_f; the gripper's impedance by s_a;
 - lengths (the swing's height, the step's limit, the touchdown and lift-off heights) by s_l;
-- the capture point's height is the robot's standing height.
+- the capture point's height is the robot's standing height; push recovery's trigger and settle
+  offsets of the capture point by sqrt(h / h_paper), so that they stand for the same trunk
+  velocities (0.11 and 0.04 m/s) on any robot.
 """
 
 import dataclasses
 import math
 
 from locosoil.systems.control.gain_rule import GainFactors
-from locosoil.systems.control.joint_pd_controller import PAPER_SCALES
+from locosoil.models.robots.robot import PAPER_SCALES
 from locosoil.systems.locomotion.gait_schedule import GAIT_TABLE
 
 
@@ -32,3 +34,13 @@ def ScaledWalkParts(gait, swing, impedance, f_max: float, scales: dict, stand_he
     if impedance is not None:
         impedance = dataclasses.replace(impedance, kp=impedance.kp * k["arm_force"], kd=impedance.kd * k["arm_force"])
     return gait, swing, impedance, f_max * k["force"]
+
+
+def ScaledStepTrigger(trigger, stand_height: float, paper_stand_height: float):
+    """StepTriggerParams (systems.locomotion.step_trigger) for a robot standing at `stand_height` (m),
+    by the rule of the module docstring; None stays None."""
+    if trigger is None:
+        return None
+    k = math.sqrt(stand_height / paper_stand_height)
+    return dataclasses.replace(trigger, trunk_height=stand_height, trigger_distance=trigger.trigger_distance * k,
+                               settle_distance=trigger.settle_distance * k)

@@ -155,9 +155,26 @@ def RobotLegs(plant, radii=None) -> list:
 
 
 def NominalFeet(plant) -> np.ndarray:
-    """(4 x 2, m) the feet's nominal points under the trunk: x, y of each foot point (LEG_NAMES
-    order) in the floating body's frame, in the plant's default (standing) pose, rounded to 1 nm
-    (the paper robot's are its hips, to 1e-16: its standing pose puts each foot under its hip)."""
+    """(4 x 2, m) the feet's nominal points under the trunk (Raibert's "under the hip"): x, y of each
+    foot point (LEG_NAMES order) in the floating body's frame with the leg's joints at zero (the
+    leg straight: the hip's origin plus the links' fixed offsets, a Unitree thigh's lateral one).
+    The paper robot's are its hips, exactly, whatever its link lengths (a model error's too)."""
+    from locosoil.models.robots.robot import LEG_NAMES, actuated_joint_indices, floating_body, foot_frame_name
+
+    ctx = plant.CreateDefaultContext()
+    q = plant.GetPositions(ctx)
+    q[actuated_joint_indices(plant)[0][:3 * len(LEG_NAMES)]] = 0.0
+    plant.SetPositions(ctx, q)
+    body = floating_body(plant).body_frame()
+    return np.array([plant.GetFrameByName(foot_frame_name(leg)).CalcPose(ctx, body).translation()[0:2]
+                     for leg in LEG_NAMES])
+
+
+def StandingFeet(plant) -> np.ndarray:
+    """(4 x 2, m) where the feet stand under the trunk: x, y of each foot point (LEG_NAMES order) in
+    the floating body's frame in the plant's default (standing) pose, rounded to 1 nm. The paper
+    robot's are its hips (its standing pose puts each foot under its hip, to 1e-16); a Go2's SRDF
+    stance is 2 cm wider than its legs hanging straight (NominalFeet)."""
     from locosoil.models.robots.robot import LEG_NAMES, floating_body, foot_frame_name
 
     ctx = plant.CreateDefaultContext()
