@@ -88,7 +88,8 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
     (["reach", "--robot", "go2_z1", "--target", "1.5", "0.0", "0.5"],
      "target = [1.5, 0.0, 0.5] is unreachable by robot go2_z1: 1.400 m from the shoulder at [0.1, 0.0, 0.4839]; "
      "allowed 0.097 to 0.842 m"),
-    (["reproduce", "--robot", "b1_z1", "--suite", "loco"], "--suite = 'loco' with --robot b1_z1: another robot's"),
+    (["reproduce", "--robot", "b1_z1", "--random-targets", "3"], "--random-targets = 3 with --robot b1_z1: another "
+     "robot's"),
     (["stand", "--robot", "b1_z1", "--scenario-text", "{target: [0.5, 0.0, 0.8]}"],
      "target with robot 'b1_z1': the arm's inverse"),
     (["stand", "--robot", "anymal"], "robot 'anymal' is not a built-in robot: allowed paper, b1_z1, go2_z1"),

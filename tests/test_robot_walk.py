@@ -97,3 +97,24 @@ def test_a_unitree_robot_fetches_a_target_two_metres_away(example_robot_data):
     r, _ = RunFetch(s, plan)
     assert r.success and not r.fell and r.robot == "go2_z1", r.failure
     assert max(r.error_abs) <= 1e-3, r.error_abs
+
+
+def test_a_robots_loco_suite_is_the_papers_scaled_to_it(example_robot_data):
+    """`reproduce --robot R --suite loco`: the paper's 20 cases, each R's, its fetch targets at
+    heights moved into R's arm's band (each one planned: PlanFetch refuses what it cannot fetch),
+    its hold and carry at the paper's speeds times sqrt(l / 0.8) and the payload by the arm's mass."""
+    import json
+
+    from locosoil.diagrams.builders.fetch import PlanFetch
+    from locosoil.diagrams.experiments.loco_suite import CARRY, LocoCases
+
+    spec = LoadRobotSpec("go2_z1")
+    cases = LocoCases(robot="go2_z1")
+    assert len(cases) == 20 and all(c.scenario.robot == "go2_z1" for c in cases)
+    for c in cases[:3]:
+        PlanFetch(json.loads(c.task)["target"], robot=spec)
+    carry = json.loads(cases[4].task)
+    scales = RobotSizes(spec)[0]
+    assert carry["speed"] == pytest.approx(CARRY["speed"] * math.sqrt(scales["leg_length"] / 0.8), abs=1e-4)
+    assert carry["payload"] == pytest.approx(CARRY["payload"] * scales["arm_mass"] / 5.0, abs=1e-4)
+    assert cases[4].scenario.payload == carry["payload"]

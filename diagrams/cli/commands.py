@@ -250,7 +250,7 @@ def cmd_reproduce(args):
             cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=args.duration))
                      for c in cases]
         cases += RandomCases(args.random_targets, args.seed, defaults=defaults)
-    if suite != "table3":
+    if suite != "table3" and robot in (None, DEFAULT_ROBOT):  # (another robot's: RobotReproductionCases's)
         cases = LocoCases() + cases  # the longer runs first: the pool ends together
     if args.cases:
         known = [c.name for c in cases]

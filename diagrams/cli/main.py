@@ -185,7 +185,7 @@ def BuildParser() -> argparse.ArgumentParser:
     p.add_argument("--no-resume", action="store_true", help="rerun cases already finished in --out")
     p.add_argument("--robot", default=None, metavar="NAME|FILE.yaml",
                    help="another robot's Table-III-style suite (its twelve targets in its arm's workspace; "
-                        "diagrams/scenarios/table_III_<robot>.yaml); default paper")
+                        "diagrams/scenarios/table_III_<robot>.yaml) and loco suite, scaled to it; default paper")
     p.set_defaults(func=C.cmd_reproduce)
     p = sub.add_parser("sweep", help="Monte Carlo: random targets x terrains x disturbances, resumable")
     p.add_argument("--terrains", nargs="+", default=list(SOFT_TERRAINS), help="default: the four soft terrains")

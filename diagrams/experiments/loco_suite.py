@@ -32,12 +32,15 @@ CARRY = {"gait": "trot", "speed": 0.5, "distance": 3.0, "payload": 2.0}  # kg, u
 TARGETS = {"fetch": (1e-3, 5e-3), "hold": (3.5e-3, 10e-3), "carry": (5e-3, 5e-3)}  # m: (target, bar)
 
 
-def FetchTargets(seed: int = LOCO_SEED) -> np.ndarray:
-    """Three world targets (3 x 3, m), one per bearing sector, the same on every soil."""
+def FetchTargets(seed: int = LOCO_SEED, robot=None) -> np.ndarray:
+    """Three world targets (3 x 3, m), one per bearing sector, the same on every soil. For a robot
+    spec (`robot`), each target's height above the paper robot's standing shoulder is scaled by the
+    ratio of the arms' reaches, from this robot's shoulder (the bearings and distances are walks)."""
     from locosoil.models.robots.robot import RobotGeometry
 
     rng = np.random.default_rng(seed)
-    S = RobotGeometry().shoulder_position_standing()
+    g = RobotGeometry()
+    S = g.shoulder_position_standing()
     out = []
     for lo, hi in FETCH_SECTORS_DEG:
         u = rng.random(3)
@@ -45,20 +48,48 @@ def FetchTargets(seed: int = LOCO_SEED) -> np.ndarray:
         r = FETCH_DISTANCE[0] + u[1] * (FETCH_DISTANCE[1] - FETCH_DISTANCE[0])
         z = FETCH_HEIGHT[0] + u[2] * (FETCH_HEIGHT[1] - FETCH_HEIGHT[0])
         out.append(np.round([S[0] + r * math.cos(b), S[1] + r * math.sin(b), z], 4))
-    return np.array(out)
+    out = np.array(out)
+    if robot is not None:
+        from locosoil.diagrams.scenario.robot import RobotArm
+
+        arm = RobotArm(robot)
+        out[:, 2] = np.round(arm.shoulder[2] + (out[:, 2] - S[2]) * arm.reach / g.arm_reach, 4)
+    return out
 
 
-def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED) -> List[ReachCase]:
-    """The suite's cases: `<terrain>_fetch<k>` (k = 1..3), `<terrain>_hold`, `<terrain>_carry`."""
+def RobotWalkTask(task: dict, robot) -> dict:
+    """A hold's or carry's task for a robot spec: its speed by the gait's Froude rule, sqrt(l / l_paper)
+    (systems/locomotion/walk_gains.py), its payload by the arm's mass (gain_rule's s_a); the paper's
+    (`robot` None) as it is."""
+    if robot is None:
+        return task
+    from locosoil.diagrams.scenario.robot import RobotSizes
+    from locosoil.models.robots.robot import PAPER_SCALES
+
+    scales = RobotSizes(robot)[0]
+    out = dict(task, speed=round(task["speed"] * math.sqrt(scales["leg_length"] / PAPER_SCALES["leg_length"]), 4))
+    if "payload" in task:
+        out["payload"] = round(task["payload"] * scales["arm_mass"] / PAPER_SCALES["arm_mass"], 4)
+    return out
+
+
+def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED, robot: str = None) -> List[ReachCase]:
+    """The suite's cases: `<terrain>_fetch<k>` (k = 1..3), `<terrain>_hold`, `<terrain>_carry`;
+    `robot` a built-in name or a spec file (None: the paper's), its targets and tasks scaled to it."""
+    from locosoil.models.robots.spec import DEFAULT_ROBOT, LoadRobotSpec
+
+    spec = LoadRobotSpec(robot) if robot not in (None, DEFAULT_ROBOT) else None
+    name = robot if spec is not None else DEFAULT_ROBOT
     cases = []
-    targets = FetchTargets(seed)
+    targets = FetchTargets(seed, spec)
+    hold, carry = RobotWalkTask(HOLD, spec), RobotWalkTask(CARRY, spec)
     for t in terrains:
         for k, p in enumerate(targets, start=1):
-            cases.append(ReachCase(f"{t}_fetch{k}", Scenario(terrain=t, target=p.tolist(), random_seed=seed),
+            cases.append(ReachCase(f"{t}_fetch{k}", Scenario(robot=name, terrain=t, target=p.tolist(), random_seed=seed),
                                    task=json.dumps({"kind": "fetch", "target": p.tolist()})))
-        cases.append(ReachCase(f"{t}_hold", Scenario(terrain=t), task=json.dumps({"kind": "hold", **HOLD})))
-        cases.append(ReachCase(f"{t}_carry", Scenario(terrain=t, payload=CARRY["payload"]),
-                               task=json.dumps({"kind": "carry", **CARRY})))
+        cases.append(ReachCase(f"{t}_hold", Scenario(robot=name, terrain=t), task=json.dumps({"kind": "hold", **hold})))
+        cases.append(ReachCase(f"{t}_carry", Scenario(robot=name, terrain=t, payload=carry["payload"]),
+                               task=json.dumps({"kind": "carry", **carry})))
     return cases
 
 

@@ -167,18 +167,25 @@ def RobotTableIIICases(robot: str, defaults: Optional[Scenario] = None) -> List[
 
 
 def RobotReproductionCases(robot: str, suite: str, random_targets: int, realism, duration) -> List[ReachCase]:
-    """`reproduce --robot R`'s cases: R's Table-III-style suite (RobotTableIIICases), each case
-    `duration` s (None: CASE_DURATION); ParameterError for what another robot's reproduction does
-    not have yet (the loco suite, random targets, a realism other than ideal)."""
-    for flag, value, ok in (("--suite", suite, suite == "table3"), ("--random-targets", random_targets,
-                            random_targets == 0), ("--realism", realism, realism in (None, "ideal"))):
+    """`reproduce --robot R`'s cases: R's Table-III-style suite (RobotTableIIICases, each case
+    `duration` s; None: CASE_DURATION) and, with `suite` loco or all, its loco suite (loco_suite.
+    LocoCases); ParameterError for what another robot's reproduction does not have yet (random
+    targets, a realism other than ideal)."""
+    for flag, value, ok in (("--random-targets", random_targets, random_targets == 0),
+                            ("--realism", realism, realism in (None, "ideal"))):
         if not ok:
             raise ParameterError(f"{flag} = {value!r} with --robot {robot}: another robot's reproduction is its "
-                                 "Table-III-style suite on the ideal robot so far; allowed --suite table3, "
+                                 "Table-III-style suite and loco suite on the ideal robot so far; allowed "
                                  "--random-targets 0, --realism ideal")
-    cases = RobotTableIIICases(robot, Scenario(duration=duration if duration is not None else CASE_DURATION))
-    if duration is not None:
-        cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=duration)) for c in cases]
+    cases = []
+    if suite != "loco":
+        cases = RobotTableIIICases(robot, Scenario(duration=duration if duration is not None else CASE_DURATION))
+        if duration is not None:
+            cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=duration)) for c in cases]
+    if suite != "table3":
+        from locosoil.diagrams.experiments.loco_suite import LocoCases
+
+        cases = LocoCases(robot=robot) + cases  # the longer runs first: the pool ends together
     return cases
 
 
