@@ -23,7 +23,6 @@ from pydrake.systems.framework import LeafSystem
 from locosoil.models.robots.robot import END_EFFECTOR, N_ARM_POSITION, arm_joint_indices
 
 
-
 @dataclasses.dataclass
 class ArmImpedanceParams:
     kp: float = 20000.0  # N/m
