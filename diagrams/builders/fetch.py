@@ -91,7 +91,7 @@ def _ArmOf(geometry, robot):
             return None
         shoulder = geometry.shoulder_position_standing()
         return shoulder, np.asarray(geometry.arm_mount[0:2], float), STANCE_REACH, 1.0, ik
-    from locosoil.diagrams.scenario.robot import RobotArm, RobotSizes
+    from locosoil.diagrams.scenario.robot import FroudeSpeedScale, RobotArm
     from locosoil.models.robots.robot import PAPER_SCALES
 
     arm = RobotArm(robot)
@@ -101,8 +101,8 @@ def _ArmOf(geometry, robot):
         d = p - p_WS
         d_S = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
         return None if arm.solve_ik(arm.shoulder + d_S) is not None else "no arm pose within its joint limits"
-    speed = math.sqrt(RobotSizes(robot)[0]["leg_length"] / PAPER_SCALES["leg_length"])
-    return arm.shoulder, arm.shoulder[0:2].copy(), STANCE_REACH * arm.reach / PAPER_SCALES["arm_reach"], speed, ik
+    stance_reach = STANCE_REACH * arm.reach / PAPER_SCALES["arm_reach"]
+    return arm.shoulder, arm.shoulder[0:2].copy(), stance_reach, FroudeSpeedScale(robot), ik
 
 
 def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02, robot=None) -> FetchPlan:

@@ -20,7 +20,7 @@ from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerRobot, ControllerSoil,
-                                                    ControllerTerrain, MakeControllerPlant)
+                                                    ControllerTerrain)
 from locosoil.diagrams.scenario.robot import RobotFallHeight, RobotWalk, ScenarioRobot
 from locosoil.diagrams.builders.realistic_robot import AddRealism, MpcOutput
 from locosoil.diagrams.builders.soil_estimation import AddSoilEstimator
@@ -87,7 +87,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     leg.set_name("leg_force_mpc")
     arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
     arm.set_name("arm_motion_mpc")
-    stance = StandingFeet(plant if robot is not None else MakeControllerPlant())  # where the nominal robot stands
+    # Where the nominal robot stands (a spec's stance); the paper robot stands on its hips, NominalFeet's.
+    stance = StandingFeet(plant) if robot is not None else None
     swing = builder.AddSystem(SwingLegController(plant, schedule, walk.command, walk.swing, terrain, radii, stance))
     swing.set_name("swing_leg_controller")
     ctx = plant.CreateDefaultContext()
@@ -226,8 +227,8 @@ class WalkResult:
 
 def SimulateWalk(diagram, loggers, duration: float, height_map=None, fall_height: float = FALL_HEIGHT):
     """Advances a walking loop `duration` s in 0.25 s pieces, stopping at a fall (trunk below
-    `fall_height` (scenario.robot.RobotFallHeight) or tilted past FALL_TILT_DEG, from the ground plane under it on a
-    `height_map`) or a simulation error. Returns (plant, root context, logs {name: VectorLog},
+    `fall_height`, scenario.robot.RobotFallHeight, or tilted past FALL_TILT_DEG, from the ground
+    plane under it on a `height_map`) or a simulation error. Returns (plant, root context, logs {name: VectorLog},
     failure (None or one line), wall-clock s)."""
     from locosoil.analysis.outcome.ground_metrics import ground_under_trunk, tilt_from_ground
     sim = Simulator(diagram)

@@ -63,13 +63,12 @@ def RobotWalkTask(task: dict, robot) -> dict:
     (`robot` None) as it is."""
     if robot is None:
         return task
-    from locosoil.diagrams.scenario.robot import RobotSizes
+    from locosoil.diagrams.scenario.robot import FroudeSpeedScale, RobotSizes
     from locosoil.models.robots.robot import PAPER_SCALES
 
-    scales = RobotSizes(robot)[0]
-    out = dict(task, speed=round(task["speed"] * math.sqrt(scales["leg_length"] / PAPER_SCALES["leg_length"]), 4))
+    out = dict(task, speed=round(task["speed"] * FroudeSpeedScale(robot), 4))
     if "payload" in task:
-        out["payload"] = round(task["payload"] * scales["arm_mass"] / PAPER_SCALES["arm_mass"], 4)
+        out["payload"] = round(task["payload"] * RobotSizes(robot)[0]["arm_mass"] / PAPER_SCALES["arm_mass"], 4)
     return out
 
 

@@ -125,10 +125,11 @@ def RobotSuiteTargets(spec) -> dict:
     the ratio of the arms' reaches and laid from this robot's standing shoulder
     (models.robots.workspace.ScaledTargets), rounded to 0.1 mm; each one checked by the arm's
     inverse kinematics (ParameterError if one is out of reach)."""
-    from locosoil.models.robots.workspace import ScaledTargets, StandingArm
+    from locosoil.diagrams.scenario.robot import RobotArm
+    from locosoil.models.robots.workspace import ScaledTargets
 
     g = RobotGeometry()
-    arm = StandingArm(spec)
+    arm = RobotArm(spec)
     rows = list(PaperTableIII())
     targets = np.round(ScaledTargets(arm, [c.target for c in rows], g.shoulder_position_standing(), g.arm_reach), 4)
     out = {}

@@ -7,6 +7,7 @@ What another robot's loops are not built for yet (`RefuseForSpecRobot`) is bad i
 """
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -54,6 +55,16 @@ def RobotFallHeight(robot, paper_fall_height: float) -> float:
     if robot is None:
         return paper_fall_height
     return paper_fall_height * RobotSizes(robot)[1] / RobotGeometry().stand_height
+
+
+def FroudeSpeedScale(robot) -> float:
+    """sqrt(l / l_paper): the paper robot's speeds on another robot of leg length l, at the same
+    Froude number (the gait's period scales alike, systems/locomotion/walk_gains.py); 1 for None."""
+    if robot is None:
+        return 1.0
+    from locosoil.models.robots.robot import PAPER_SCALES
+
+    return math.sqrt(RobotSizes(robot)[0]["leg_length"] / PAPER_SCALES["leg_length"])
 
 
 def RobotConfig(scenario, robot):

@@ -12,9 +12,9 @@ the paper robot's does, which is what every controller relies on:
 - a locked joint (`arm.locked`) is welded at its standing value: the plant has 24 degrees of
   freedom, as the paper robot has;
 - frames named as the paper robot's (`robot.foot_frame_name(leg)`, `robot.END_EFFECTOR`) sit at each
-  foot's point (its sphere's centre; the radius is the spec's) and at the end-effector point. Every name the spec gives is looked up in the
-plant first: one that the URDF does not have is a ParameterError naming the field and listing what
-the URDF does have.
+  foot's point (its sphere's centre; the radius is the spec's) and at the end-effector point.
+Every name the spec gives is looked up in the plant first: one that the URDF does not have is a
+ParameterError naming the field and listing what the URDF does have.
 
 `RobotFacts(spec)`: mass (kg), degrees of freedom, standing height (m: the floating body above the
 ground with the feet's spheres touching z = 0 in the standing pose), arm reach (m: the largest
@@ -110,7 +110,7 @@ def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
                if plant.get_joint(j).num_velocities() == 1}
     welded = {plant.get_joint(j).name() for i in instances for j in plant.GetJointIndices(i)
               if plant.get_joint(j).num_velocities() == 0}
-    locked = set(spec.arm.locked) & welded  # welded by _UrdfText at their standing value
+    locked = set(spec.arm.locked) & welded  # welded by UrdfText at their standing value
 
     def need(name, field, universe, what):
         if name not in universe:
@@ -224,8 +224,9 @@ def _AddActuation(plant, spec: RobotSpec, instances, actuated: list, efforts: di
     limits = spec.effort_limits.values if spec.effort_limits is not None else {}
     extra = spec.actuators.joints if spec.actuators is not None else []
     wanted = spec.leg_joints() + list(spec.arm.joints)
-    for name in sorted(set(actuated) - set(wanted)):
-        raise ParameterError(f"robot {spec.name}: the URDF actuates {name!r}, which is neither a leg's nor the "
+    stray = sorted(set(actuated) - set(wanted))
+    if stray:
+        raise ParameterError(f"robot {spec.name}: the URDF actuates {stray[0]!r}, which is neither a leg's nor the "
                              "arm's joint: allowed transmissions on legs.*.joints and arm.joints only")
     for name in wanted:
         if name not in actuated and name not in extra:

@@ -58,11 +58,11 @@ class StandingArm:
         hi = np.array([j.position_upper_limits()[0] for j in self.joints])
         rng = np.random.default_rng(0)
         target = np.asarray(target, float)
+        fixed = [i for i in range(plant.num_positions()) if i not in arm]  # the trunk and legs, standing
         for attempt in range(IK_SEEDS):
             ik = InverseKinematics(plant, with_joint_limits=True)
             q = ik.q()
             prog = ik.get_mutable_prog()
-            fixed = [i for i in range(plant.num_positions()) if i not in arm]
             prog.AddBoundingBoxConstraint(q0[fixed], q0[fixed], q[fixed])
             ik.AddPositionConstraint(plant.GetFrameByName(END_EFFECTOR), np.zeros(3), plant.world_frame(),
                                      target - IK_TOLERANCE, target + IK_TOLERANCE)
