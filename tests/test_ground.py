@@ -70,11 +70,12 @@ def _StandingKernelInputs(ground=None):
     return soil, x, u, anchors, mob
 
 
-def _Run(soil, x, u, anchors, mob, args=None):
+def _Run(soil, x, u, anchors, mob, args=None, entry=(-1.0,) * 4):
     out, slipping, tau = np.zeros((4, 9)), np.zeros(4, np.bool_), np.zeros(24)
-    anchors_out, depth = np.zeros(12), np.zeros((4, 2))
-    soil_step(x, 25, u, anchors, *(args or soil._kernel_args), 5e-4, True, mob, out, slipping, tau, anchors_out, depth)
-    return out, slipping, tau, anchors_out, depth
+    anchors_out, depth, entry_out = np.zeros(12), np.zeros((4, 2)), np.zeros(4)
+    soil_step(x, 25, u, anchors, np.array(entry, float), *(args or soil._kernel_args), 5e-4, True, mob, out, slipping,
+              tau, anchors_out, entry_out, depth)
+    return out, slipping, tau, anchors_out, depth, entry_out
 
 
 def _Rotated(x, anchors, mob, R):
@@ -148,6 +149,30 @@ def test_each_foot_meets_its_patch_soil():
     clay, sand = terrain("loose_clay"), terrain("sand")
     assert r.sinkage["rear_left"] == pytest.approx(r.foot_load["rear_left"] / clay.K_N, rel=0.01)
     assert r.sinkage["front_left"] == pytest.approx(r.foot_load["front_left"] / sand.K_N, rel=0.01)
+
+
+def test_a_foot_keeps_the_soil_it_entered_across_a_patch_edge():
+    """A foot in the soil keeps the law of the soil it entered while it stays in, whatever patch
+    its point is over (a stance foot sliding over an edge is still in its own hole): the kernel
+    over a gravel patch, on feet that entered the sand, is the sand-only kernel to the bit; feet
+    that enter there take the gravel's; a foot out of the soil forgets its entry."""
+    gravel = Ground(patches=[Patch(soil="gravel", x=[-5.0, 5.0], y=[-5.0, 5.0])])
+    soil, x, u, anchors, mob = _StandingKernelInputs(gravel)
+    chain, qi, vi, laws, rects, grid, meta = soil._kernel_args
+    one = NoMap()[2]
+    sand_only, gravel_only = [(chain, qi, vi, laws[[k]], one, grid, meta) for k in (0, 1)]
+    kept = _Run(soil, x, u, anchors, mob, entry=(0.0,) * 4)
+    assert np.all(kept[4][:, 0] > 0.0) and list(kept[5]) == [0.0] * 4  # in the soil, entered the sand
+    for p, q in zip(kept[:5], _Run(soil, x, u, anchors, mob, sand_only)[:5]):
+        assert np.array_equal(np.asarray(p), np.asarray(q))
+    entering = _Run(soil, x, u, anchors, mob)
+    assert list(entering[5]) == [1.0] * 4
+    for p, q in zip(entering[:5], _Run(soil, x, u, anchors, mob, gravel_only)[:5]):
+        assert np.array_equal(np.asarray(p), np.asarray(q))
+    assert np.abs(kept[0][:, 2] - entering[0][:, 2]).max() > 1.0  # N: the two laws differ here
+    lifted = x.copy()
+    lifted[6] += 0.05  # every foot out of the soil
+    assert list(_Run(soil, lifted, u, anchors, soil.CalcMobility(lifted), entry=(0.0,) * 4)[5]) == [-1.0] * 4
 
 
 @pytest.mark.parametrize("soil", ["sand", "loose_clay"])
@@ -303,20 +328,18 @@ def test_trotting_up_a_10_degree_sand_slope():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param("transition", marks=pytest.mark.xfail(
-    strict=False, reason="issue 24's open miss, a patch boundary: a rear foot 25 mm deep in the dry sand slides "
-                         "back over x = 6.5 m into the gravel patch, whose law takes the full depth, and is thrown "
-                         "out (0.16 m in 5 ms); the trot falls at 18.5 s, 0.47 m into the dry sand. Before the "
-                         "soil's release fix the same route crossed 1.69 m of it (its stances missed the edge)")),
-                                  "clay_steps"])
+@pytest.mark.parametrize("name", ["transition", "clay_steps"])
 def test_a_course_meets_its_targets(name):
     """Scenario regression of the two hardest courses, ideal robot, one controller configuration
     (experiments/courses.py, COURSE_FRICTION): no fall; every leg's and every crossed region's
     speed within 10 %; on the steps, no swing foot striking an edge (measured: 0 of 0; 17 before the
     step-over swing); the transition crosses all four soils (dry sand last: fell with the default
-    pyramid of 0.6, crossed with 0.35). The transition runs the fixed soil model (adapt off): with
-    the learnt soil it falls while settling on the dry sand at 18.5 s (issue 25's note; the steps
-    run the default, adapt on)."""
+    pyramid of 0.6, crossed with 0.35; measured: 1.68 m of dry sand at +3.6 %). It fell at 18.5 s
+    before a foot kept the soil it entered (a rear foot 25 mm deep in the dry sand slid back over
+    x = 6.5 m into the gravel, whose law took the whole depth: ground_frames.keep_entry_soil). The
+    transition runs the fixed soil model (adapt off): with the learnt soil it crosses the dry sand
+    too (1.95 m) but falls settling there after the stop, at 21.75 s (issue 25; the steps run the
+    default, adapt on)."""
     from locosoil.diagrams.experiments.courses import RunCourse
 
     d, _ = RunCourse(name, adapt=name != "transition")

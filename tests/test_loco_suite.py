@@ -26,6 +26,8 @@ TOLERANCES = {  # field: (abs, rel, why)
     "time_to_target": (0.1, 0.0, "s; the reach's approach is 1.5 s of minimum jerk after a planned time"),
     "distance": (0.03, 0.0, "m walked; the route is planned, the trunk's sway adds centimetres"),
     "ee_deviation_rms": (3e-4, 0.2, "m; hold and carry only"),
+    "ee_rotation_max": (0.3, 0.2, "deg; a hold's, a carry's largest gripper rotation, its whole pose held (issue "
+                                  "22): 0.30-0.35 deg holding, 0.07-0.08 carrying, measured; the bar is 3 deg"),
     "trunk_tilt_max_deg": (0.3, 0.2, "deg; a transient peak of ~1 deg, sensitive to touchdown timing"),
     "fell": (0, 0.0, "bool: a case that falls is a regression"),
     "success": (0, 0.0, "bool: within the issue's bar"),
@@ -107,7 +109,8 @@ def _fields(r):
     return {"score": None if fetch else r["score"], "fetch_score": r["score"] if fetch else None,
             "time_to_target": r.get("time_to_target"),
             "distance": r.get("distance_walked", r.get("distance_travelled")),
-            "ee_deviation_rms": r.get("ee_deviation_rms"), "trunk_tilt_max_deg": r["trunk_tilt_max_deg"],
+            "ee_deviation_rms": r.get("ee_deviation_rms"), "ee_rotation_max": r.get("ee_orientation_deviation_max_deg"),
+            "trunk_tilt_max_deg": r["trunk_tilt_max_deg"],
             "fell": r["fell"], "success": r["success"]}
 
 

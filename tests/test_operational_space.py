@@ -67,3 +67,42 @@ def test_eq_9_reproduces_the_forward_dynamics(robot_plant, seed):
         lhs = t.Lambda @ xdd + t.mu + t.p
         rhs = t.J_dagger.T @ tau
         np.testing.assert_allclose(lhs, rhs, atol=1e-8 * max(1.0, np.abs(rhs).max()))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_a_pose_task_is_the_position_task_with_the_rotation_below(robot_plant, seed):
+    """The gripper's 6-D pose task (`spatial`): its first three rows are the position task's, its
+    angular velocity is the orientation's rate (finite difference of R_WE, 1e-6), and eq. 9 holds
+    on all six rows, floating base and fixed (the arm alone), against the plant's forward dynamics."""
+    from pydrake.math import RotationMatrix
+
+    rng = np.random.default_rng(200 + seed)
+    ctx = _random_state(robot_plant, rng)
+    arm = np.arange(18, 24)
+    pos = CalcOperationalSpaceModel(robot_plant, ctx, frames=(END_EFFECTOR,)).task(END_EFFECTOR)
+    pose = CalcOperationalSpaceModel(robot_plant, ctx, frames=(END_EFFECTOR,), spatial=(END_EFFECTOR,)).task(END_EFFECTOR)
+    assert pose.spatial and pose.Lambda.shape == (6, 6) and np.all(np.linalg.eigvalsh(pose.Lambda) > 0)
+    np.testing.assert_allclose(pose.J[0:3], pos.J, atol=1e-12)
+    np.testing.assert_allclose(pose.p_W, pos.p_W, atol=1e-12)
+    dt = 1e-6
+    q = robot_plant.GetPositions(ctx)
+    v = robot_plant.GetVelocities(ctx)
+    later = robot_plant.CreateDefaultContext()
+    robot_plant.SetPositions(later, q + dt * robot_plant.MapVelocityToQDot(ctx, v))
+    R1 = robot_plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(later).rotation()
+    w = RotationMatrix(R1.matrix() @ pose.R_W.T).ToAngleAxis()
+    np.testing.assert_allclose(w.axis() * w.angle() / dt, pose.w_W, atol=1e-6 * max(1.0, np.abs(pose.w_W).max()))
+    tau = rng.uniform(-50, 50, robot_plant.num_actuators())
+    vdot = np.linalg.solve(robot_plant.CalcMassMatrix(ctx), robot_plant.MakeActuationMatrix() @ tau
+                           + robot_plant.CalcGravityGeneralizedForces(ctx) - robot_plant.CalcBiasTerm(ctx))
+    for free in (None, arm):
+        t = CalcOperationalSpaceModel(robot_plant, ctx, frames=(END_EFFECTOR,), selection=free, free=free,
+                                      spatial=(END_EFFECTOR,)).task(END_EFFECTOR)
+        if free is None:
+            lhs, rhs = t.Lambda @ (t.J @ vdot + t.Jdot_v) + t.mu + t.p, t.J_dagger.T @ tau
+        else:  # the trunk and legs held: the arm's own dynamics, M_aa qdd_a = tau_a + tau_g,a - C_a
+            M = robot_plant.CalcMassMatrix(ctx)[np.ix_(arm, arm)]
+            rhs_a = (tau[12:18] + robot_plant.CalcGravityGeneralizedForces(ctx)[arm]
+                     - robot_plant.CalcBiasTerm(ctx)[arm])
+            lhs, rhs = t.Lambda @ (t.J @ np.linalg.solve(M, rhs_a) + t.Jdot_v) + t.mu + t.p, t.J_dagger.T @ tau[12:18]
+        np.testing.assert_allclose(lhs, rhs, atol=1e-8 * max(1.0, np.abs(rhs).max()))

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from locosoil.diagrams.builders.closed_loop import MakeControllerPlant, RunReach
+from locosoil.diagrams.builders.closed_loop import RunReach
+from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
 from locosoil.diagrams.scenario.realism import FACTORS, Realism, RealismPreset
 from locosoil.diagrams.scenario.schema import LoadScenario, Scenario
 from locosoil.diagrams.experiments.table_iii import CaseOneTarget

@@ -106,3 +106,54 @@ def test_another_robots_default_target_is_the_papers_moved_into_its_workspace(ex
     g = paper.RobotGeometry()
     expected = arm.shoulder + arm.reach / g.arm_reach * (np.array([1.0506, 0.2062, 1.2662]) - g.shoulder_position_standing())
     np.testing.assert_allclose(t, expected, atol=1e-12)
+
+
+def test_a_model_error_perturbs_the_spec_urdf_by_its_numbers(example_robot_data):
+    """The controllers' model of a spec robot under model_error (urdf_text.PerturbUrdf): every link's
+    mass within +-5 % (its inertia by the same factor), the trunk's centre of mass within 5 mm per
+    axis, every moving joint's origin within +-0.5 %; seeded (the same draw twice, another seed
+    another); all zero is the spec's robot to the bit."""
+    from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
+
+    spec = LoadRobotSpec("go2_z1")
+    nominal = MakeControllerPlant(robot=spec)
+    plants = [MakeControllerPlant(robot=spec, model_error=e) for e in
+              ((0, 0.05, 0.005, 0.005), (0, 0.05, 0.005, 0.005), (1, 0.05, 0.005, 0.005), (0, 0.0, 0.0, 0.0))]
+    ctx = nominal.CreateDefaultContext()
+
+    def bodies(plant):
+        c = plant.CreateDefaultContext()
+        return {plant.get_body(i).name(): (plant.get_body(i).get_mass(c), plant.get_body(i).CalcCenterOfMassInBodyFrame(c))
+                for i in plant.GetBodyIndices(plant.GetModelInstanceByName("go2_description"))
+                if plant.get_body(i).get_mass(c) > 0}
+
+    nom = bodies(nominal)
+    a, b, c, zero = (bodies(p) for p in plants)
+    for name, (m, com) in nom.items():
+        assert abs(a[name][0] / m - 1.0) <= 0.05 + 1e-12 and a[name][0] == b[name][0]
+        assert zero[name][0] == m and np.array_equal(zero[name][1], com)
+    assert any(a[n][0] != c[n][0] for n in nom)
+    shift = a[spec.floating_body][1] - nom[spec.floating_body][1]
+    assert np.abs(shift).max() <= 0.005 + 1e-12 and np.abs(shift).max() > 0.0
+    for joint in spec.leg_joints():
+        j0, j1 = nominal.GetJointByName(joint), plants[0].GetJointByName(joint)
+        p0 = j0.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+        p1 = j1.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+        if np.linalg.norm(p0) > 0:
+            k = np.linalg.norm(p1) / np.linalg.norm(p0)
+            assert abs(k - 1.0) <= 0.005 + 1e-12
+    total = plants[0].CalcTotalMass(plants[0].CreateDefaultContext())
+    assert total != nominal.CalcTotalMass(ctx) and abs(total / nominal.CalcTotalMass(ctx) - 1.0) <= 0.05
+
+
+@pytest.mark.parametrize("robot", ["b1_z1", "go2_z1"])
+def test_another_robots_realistic_reach_is_within_5_mm(robot, example_robot_data):
+    """The issue's `--realism realistic` target on the robot's default reach (the paper's sand
+    target 1 moved into its arm's workspace), seed 0. Measured: B1 + Z1 2.79 / 0.83 / 2.24 mm, Go2
+    + Z1 2.78 / 0.74 / 2.18 mm: the camera's seeded hand-eye error (2.33 / 0.91 / 2.28 mm for seed
+    0), which no servo on the image can see; every axis within the issue's 5 mm."""
+    from locosoil.diagrams.scenario.realism import RealismPreset
+
+    r, _ = RunReach(Scenario(robot=robot, duration=5.0, realism=RealismPreset("realistic")))
+    assert r.success, r.failure
+    assert max(r.error_abs) <= 5e-3

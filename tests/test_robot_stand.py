@@ -84,7 +84,6 @@ def test_the_gains_scale_with_the_robot(example_robot_data):
     (["fetch", "--robot", "go2_z1", "--target", "2.0", "0.0", "1.0"], "--target = [2.0, 0.0, 1.0] is too high to reach "
      "from a stance: allowed heights 0.344 to 0.755 m (elevation -15 to 30 deg at 0.542 m from the shoulder)"),
     (["reach", "--robot", "go2_z1", "--ground", "GROUND"], "ground.height with robot 'go2_z1': a height map is built"),
-    (["reach", "--robot", "b1_z1", "--realism", "realistic"], "realism = 'realistic' with robot 'b1_z1': the sensors"),
     (["reach", "--robot", "go2_z1", "--target", "1.5", "0.0", "0.5"],
      "target = [1.5, 0.0, 0.5] is unreachable by robot go2_z1: 1.400 m from the shoulder at [0.1, 0.0, 0.4839]; "
      "allowed 0.097 to 0.842 m"),

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from locosoil.diagrams.builders.closed_loop import MakeControllerPlant
+from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
 from locosoil.diagrams.builders.walking import RunWalk, WalkPlan, WalkSettings
 from locosoil.diagrams.scenario.robot import RobotSizes, RobotWalk
 from locosoil.diagrams.scenario.schema import Scenario

@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from locosoil.diagrams.builders.closed_loop import MakeControllerPlant, RunReach
+from locosoil.diagrams.builders.closed_loop import RunReach
+from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
 from locosoil.diagrams.experiments.margins import DisturbedScenario, Held
 from locosoil.diagrams.experiments.reproduce import RunCase
 from locosoil.diagrams.scenario.schema import LoadScenario

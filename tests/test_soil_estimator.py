@@ -176,7 +176,7 @@ def test_the_mpc_takes_a_valid_law_and_a_measured_friction_only():
 
 
 def test_the_leg_mpc_reads_each_foot_s_soil_from_its_input():
-    from locosoil.diagrams.builders.closed_loop import MakeControllerPlant
+    from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
     from locosoil.models.robots.robot import RobotGeometry
     from locosoil.models.soils.terrains import terrain
     from locosoil.systems.control.leg_force_mpc import LegForceMpc, LegForceMpcParams

@@ -81,7 +81,7 @@ def test_the_hand_eye_error_and_the_start_pose_are_seeded_draws(seed):
     """The camera's calibration error and the EKF's start error: fixed per seed, of the stated size."""
     import numpy as np
 
-    from locosoil.diagrams.builders.closed_loop import MakeControllerPlant
+    from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
     from locosoil.models.robots.robot import RobotGeometry
     from locosoil.systems.sensing.gripper_camera import CameraParams, GripperCamera
 
@@ -95,3 +95,17 @@ def test_the_hand_eye_error_and_the_start_pose_are_seeded_draws(seed):
     p_WT = [0.9, 0.1, 0.5]
     seen, true = a.seen_offset(q, p_WT), a.true_offset(q, p_WT)
     assert 1e-4 < np.linalg.norm(seen - true) < 0.02  # the servo cannot remove it
+
+
+@pytest.mark.parametrize("robot", ["b1_z1", "go2_z1"])
+def test_another_robots_realistic_loops_read_only_their_sensors(robot, example_robot_data):
+    """The spec robots' realistic reach and walk (issue 22): the same sensors, estimator (on the
+    spec's serial leg chains), actuators, camera and model error, and no leak."""
+    from locosoil.diagrams.builders.closed_loop import MakeClosedLoop
+    from locosoil.diagrams.builders.walking import MakeWalkingLoop, WalkPlan
+
+    assert _leaks(MakeClosedLoop(_realistic(robot=robot))[0]) == []
+    walk, total = WalkPlan("trot", 0.4, duration=2.0)
+    diagram = MakeWalkingLoop(_realistic(robot=robot, duration=total), walk)[0]
+    assert _leaks(diagram) == []
+    assert {"state_estimator", "actuators", "joint_encoders"} <= {s.get_name() for s in diagram.GetSystems()}

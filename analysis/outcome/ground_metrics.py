@@ -1,6 +1,7 @@
 """A walk's figures relative to the ground it crossed (a scenario's ground map; the truth, read
 afterwards, never by the controllers): the trunk's height above the ground and its tilt from the
-ground's own attitude, and the figures per soil patch. Pure functions of the logs and the map.
+ground's own attitude, and the figures per soil patch. Pure functions of the logs and the map;
+and the footprints a Bekker soil left, read from a run's Context.
 
 The ground under the trunk is the plane through the (true) map under the feet's nominal points
 (the hips' projections, in the heading frame: terrain_view.support_plane), so that a step's edge,
@@ -90,3 +91,21 @@ def edge_strikes(times, contact, contact_state, height_map) -> int:
             steep = max(float(np.hypot(*height_map.gradient(p[0, k] + dx, p[1, k] + dy))) for dx, dy in offsets)
             strikes += steep > EDGE_SLOPE
     return int(strikes)
+
+
+def foot_radius(info):
+    """The Bekker pad's radius (m) of the scene's Bekker soil (the terrain's or a patch's), or None."""
+    soils = [info.soil, *(info.ground.soils if info.ground is not None else ())]
+    return next((s.foot_radius for s in soils if getattr(s, "foot_radius", None) is not None), None)
+
+
+def footprints(diagram, root_context):
+    """The footprints left so far (k x 5: x, y (m), plastic depth z_p (m), peak pressure (Pa), the
+    time it was made (s)), or None on a soil that leaves none (the spring-damper is elastic)."""
+    from locosoil.systems.soil.bekker_soil_force import footprint_rows
+
+    station = diagram.GetSubsystemByName("station")
+    if not station.HasOutputPort("footprints"):
+        return None
+    port = station.GetOutputPort("footprints")
+    return footprint_rows(port.Eval(station.GetMyContextFromRoot(root_context)))

@@ -89,6 +89,24 @@ def end_effector_positions(plant, states: np.ndarray) -> np.ndarray:
     return out
 
 
+def end_effector_rotation_errors(plant, states: np.ndarray, R_WT) -> np.ndarray:
+    """The angle (N, rad) between the end-effector frame's orientation R_WE and R_WT (3 x 3) at
+    each logged plant state (nq + nv rows, N columns)."""
+    from pydrake.math import RotationMatrix
+
+    from locosoil.models.robots.robot import END_EFFECTOR
+
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(END_EFFECTOR)
+    nq = plant.num_positions()
+    R_TW = RotationMatrix(np.asarray(R_WT, float)).inverse()
+    out = np.zeros(states.shape[1])
+    for k in range(states.shape[1]):
+        plant.SetPositions(ctx, states[:nq, k])
+        out[k] = (R_TW @ frame.CalcPoseInWorld(ctx).rotation()).ToAngleAxis().angle()
+    return out
+
+
 def quaternion_to_rotation(q: np.ndarray) -> np.ndarray:
     """R_WB (N x 3 x 3) of unit quaternions q (4 x N, qw qx qy qz)."""
     w, x, y, z = q

@@ -20,11 +20,12 @@ from locosoil.analysis.outcome import metrics
 from locosoil.diagrams.scenario.robot import (RefuseForSpecRobot, RobotArm, RobotConfig, RobotDefaultTarget,
                                               RobotFallHeight, ScenarioRobot, check_reachable)
 from locosoil.diagrams.scenario.schema import Scenario
-from locosoil.diagrams.builders.realistic_robot import AddRealism, ControllerGeometry, MpcOutput
+from locosoil.diagrams.builders.realistic_robot import (AddRealism, ControllerGeometry, ControllerRobot, ControllerSoil,
+                                                        ControllerTerrain, MakeControllerPlant, MpcOutput)
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation, StationInfo
-from locosoil.models.robots.robot import LEG_NAMES, RobotGeometry
+from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.multibody.serial_leg import RobotLegs
 from locosoil.models.errors import ParameterError
-from locosoil.models.soils.terrains import terrain
 from locosoil.systems.control.arm_motion_mpc import ArmMotionMpc
 from locosoil.systems.scene.end_effector_position import EndEffectorPosition
 from locosoil.systems.control.leg_force_mpc import LegForceMpc
@@ -40,62 +41,14 @@ LOG_PERIOD = 0.005  # s
 FALL_HEIGHT = 0.2  # m: a trunk centre below this is on the ground (standing: 0.735 m)
 
 
-def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry(), robot=None):
-    """The controllers' own model of the robot: a finalized continuous MultibodyPlant of
-    `geometry` (the nominal robot, or a model error's), or of the RobotSpec `robot`. It has the
-    simulated plant's state layout but none of the scenario's disturbances (no payload), which is
-    what makes them unknown to the controllers."""
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from locosoil.models.robots.robot import AddRobot
-
-    plant = MultibodyPlant(0.0)
-    plant.set_name("controller_plant")
-    if robot is not None:
-        from locosoil.models.robots.loader import AddRobotFromSpec
-
-        AddRobotFromSpec(plant, robot)
-    else:
-        AddRobot(plant, geometry)
-    plant.Finalize()
-    return plant
-
-
-def ControllerRobot(scenario: Scenario, robot):
-    """(plant, foot radii (m, or None: point feet), mass (kg)) of what the controllers believe the
-    robot is: the paper robot's ControllerGeometry (perturbed under model error), or the spec `robot`."""
-    if robot is None:  # the geometry's mass, as summed before any other robot was built (to the bit)
-        geometry = ControllerGeometry(scenario)
-        return MakeControllerPlant(geometry), None, geometry.total_mass
-    plant = MakeControllerPlant(robot=robot)
-    radii = [leg.foot.radius for leg in robot.legs.by_name().values()]
-    return plant, radii, plant.CalcTotalMass(plant.CreateDefaultContext())
-
-
-def ControllerSoil(scenario: Scenario):
-    """The soil of the leg MPC's model: controller_model.terrain with its stiffnesses scaled by
-    (1 + controller_model.stiffness_error)."""
-    m = scenario.controller_model
-    base = terrain(m.terrain)
-    return terrain(m.terrain, K_N=base.K_N * (1.0 + m.stiffness_error), K_H=base.K_H * (1.0 + m.stiffness_error))
-
-
-def ControllerTerrain(scenario, info):
-    """The ground's shape as the controllers see it: the station's height map with the realism's
-    error field (seeded by the scenario's random_seed), or None on flat ground."""
-    from locosoil.systems.sensing.terrain_view import PerceivedMap
-
-    true_map = info.ground.height_map if info.ground is not None else None
-    return PerceivedMap(true_map, scenario.realism.map_error(), scenario.random_seed + 7919)
-
-
 def MakeClosedLoop(scenario: Scenario, meshcat=None):
     """Wires the whole-body closed loop for `scenario` (its soil, disturbances and `controller`
     settings).
 
     Ports of the returned Diagram "closed_loop":
     - inputs `target` (3, m, world: the end effector's target; FixValue it, or connect a
-      source; `FixScenarioInputs` fixes the scenario's), `applied_spatial_force` (a list of
+      source; `FixScenarioInputs` fixes the scenario's), with scenario.target_rpy also
+      `target_orientation` (4, the quaternion wxyz of R_WT), `applied_spatial_force` (a list of
       ExternallyAppliedSpatialForce: extra disturbances on the robot; optional);
     - outputs `robot_state` ([q; v], 49), `end_effector_position` (3, m, world),
       `contact_state` (32; locosoil.systems.soil.contact_state reads it by leg and field),
@@ -121,11 +74,13 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     ref_depth = model_soil.static_sinkage(mass * GRAVITY / 4)
     leg = builder.AddSystem(LegForceMpc(plant, config.leg, model_soil, ref_depth, terrain, radii))
     leg.set_name("leg_force_mpc")
-    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
+    pose = scenario.target_rpy is not None  # the gripper's whole pose (ArmMotionMpc's `pose`)
+    damping = WholeBodyCommandGains.Of(plant, config.command, wrist_pd=False).ArmDamping(plant) if pose else None
+    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm, pose=pose, joint_damping=damping))
     arm.set_name("arm_motion_mpc")
     for mpc in (leg, arm):
         mpc.SetFailureWindow(scenario.faults.mpc_failure)
-    cmd = AddWholeBodyCommand(builder, plant, config.command)
+    cmd = AddWholeBodyCommand(builder, plant, config.command, wrist_pd=not pose)
     ee = builder.AddSystem(EndEffectorPosition(station.GetSubsystemByName("plant")))
     ee.set_name("end_effector_position")
     builder.Connect(station.GetOutputPort("body_poses"), ee.GetInputPort("body_poses"))
@@ -142,7 +97,8 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     if not scenario.realism.is_ideal():
         if measured is not state:
             raise ParameterError("state_noise and a realism other than ideal are alternatives: allowed one of them")
-        real = AddRealism(builder, station, info, scenario, plant, terrain=terrain)
+        real = AddRealism(builder, station, info, scenario, plant, terrain=terrain,
+                          legs=None if robot is None else RobotLegs(plant, radii))
     if real is not None:
         measured = real.measured
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), cmd.GetInputPort("state")):
@@ -154,6 +110,8 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
         builder.Connect(real.arm_target, arm.GetInputPort("target"))
     else:
         builder.ExportInput(arm.GetInputPort("target"), "target")
+    if pose:
+        builder.ExportInput(arm.GetInputPort("target_orientation"), "target_orientation")
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")
     builder.Connect(MpcOutput(builder, scenario, leg, "leg_torque", info.time_step), cmd.GetInputPort("leg_torque"))
     builder.Connect(MpcOutput(builder, scenario, arm, "arm_torque", info.time_step), cmd.GetInputPort("arm_torque"))
@@ -181,16 +139,16 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     return diagram, info, loggers
 
 
-def AddWholeBodyCommand(builder, plant, params):
+def AddWholeBodyCommand(builder, plant, params, wrist_pd: bool = True):
     """The whole-body command (systems.control.whole_body_command's law) from Drake's systems, so that
     nothing of it runs in Python per plant step: [tau_leg; tau_arm] (Multiplexer) + K x + k0
     (MatrixGain, ConstantVectorSource, Adder), clipped (Saturation); the SaturationCounter reads
     the unclipped sum every controller period. Returns the Diagram "whole_body_command": inputs
     `state`, `leg_torque` (12), `arm_torque` (6); outputs `actuation` (18, N m),
-    `saturation_count` (1)."""
+    `saturation_count` (1). wrist_pd False: the wrist only damped (the arm MPC turns the gripper)."""
     from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain, Multiplexer, Saturation
 
-    gains = WholeBodyCommandGains.Of(plant, params)
+    gains = WholeBodyCommandGains.Of(plant, params, wrist_pd)
     na = len(gains.k0)
     sub = DiagramBuilder()
     mux = sub.AddNamedSystem("mpc_torques", Multiplexer([12, na - 12]))
@@ -230,10 +188,33 @@ def ScenarioTarget(scenario: Scenario) -> np.ndarray:
     return target
 
 
+def ScenarioOrientation(scenario: Scenario, check: bool = True):
+    """R_WT (3 x 3) of the scenario's target_rpy (deg, Drake's RollPitchYaw), or None (the point
+    alone); `check`: the pose reachable at the scenario's target, by the inverse kinematics of the
+    robot's spec (the paper robot's own, models/robots/paper.yaml; ParameterError otherwise)."""
+    if scenario.target_rpy is None:
+        return None
+    from pydrake.math import RollPitchYaw
+
+    R_WT = RollPitchYaw(np.radians(scenario.target_rpy)).ToRotationMatrix().matrix()
+    if check:
+        from locosoil.models.robots.spec import LoadRobotSpec
+
+        RobotArm(ScenarioRobot(scenario) or LoadRobotSpec(DEFAULT_ROBOT)).check_reachable(
+            ScenarioTarget(scenario), R_WT=R_WT, rpy_deg=scenario.target_rpy)
+    return R_WT
+
+
 def FixScenarioInputs(diagram, context, scenario: Scenario):
     """Fixes the closed loop's `target` input in `context` (the root Context) to the scenario's
-    target (ScenarioTarget). `applied_spatial_force` stays free: unconnected, it adds nothing."""
+    target (ScenarioTarget), and `target_orientation` to its target_rpy's (ScenarioOrientation).
+    `applied_spatial_force` stays free: unconnected, it adds nothing."""
     diagram.GetInputPort("target").FixValue(context, ScenarioTarget(scenario))
+    R_WT = ScenarioOrientation(scenario)
+    if R_WT is not None:
+        from pydrake.math import RotationMatrix
+
+        diagram.GetInputPort("target_orientation").FixValue(context, RotationMatrix(R_WT).ToQuaternion().wxyz())
 
 
 @dataclasses.dataclass
@@ -252,6 +233,7 @@ class ReachLogs:
     saturation_count: float
     controller_period: float = 0.02  # s, the MPCs' tick
     estimated_state: Optional[np.ndarray] = None  # what the controllers read (a realism's estimator), or None
+    ee_rotation_error: Optional[np.ndarray] = None  # rad per sample, R_WE against the target_rpy's R_WT (None: none)
 
 
 @dataclasses.dataclass
@@ -281,6 +263,8 @@ class ReachResult:
     success: bool
     failure: Optional[str] = None  # why the run stopped early, if it did
     robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
+    target_rpy: Optional[list] = None  # deg, the gripper's target orientation (None: the point alone)
+    orientation_error_deg: Optional[float] = None  # deg, the angle from it, mean over the last 0.5 s
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)
@@ -336,6 +320,9 @@ def SimulateReach(scenario: Scenario, meshcat=None):
         controller_period=scenario.controller.leg.horizon.period,
         estimated_state=log["estimated_state"].data() if "estimated_state" in log else None,
     )
+    R_WT = ScenarioOrientation(scenario, check=False)
+    if R_WT is not None:
+        logs.ee_rotation_error = metrics.end_effector_rotation_errors(plant, np.nan_to_num(states), R_WT)
     return logs, info, wall, failure, diagram
 
 
@@ -385,7 +372,9 @@ def SummarizeReach(scenario: Scenario, info: StationInfo, logs: ReachLogs, wall:
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         mpc_fallbacks=fallbacks, first_fallback_time=first_fallback, saturation_ticks=int(logs.saturation_count),
         realtime_factor=simulated / wall if wall > 0 else float("inf"), sim_step=info.time_step,
-        duration=simulated, success=success, failure=failure, robot=scenario.robot,
+        duration=simulated, success=success, failure=failure, robot=scenario.robot, target_rpy=scenario.target_rpy,
+        orientation_error_deg=None if logs.ee_rotation_error is None else float(np.degrees(
+            metrics.window_mean(t, logs.ee_rotation_error[None, :], STEADY_WINDOW)[0])),
     )
 
 

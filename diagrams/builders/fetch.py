@@ -105,10 +105,24 @@ def _ArmOf(geometry, robot):
     return arm.shoulder, arm.shoulder[0:2].copy(), stance_reach, FroudeSpeedScale(robot), ik
 
 
-def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02, robot=None) -> FetchPlan:
+def _PoseReachable(robot, d, turn: float, R_WT) -> bool:
+    """Whether the arm of `robot` (None: the paper's spec) reaches the offset d (m, world) from its
+    shoulder with the gripper at R_WT, the trunk standing turned by `turn` (rad)."""
+    from locosoil.diagrams.scenario.robot import RobotArm
+    from locosoil.models.robots.spec import LoadRobotSpec
+
+    arm = RobotArm(robot or LoadRobotSpec(DEFAULT_ROBOT))
+    c, s = math.cos(turn), math.sin(turn)
+    R_SW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world into the stance's heading
+    return arm.solve_ik(arm.shoulder + R_SW @ d, R_SW @ np.asarray(R_WT, float)) is not None
+
+
+def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02, robot=None,
+              R_WT=None) -> FetchPlan:
     """The stance and the route for a world target; ParameterError when it cannot be fetched.
     `robot`: a RobotSpec (its arm's workspace, models.robots.workspace), or None: the paper's
-    `geometry` (its arm's closed-form inverse kinematics)."""
+    `geometry` (its arm's closed-form inverse kinematics). R_WT (3 x 3): the gripper's orientation
+    at the target (scenario.target_rpy), checked by the spec's inverse kinematics from the stance."""
     p = np.asarray(target, float).reshape(-1)
     if p.size != 3 or not np.all(np.isfinite(p)):
         raise ParameterError(f"--target = {list(target)!r} is not a point: allowed three finite numbers (m, world)")
@@ -157,6 +171,9 @@ def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float =
     why = arm_ik(p, np.array([shoulder_xy[0], shoulder_xy[1], shoulder[2]]), turn)
     if why is not None:
         _refuse(p, f"has no arm inverse kinematics from its stance ({why})", "a target within the arm's reach")
+    if R_WT is not None and not _PoseReachable(robot, p - [shoulder_xy[0], shoulder_xy[1], shoulder[2]], turn, R_WT):
+        raise ParameterError("target_rpy is unreachable at the fetch's target from its stance: no arm pose within "
+                             "the joint limits turns the gripper so; allowed an orientation the inverse kinematics solves")
     _, path = reference_path(command, START_TIME, period, reach_time)
     walk = WalkSettings(gait=gait, command=command, hold="trunk", reach=(reach_time, p.tolist()))
     return FetchPlan(target=p.tolist(), stance_pose=path[-1].tolist(), turn=float(turn),
@@ -190,6 +207,8 @@ class FetchResult:
     success: bool  # no fall and every axis within ERROR_BAR
     failure: Optional[str] = None
     robot: str = DEFAULT_ROBOT  # the robot spec (a built-in name or a spec file)
+    target_rpy: Optional[list] = None  # deg, the gripper's orientation at the target (None: the point alone)
+    orientation_error_deg: Optional[float] = None  # deg, the angle from it, mean over the last 0.5 s
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -234,5 +253,11 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
         mpc_solve_ms_p99=walk_result.mpc_solve_ms_p99, mpc_solve_ms=walk_result.mpc_solve_ms,
         deadline_misses=walk_result.deadline_misses, realtime_factor=walk_result.realtime_factor,
         sim_step=walk_result.sim_step, duration=walk_result.duration, fell=fell, success=success, failure=failure,
-        robot=scenario.robot)
+        robot=scenario.robot, target_rpy=scenario.target_rpy)
+    if scenario.target_rpy is not None:
+        from pydrake.math import RollPitchYaw
+
+        R_WT = RollPitchYaw(np.radians(scenario.target_rpy)).ToRotationMatrix().matrix()
+        angle = metrics.end_effector_rotation_errors(logs["plant"], state, R_WT)
+        result.orientation_error_deg = float(np.degrees(metrics.window_mean(times, angle[None, :], 0.5)[0]))
     return result, logs

@@ -1,10 +1,13 @@
 """The realistic robot's wiring: the scenario's `realism:` options (`diagrams.scenario.realism`,
-where each factor and its source is described) between the station and the controllers."""
+where each factor and its source is described) between the station and the controllers; and what
+the controllers believe the robot, its soil and its ground are (their own plant, mass, soil
+model and height map)."""
 
 import dataclasses
 
-import numpy as np
-
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.models.robots.robot import RobotGeometry
+from locosoil.models.soils.terrains import terrain
 from locosoil.systems.sensing.joint_encoders import EncoderParams
 
 
@@ -17,6 +20,60 @@ def ControllerGeometry(scenario):
         return RobotGeometry()
     m = r.model
     return PerturbedGeometry(scenario.random_seed, m.mass, m.com, m.length)
+
+
+def MakeControllerPlant(geometry: RobotGeometry = RobotGeometry(), robot=None, model_error=None):
+    """The controllers' own model of the robot: a finalized continuous MultibodyPlant of
+    `geometry` (the nominal robot, or a model error's), or of the RobotSpec `robot` (`model_error`:
+    (seed, mass, com, length), AddRobotFromSpec's). It has the
+    simulated plant's state layout but none of the scenario's disturbances (no payload), which is
+    what makes them unknown to the controllers."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from locosoil.models.robots.robot import AddRobot
+
+    plant = MultibodyPlant(0.0)
+    plant.set_name("controller_plant")
+    if robot is not None:
+        from locosoil.models.robots.loader import AddRobotFromSpec
+
+        AddRobotFromSpec(plant, robot, model_error=model_error)
+    else:
+        AddRobot(plant, geometry)
+    plant.Finalize()
+    return plant
+
+
+def ControllerRobot(scenario: Scenario, robot):
+    """(plant, foot radii (m, or None: point feet), mass (kg)) of what the controllers believe the
+    robot is: the paper robot's ControllerGeometry (perturbed under model error), or the spec `robot`
+    (its URDF's masses, trunk centre of mass and joint origins perturbed under model error by the same
+    numbers: models.robots.urdf_text.PerturbUrdf)."""
+    if robot is None:  # the geometry's mass, as summed before any other robot was built (to the bit)
+        geometry = ControllerGeometry(scenario)
+        return MakeControllerPlant(geometry), None, geometry.total_mass
+    r = scenario.realism
+    error = (scenario.random_seed, r.model.mass, r.model.com, r.model.length) if r.on("model_error") else None
+    plant = MakeControllerPlant(robot=robot, model_error=error)
+    radii = [leg.foot.radius for leg in robot.legs.by_name().values()]
+    return plant, radii, plant.CalcTotalMass(plant.CreateDefaultContext())
+
+
+def ControllerSoil(scenario: Scenario):
+    """The soil of the leg MPC's model: controller_model.terrain with its stiffnesses scaled by
+    (1 + controller_model.stiffness_error)."""
+    m = scenario.controller_model
+    base = terrain(m.terrain)
+    return terrain(m.terrain, K_N=base.K_N * (1.0 + m.stiffness_error), K_H=base.K_H * (1.0 + m.stiffness_error))
+
+
+def ControllerTerrain(scenario, info):
+    """The ground's shape as the controllers see it: the station's height map with the realism's
+    error field (seeded by the scenario's random_seed), or None on flat ground."""
+    from locosoil.systems.sensing.terrain_view import PerceivedMap
+
+    true_map = info.ground.height_map if info.ground is not None else None
+    return PerceivedMap(true_map, scenario.realism.map_error(), scenario.random_seed + 7919)
 
 
 @dataclasses.dataclass
@@ -32,9 +89,11 @@ class RealismPorts:
 
 
 def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
-               camera_start: float = 0.0, terrain=None) -> RealismPorts:
+               camera_start: float = 0.0, terrain=None, legs=None) -> RealismPorts:
     """Adds the scenario's realism between the station and the controllers. `contact` (an
-    OutputPort of stance flags) feeds the estimator; None: all feet in stance (standing).
+    OutputPort of stance flags) feeds the estimator; None: all feet in stance (standing). `legs`:
+    another robot's (serial_leg.RobotLegs of the controllers' plant), for the estimator's
+    kinematics; None: the paper robot's.
     `terrain`: the ground's shape as the robot sees it (the estimator's ground), None: flat.
     `camera` False leaves the camera out whatever the realism says (a loop without a reach
     target: walking); `camera_start` (s): the servo uses the frames taken from then on (a
@@ -42,7 +101,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     from pydrake.math import RigidTransform
     from pydrake.systems.sensors import Accelerometer, Gyroscope
 
-    from locosoil.models.robots.robot import effort_limits, floating_body
+    from locosoil.models.robots.robot import actuated_joint_indices, effort_limits, floating_body
     from locosoil.systems.sensing.actuator_model import ActuatorModel
     from locosoil.systems.sensing.gripper_camera import GripperCamera, latency_frames
     from locosoil.systems.sensing.imu_noise import ImuNoise
@@ -79,7 +138,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             builder.Connect(gyro.get_output_port(), imu.GetInputPort("angular_velocity"))
             # The estimator integrates each IMU output over its period: it ticks with the IMU.
             ekf = builder.AddNamedSystem("state_estimator", TrunkStateEstimator(controller_plant, r.ekf, r.imu.period,
-                                                                                terrain, seed))
+                                                                                terrain, seed, legs))
             builder.Connect(imu.GetOutputPort("measured_acceleration"), ekf.GetInputPort("measured_acceleration"))
             builder.Connect(imu.GetOutputPort("measured_angular_velocity"),
                             ekf.GetInputPort("measured_angular_velocity"))
@@ -93,11 +152,9 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         else:
             measured = estimated = enc.GetOutputPort("measured_state")
     if r.on("actuators"):
-        B = true_plant.MakeActuationMatrix()
-        if not np.array_equal(B[6:, :], np.eye(B.shape[1])):
-            raise ValueError("the actuator model expects the actuators in the joints' velocity order")
-        act = builder.AddNamedSystem("actuators", ActuatorModel(B.shape[1], effort_limits(true_plant), info.time_step,
-                                                                r.actuator, nq, nv))
+        vi = actuated_joint_indices(true_plant)[1]  # each actuator's joint rate (the actuation order)
+        act = builder.AddNamedSystem("actuators", ActuatorModel(len(vi), effort_limits(true_plant), info.time_step,
+                                                                r.actuator, nq, nv, vi))
         builder.Connect(state, act.GetInputPort("state"))
         builder.Connect(act.GetOutputPort("actuation"), station.GetInputPort("actuation"))
         actuation = act.GetInputPort("actuation")

@@ -19,10 +19,10 @@ from pydrake.systems.primitives import Adder
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
-from locosoil.diagrams.builders.closed_loop import (LOG_PERIOD, AddWholeBodyCommand, ControllerRobot, ControllerSoil,
-                                                    ControllerTerrain)
+from locosoil.diagrams.builders.closed_loop import LOG_PERIOD, AddWholeBodyCommand, ScenarioOrientation
 from locosoil.diagrams.scenario.robot import RobotFallHeight, RobotWalk, ScenarioRobot
-from locosoil.diagrams.builders.realistic_robot import AddRealism, MpcOutput
+from locosoil.diagrams.builders.realistic_robot import (AddRealism, ControllerRobot, ControllerSoil, ControllerTerrain,
+                                                        MpcOutput)
 from locosoil.diagrams.builders.soil_estimation import AddSoilEstimator
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.station import GRAVITY, AddLoggers, MakeStation
@@ -85,7 +85,9 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain,
                                           radii))
     leg.set_name("leg_force_mpc")
-    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm))
+    pose = scenario.target_rpy is not None  # the gripper's whole pose (ArmMotionMpc's `pose`)
+    damping = WholeBodyCommandGains.Of(plant, config.command, wrist_pd=False).ArmDamping(plant) if pose else None
+    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm, pose=pose, joint_damping=damping))
     arm.set_name("arm_motion_mpc")
     # Where the nominal robot stands (a spec's stance); the paper robot stands on its hips, NominalFeet's.
     stance = StandingFeet(plant) if robot is not None else None
@@ -93,22 +95,28 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     swing.set_name("swing_leg_controller")
     ctx = plant.CreateDefaultContext()
     X_WB = floating_body(plant).EvalPoseInWorld(ctx)
-    p_WE = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation()
+    X_WE = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx)
     if walk.hold not in ("trunk", "world"):
         raise ValueError(f"hold = {walk.hold!r} is unknown: allowed trunk, world")
     # The gripper's standing point, fixed in the trunk frame (carry) or in world (hold): in world
-    # it is the trunk-frame point with the trunk frozen where it starts.
-    p_BT = X_WB.inverse().multiply(p_WE)
+    # it is the trunk-frame point with the trunk frozen where it starts. With its pose, the
+    # orientation held is target_rpy (as the trunk stands at the start), or in a fetch its standing
+    # one until the reach, which turns it to target_rpy.
+    p_BT, R_BT, then = X_WB.inverse().multiply(X_WE.translation()), None, walk.reach
+    if pose:
+        R_WT = ScenarioOrientation(scenario, check=False)  # a fetch's planner checks it from its stance
+        R_BT = X_WB.rotation().inverse().matrix() @ (X_WE.rotation().matrix() if then else R_WT)
+        then = then and (*then[:2], R_WT)
     target = builder.AddSystem(TrunkFrameTarget(p_BT, plant.num_positions(), plant.num_velocities(),
-                                                frozen=walk.hold == "world", then=walk.reach))
+                                                frozen=walk.hold == "world", then=then, R_BT=R_BT))
     target.set_name("arm_target")
-    cmd = AddWholeBodyCommand(builder, plant, config.command)
+    cmd = AddWholeBodyCommand(builder, plant, config.command, wrist_pd=not pose)
     state = station.GetOutputPort("state")  # the true state (logged)
     real = None
     if not scenario.realism.is_ideal():  # the controllers read the sensors' state; the camera serves a reach
         real = AddRealism(builder, station, info, scenario, plant, contact=swing.GetOutputPort("contact"),
                           camera=walk.reach is not None, camera_start=walk.reach[0] if walk.reach else 0.0,
-                          terrain=terrain)
+                          terrain=terrain, legs=None if robot is None else RobotLegs(plant, radii))
     measured = real.measured if real is not None else state
     for port in (leg.GetInputPort("state"), arm.GetInputPort("state"), swing.GetInputPort("state"),
                  cmd.GetInputPort("state"), target.GetInputPort("state")):
@@ -124,6 +132,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     else:
         builder.Connect(target.GetOutputPort("target"), arm.GetInputPort("target"))
     builder.Connect(target.GetOutputPort("target_velocity"), arm.GetInputPort("target_velocity"))
+    held = [arm]
     builder.Connect(MpcOutput(builder, scenario, leg, "leg_torque", info.time_step), swing.GetInputPort("mpc_leg_torque"))
     builder.Connect(swing.GetOutputPort("contact"), leg.GetInputPort("contact"))
     builder.Connect(swing.GetOutputPort("leg_torque"), cmd.GetInputPort("leg_torque"))
@@ -138,8 +147,9 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         logged["gait_clock"] = trigger.GetOutputPort("gait_clock")
     arm_torque = MpcOutput(builder, scenario, arm, "arm_torque", info.time_step)
     if walk.impedance is not None and walk.reach is None:
-        imp = builder.AddSystem(ArmImpedance(plant, walk.impedance))
+        imp = builder.AddSystem(ArmImpedance(plant, walk.impedance, pose=pose))
         imp.set_name("arm_impedance")
+        held.append(imp)
         add = builder.AddSystem(Adder(2, arm_torque.size()))
         add.set_name("arm_torque_sum")
         builder.Connect(measured, imp.GetInputPort("state"))
@@ -148,12 +158,15 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
         builder.Connect(arm_torque, add.get_input_port(0))
         builder.Connect(imp.GetOutputPort("arm_torque"), add.get_input_port(1))
         arm_torque = add.get_output_port()
+    for system in held if pose else ():
+        for name in ("target_orientation", "target_angular_velocity"):
+            builder.Connect(target.GetOutputPort(name), system.GetInputPort(name))
     builder.Connect(arm_torque, cmd.GetInputPort("arm_torque"))
     builder.Connect(cmd.GetOutputPort("actuation"), real.actuation if real is not None else station.GetInputPort("actuation"))
     sensed = real.applied_torque if real is not None else None  # the actuators' torque, or the command's
     estimator = AddSoilEstimator(builder, plant, info.time_step, terrain, measured, swing.GetOutputPort("contact"),
                                  sensed or cmd.GetOutputPort("actuation"),
-                                 None if sensed else WholeBodyCommandGains.Of(plant, config.command).K,
+                                 None if sensed else WholeBodyCommandGains.Of(plant, config.command, not pose).K,
                                  legs=RobotLegs(plant, radii))
     logged["soil_estimate"] = estimator.GetOutputPort("soil_estimate")
     if config.adapt:  # the learnt soil feeds the leg MPC (else it is only reported)
@@ -336,26 +349,8 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     return result, {"plant": plant, "times": times, "state": state, "contact": contact, "contact_state": cs, "schedule": schedule,
                     "soil_estimate": logs["soil_estimate"].data(), "soil_truths": truths,
                     "estimated_state": logs["estimated_state"].data() if "estimated_state" in logs else None,
-                    "footprints": Footprints(diagram, root), "foot_radius": FootRadius(info),
+                    "footprints": gm.footprints(diagram, root), "foot_radius": gm.foot_radius(info),
                     "ground": info.ground, "robot": ScenarioRobot(scenario)}
-
-
-def FootRadius(info):
-    """The Bekker pad's radius (m) of the scene's Bekker soil (the terrain's or a patch's), or None."""
-    soils = [info.soil, *(info.ground.soils if info.ground is not None else ())]
-    return next((s.foot_radius for s in soils if getattr(s, "foot_radius", None) is not None), None)
-
-
-def Footprints(diagram, root_context):
-    """The footprints left so far (k x 5: x, y (m), plastic depth z_p (m), peak pressure (Pa), the
-    time it was made (s)), or None on a soil that leaves none (the spring-damper is elastic)."""
-    from locosoil.systems.soil.bekker_soil_force import footprint_rows
-
-    station = diagram.GetSubsystemByName("station")
-    if not station.HasOutputPort("footprints"):
-        return None
-    port = station.GetOutputPort("footprints")
-    return footprint_rows(port.Eval(station.GetMyContextFromRoot(root_context)))
 
 
 MAX_SPEED = {"trot": 1.0, "pace": 0.5, "walk": 0.3, "stand": 0.0}  # m/s a gait is offered for (walk: static)

@@ -28,7 +28,8 @@ def _scenario(args, defaults=None):
     s = LoadScenario(args.scenario_file, args.scenario_name, args.scenario_text, defaults=defaults or Scenario(),
                      validate=False)
     for flag, field in (("robot", "robot"), ("terrain", "terrain"), ("duration", "duration"), ("time_step", "time_step"),
-                        ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate"), ("payload", "payload")):
+                        ("soil_scheme", "soil_scheme"), ("realtime_rate", "realtime_rate"), ("payload", "payload"),
+                        ("target_rpy", "target_rpy")):
         value = getattr(args, flag, None)
         if value is not None:
             setattr(s, field, value)
@@ -132,6 +133,8 @@ def cmd_reach(args):
           f"h = {r.sim_step * 1e3:g} ms, real-time factor {r.realtime_factor:.2f}")
     print(f"  end effector {np.round(r.ee_final, 6).tolist()} m; steady-state error "
           f"|x| {err[0]:.4f}  |y| {err[1]:.4f}  |z| {err[2]:.4f} mm (norm {r.error_norm * 1e3:.4f} mm)")
+    if r.target_rpy is not None:
+        print(f"  gripper orientation {r.target_rpy} deg (roll, pitch, yaw): off by {r.orientation_error_deg:.4f} deg")
     settle = "never" if r.settle_time is None or not np.isfinite(r.settle_time) else f"{r.settle_time:.3f} s"
     print(f"  settle (5 mm) {settle}; trunk tilt max {r.trunk_tilt_max_deg:.3f} deg, height change "
           f"{r.trunk_height_change * 1e3:+.3f} mm; foot slip max {r.foot_slip_max * 1e3:.4f} mm; "
@@ -239,7 +242,10 @@ def cmd_reproduce(args):
     if robot not in (None, DEFAULT_ROBOT):
         from locosoil.diagrams.experiments.table_iii import RobotReproductionCases
 
-        cases = RobotReproductionCases(robot, suite, args.random_targets, getattr(args, "realism", None), args.duration)
+        defaults = Scenario()
+        if getattr(args, "realism", None) not in (None, "ideal"):
+            ApplyRealismFlags(args, defaults)  # the realism and its seed (--seed)
+        cases = RobotReproductionCases(robot, suite, args.random_targets, defaults, args.duration)
     elif suite != "loco":
         defaults = Scenario(duration=args.duration if args.duration is not None else CASE_DURATION)
         if getattr(args, "realism", None) not in (None, "ideal"):

@@ -60,14 +60,18 @@ def cmd_robots(args):
     names = args.robot or BuiltinRobotNames()
     facts = [RobotFacts(LoadRobotSpec(n)) for n in names]
     if args.json:
-        payload = {"robots": facts, "units": {"mass_kg": "kg", "standing_height_m": "m", "arm_reach_m": "m"}}
+        payload = {"robots": facts, "units": {"mass_kg": "kg", "standing_height_m": "m", "arm_reach_m": "m",
+                                              "gripper_rpy_deg": "deg, roll pitch yaw (Drake's RollPitchYaw)"}}
         WriteCatalogue(args.json, payload)
         return 0
-    print(f"{'robot':<10}{'mass (kg)':>10}{'DoF':>5}{'legs+arm':>10}{'stand (m)':>11}{'reach (m)':>11}  source; license")
+    print(f"{'robot':<10}{'mass (kg)':>10}{'DoF':>5}{'legs+arm':>10}{'stand (m)':>11}{'reach (m)':>11}"
+          f"{'gripper rpy (deg)':>24}  source; license")
     for f in facts:
         joints = f"{f['leg_joints']}+{f['arm_joints']}" + (f"+{f['locked_joints']}L" if f["locked_joints"] else "")
+        rpy = " ".join(f"{a:.2f}" for a in f["gripper_rpy_deg"])
         print(f"{f['name']:<10}{f['mass_kg']:>10.2f}{f['dof']:>5}{joints:>10}{f['standing_height_m']:>11.3f}"
-              f"{f['arm_reach_m']:>11.3f}  {f['source']}; {f['license']}")
+              f"{f['arm_reach_m']:>11.3f}{rpy:>24}  {f['source']}; {f['license']}")
     print("DoF: the floating base's 6 and every joint's; L: locked (a gripper held); stand: the floating body "
-          "above flat ground in the standing pose; reach: the arm's first joint to the end effector, at most")
+          "above flat ground in the standing pose; reach: the arm's first joint to the end effector, at most; "
+          "gripper rpy: its standing orientation (--target-rpy)")
     return 0

@@ -23,6 +23,8 @@ def PrintFetch(r) -> None:
     t = "never" if r.time_to_target is None else f"{r.time_to_target:.2f} s"
     print(f"  end effector {np.round(r.ee_final, 6).tolist()} m; error |x| {err[0]:.4f}  |y| {err[1]:.4f}  "
           f"|z| {err[2]:.4f} mm; time to target (5 mm) {t}")
+    if r.target_rpy is not None:
+        print(f"  gripper orientation {r.target_rpy} deg (roll, pitch, yaw): off by {r.orientation_error_deg:.4f} deg")
     print(f"  trunk tilt max {r.trunk_tilt_max_deg:.2f} deg, sinkage max {1e3 * r.sinkage_max:.2f} mm, foot slip "
           f"max {1e3 * r.foot_slip_max:.2f} mm; leg MPC {r.mpc_solve_ms_p50:.2f} / {r.mpc_solve_ms_p99:.2f} ms")
     print(f"  success: {r.success}" + (f" ({r.failure})" if r.failure else ""))
@@ -32,11 +34,13 @@ def cmd_fetch(args):
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
     from locosoil.diagrams.scenario.schema import Scenario
 
+    from locosoil.diagrams.builders.closed_loop import ScenarioOrientation
     from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
     from locosoil.diagrams.scenario.robot import ScenarioRobot
 
     scenario = _scenario(args, Scenario())
-    plan = PlanFetch(args.target, ControllerGeometry(scenario), robot=ScenarioRobot(scenario))  # refuses a target
+    plan = PlanFetch(args.target, ControllerGeometry(scenario), robot=ScenarioRobot(scenario),
+                     R_WT=ScenarioOrientation(scenario, check=False))  # refuses a target
     # it cannot fetch, before the run
     if args.duration is not None:  # the plan's duration, or longer (more time to settle)
         if not args.duration >= plan.reach_time + 0.5:

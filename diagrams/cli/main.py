@@ -61,6 +61,12 @@ def _scenario_args(p: argparse.ArgumentParser, duration: float):
     _realism_args(p)
 
 
+def _target_rpy_arg(p: argparse.ArgumentParser, where: str):
+    p.add_argument("--target-rpy", type=float, nargs=3, default=None, metavar=("R", "P", "Y"),
+                   help=f"the gripper's orientation {where}: roll, pitch, yaw (deg, world; Drake's RollPitchYaw; "
+                        "scenario: target_rpy); default: its position alone")
+
+
 def _adapt_arg(p: argparse.ArgumentParser):
     p.add_argument("--adapt", default=None, choices=("on", "off"),
                    help="on (default): the leg MPC takes the soil each foot learns; off: its fixed model "
@@ -95,6 +101,7 @@ def BuildParser() -> argparse.ArgumentParser:
     _scenario_args(p, duration=C.REACH_DURATION)
     p.add_argument("--target", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="end-effector target (m, world); default the paper's sand target 1")
+    _target_rpy_arg(p, "at the target")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
     p.set_defaults(func=C.cmd_reach)
     p = sub.add_parser("walk", help="walk on the soil: start standing, accelerate, walk, stop, settle")
@@ -127,6 +134,7 @@ def BuildParser() -> argparse.ArgumentParser:
                                                               "or in world (it should not move while the base walks)")),
                      ("--html", dict(default=None, help="write a self-contained Meshcat replay here"))):
         p.add_argument(flag, **kw)
+    _target_rpy_arg(p, "held while walking (with --hold-ee: in world, or in the trunk frame as it starts)")
     _realism_args(p)
     _adapt_arg(p)
     p.set_defaults(func=C.cmd_walk, soil_scheme=None, meshcat=False, realtime_rate=None)
@@ -134,6 +142,7 @@ def BuildParser() -> argparse.ArgumentParser:
     _scenario_args(p, duration=0.0)
     p.add_argument("--target", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"),
                    help="the target (m, world): up to 5 m from the robot, any bearing, heights the stance reaches")
+    _target_rpy_arg(p, "at the target")
     p.add_argument("--plot", default=None, help="directory for the fetch's figure (path, end-effector error)")
     p.add_argument("--html", default=None, help="write a self-contained Meshcat replay here")
     _adapt_arg(p)

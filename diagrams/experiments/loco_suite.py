@@ -74,7 +74,10 @@ def RobotWalkTask(task: dict, robot) -> dict:
 
 def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED, robot: str = None) -> List[ReachCase]:
     """The suite's cases: `<terrain>_fetch<k>` (k = 1..3), `<terrain>_hold`, `<terrain>_carry`;
-    `robot` a built-in name or a spec file (None: the paper's), its targets and tasks scaled to it."""
+    `robot` a built-in name or a spec file (None: the paper's), its targets and tasks scaled to it.
+    The hold and the carry keep the gripper's whole pose (target_rpy: its standing orientation,
+    scenario.robot.RobotGripperRpy; the issue's bar is 5 mm and 3 deg)."""
+    from locosoil.diagrams.scenario.robot import RobotGripperRpy
     from locosoil.models.robots.spec import DEFAULT_ROBOT, LoadRobotSpec
 
     spec = LoadRobotSpec(robot) if robot not in (None, DEFAULT_ROBOT) else None
@@ -82,12 +85,14 @@ def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED, robot: str = None) 
     cases = []
     targets = FetchTargets(seed, spec)
     hold, carry = RobotWalkTask(HOLD, spec), RobotWalkTask(CARRY, spec)
+    rpy = RobotGripperRpy(spec)
     for t in terrains:
         for k, p in enumerate(targets, start=1):
             cases.append(ReachCase(f"{t}_fetch{k}", Scenario(robot=name, terrain=t, target=p.tolist(), random_seed=seed),
                                    task=json.dumps({"kind": "fetch", "target": p.tolist()})))
-        cases.append(ReachCase(f"{t}_hold", Scenario(robot=name, terrain=t), task=json.dumps({"kind": "hold", **hold})))
-        cases.append(ReachCase(f"{t}_carry", Scenario(robot=name, terrain=t, payload=carry["payload"]),
+        cases.append(ReachCase(f"{t}_hold", Scenario(robot=name, terrain=t, target_rpy=rpy),
+                               task=json.dumps({"kind": "hold", **hold})))
+        cases.append(ReachCase(f"{t}_carry", Scenario(robot=name, terrain=t, payload=carry["payload"], target_rpy=rpy),
                                task=json.dumps({"kind": "carry", **carry})))
     return cases
 

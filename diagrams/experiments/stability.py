@@ -52,7 +52,8 @@ def ControllerModelsAt(scenario: Scenario) -> ControllerModels:
     """The two MPCs' models after 0.1 s of standing still on the scenario's terrain."""
     from pydrake.systems.analysis import Simulator
 
-    from locosoil.diagrams.builders.closed_loop import FixScenarioInputs, MakeClosedLoop, MakeControllerPlant
+    from locosoil.diagrams.builders.closed_loop import FixScenarioInputs, MakeClosedLoop
+    from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
     from locosoil.models.robots.robot import END_EFFECTOR
 
     plant = MakeControllerPlant()

@@ -167,20 +167,18 @@ def RobotTableIIICases(robot: str, defaults: Optional[Scenario] = None) -> List[
             for n, (t, p) in RobotSuiteTargets(spec).items()]
 
 
-def RobotReproductionCases(robot: str, suite: str, random_targets: int, realism, duration) -> List[ReachCase]:
-    """`reproduce --robot R`'s cases: R's Table-III-style suite (RobotTableIIICases, each case
-    `duration` s; None: CASE_DURATION) and, with `suite` loco or all, its loco suite (loco_suite.
-    LocoCases); ParameterError for what another robot's reproduction does not have yet (random
-    targets, a realism other than ideal)."""
-    for flag, value, ok in (("--random-targets", random_targets, random_targets == 0),
-                            ("--realism", realism, realism in (None, "ideal"))):
-        if not ok:
-            raise ParameterError(f"{flag} = {value!r} with --robot {robot}: another robot's reproduction is its "
-                                 "Table-III-style suite and loco suite on the ideal robot so far; allowed "
-                                 "--random-targets 0, --realism ideal")
+def RobotReproductionCases(robot: str, suite: str, random_targets: int, defaults: Scenario, duration) -> List[ReachCase]:
+    """`reproduce --robot R`'s cases: R's Table-III-style suite (RobotTableIIICases on `defaults`,
+    its realism and seed, each case `duration` s; None: CASE_DURATION) and, with `suite` loco or
+    all, its loco suite (loco_suite.LocoCases, the ideal robot, as the paper robot's); ParameterError
+    for what another robot's reproduction does not have yet (random targets)."""
+    if random_targets != 0:
+        raise ParameterError(f"--random-targets = {random_targets!r} with --robot {robot}: another robot's "
+                             "reproduction is its Table-III-style suite and loco suite so far; allowed --random-targets 0")
     cases = []
     if suite != "loco":
-        cases = RobotTableIIICases(robot, Scenario(duration=duration if duration is not None else CASE_DURATION))
+        cases = RobotTableIIICases(robot, dataclasses.replace(
+            defaults, duration=duration if duration is not None else CASE_DURATION))
         if duration is not None:
             cases = [dataclasses.replace(c, scenario=dataclasses.replace(c.scenario, duration=duration)) for c in cases]
     if suite != "table3":

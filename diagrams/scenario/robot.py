@@ -37,6 +37,16 @@ def RobotArm(robot):
     return _BUILT[key]
 
 
+def RobotGripperRpy(robot) -> list:
+    """The gripper's standing orientation (roll, pitch, yaw, deg; models.robots.loader.GripperRpy) of
+    a robot spec, or of the paper robot's own spec (None): the orientation a hold or carry keeps."""
+    from locosoil.models.robots.loader import GripperRpy
+    from locosoil.models.robots.spec import LoadRobotSpec
+
+    arm = RobotArm(robot if robot is not None else LoadRobotSpec(DEFAULT_ROBOT))
+    return GripperRpy(arm.plant, arm.context)
+
+
 def RobotSizes(robot) -> tuple:
     """(RobotScales (models.robots.loader: mass, leg length, arm mass, arm reach), standing height (m))
     of a robot spec."""
@@ -98,9 +108,6 @@ def RefuseForSpecRobot(scenario, robot):
     if len(robot.arm.joints) != 6:
         raise ParameterError(f"robot {robot.name}: arm.joints has {len(robot.arm.joints)} joints: the arm's "
                              "controllers take 6 so far (a 7-joint arm's spec loads and stands); allowed 6")
-    if not scenario.realism.is_ideal():
-        raise ParameterError(f"realism = {scenario.realism.preset!r} with robot {robot.name!r}: the sensors, "
-                             "actuators and model error are built for the paper's robot only so far; allowed ideal")
     if scenario.ground is not None and scenario.ground.height is not None:
         raise ParameterError(f"ground.height with robot {robot.name!r}: a height map is built for the paper's robot "
                              "only so far; allowed ground.patches on flat ground")

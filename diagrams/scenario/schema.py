@@ -97,6 +97,10 @@ class Scenario:
     duration: float = 2.0  # s of simulated time
     initial_trunk_xyz: Optional[list[float]] = None  # m, p_WB at t = 0; None: feet on z = 0
     target: Optional[list[float]] = None  # m, p_W of the end-effector target (reach runs)
+    # deg, the gripper's orientation R_WE as roll, pitch, yaw (Drake's RollPitchYaw: R = Rz Ry Rx) at
+    # the target (reach, fetch) or while it is held (walk: hold in world; carry: in the trunk frame as
+    # it stands at the start); None: the position alone (the paper's task)
+    target_rpy: Optional[list[float]] = None
     random_seed: int = 0  # seed of every random draw in the run
     visualize: bool = False  # a live Meshcat view of the run (the CLI's --meshcat); its URL is printed
     realtime_rate: float = 1.0  # target real-time rate while visualize is on (0: as fast as it goes)
@@ -146,6 +150,10 @@ def ValidateScenario(s: Scenario) -> None:
         v = getattr(s, field)
         if v is not None:
             _vector(field, v)
+    if s.target_rpy is not None:
+        _vector("target_rpy", s.target_rpy, unit="deg")
+        if not all(-360.0 <= a <= 360.0 for a in s.target_rpy):
+            _bad("target_rpy", s.target_rpy, "3 angles in [-360, 360] deg")
     if s.initial_trunk_xyz is not None and not 0.2 <= s.initial_trunk_xyz[2] <= 2.0:
         _bad("initial_trunk_xyz", s.initial_trunk_xyz, "a height (z) in [0.2, 2] m")
     if not (isinstance(s.random_seed, int) and not isinstance(s.random_seed, bool) and s.random_seed >= 0):

@@ -137,9 +137,11 @@ def _CheckNames(plant, spec: RobotSpec, instances, urdf_name: str):
         need(j, f"actuators.joints.{j}", movable, "one-DoF joint")
 
 
-def AddRobotFromSpec(plant, spec: RobotSpec, light_visuals: bool = False) -> RobotModel:
+def AddRobotFromSpec(plant, spec: RobotSpec, light_visuals: bool = False, model_error=None) -> RobotModel:
     """Adds the robot to `plant` (not yet finalized); see the module docstring. `light_visuals`:
-    draw the links by their collision geometry (a replay's page stays small; _LightVisuals)."""
+    draw the links by their collision geometry (a replay's page stays small; _LightVisuals).
+    `model_error`: (seed, mass, com, length), the controllers' model perturbed so (urdf_text.
+    PerturbUrdf; each URDF its own draws); None: the spec's robot as it is."""
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.multibody.parsing import Parser
 
@@ -149,8 +151,16 @@ def AddRobotFromSpec(plant, spec: RobotSpec, light_visuals: bool = False) -> Rob
         if not parser.package_map().Contains(name):
             parser.package_map().Add(name, folder)
     locked = {name: spec.standing.get(name, 0.0) for name in spec.arm.locked}
+    perturbs = [None, None]
+    if model_error is not None:
+        from locosoil.models.robots.urdf_text import PerturbUrdf
+
+        seed, m, c, l = model_error
+        perturbs = [lambda root, k=k: PerturbUrdf(root, np.random.default_rng([int(seed), 0x90DE1, k]), m, c, l,
+                                                  spec.floating_body) for k in (0, 1)]
     with _QuietParser():
-        text, actuated, efforts = UrdfText(path, locked=locked, light=packages if light_visuals else None)
+        text, actuated, efforts = UrdfText(path, locked=locked, light=packages if light_visuals else None,
+                                           perturb=perturbs[0])
         instances = list(parser.AddModelsFromString(text, "urdf"))
         if spec.arm_urdf is not None:
             arm_path, arm_packages = ResolveUrdf(spec, "arm_urdf")
@@ -158,7 +168,8 @@ def AddRobotFromSpec(plant, spec: RobotSpec, light_visuals: bool = False) -> Rob
                 if not parser.package_map().Contains(name):
                     parser.package_map().Add(name, folder)
             text, arm_actuated, arm_efforts = UrdfText(arm_path, arm=True, locked=locked,
-                                                        light=arm_packages if light_visuals else None)
+                                                        light=arm_packages if light_visuals else None,
+                                                        perturb=perturbs[1])
             actuated, efforts = actuated + arm_actuated, {**efforts, **arm_efforts}
             arm = list(parser.AddModelsFromString(text, "urdf"))
             base_bodies = {plant.get_body(b).name() for i in instances for b in plant.GetBodyIndices(i)}
@@ -270,7 +281,19 @@ def RobotFacts(spec: RobotSpec) -> dict:
             "dof": plant.num_velocities(), "leg_joints": len(spec.leg_joints()), "arm_joints": len(spec.arm.joints),
             "locked_joints": len(spec.arm.locked), "actuators": plant.num_actuators(),
             "standing_height_m": stand_height, "arm_reach_m": ArmReach(plant, ctx, spec, model),
-            "source": spec.source, "license": spec.license}
+            "gripper_rpy_deg": GripperRpy(plant, ctx), "source": spec.source, "license": spec.license}
+
+
+def GripperRpy(plant, context) -> list:
+    """The end-effector frame's orientation R_WE at the context's configuration (the standing
+    pose by default) as roll, pitch, yaw (deg, Drake's RollPitchYaw, rounded to 1e-6 deg): what
+    `target_rpy` holds the gripper at standing."""
+    from pydrake.math import RollPitchYaw
+
+    from locosoil.models.robots.robot import END_EFFECTOR
+
+    R = plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(context).rotation()
+    return [round(float(a), 6) for a in np.degrees(RollPitchYaw(R).vector())]
 
 
 def StandingHeight(plant, context, spec: RobotSpec, model: RobotModel) -> float:

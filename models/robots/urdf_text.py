@@ -64,7 +64,37 @@ def _InertiaBox(link):
     return xyz, size
 
 
-def UrdfText(path: Path, arm: bool = False, locked: dict = None, light: dict = None) -> tuple:
+def PerturbUrdf(root, rng, mass: float, com: float, length: float, floating: str = None):
+    """A model error in the URDF tree `root`, in place: every link's mass and inertia x (1 +
+    U(-mass, mass)), the `floating` link's centre of mass moved by U(-com, com) (m) per axis, and
+    every moving joint's origin (the link lengths between joints) x (1 + U(-length, length)); the
+    draws from `rng` in the file's order (models.robots.robot.PerturbedGeometry's numbers)."""
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None or inertial.find("mass") is None:
+            continue
+        k = 1.0 + mass * rng.uniform(-1.0, 1.0)
+        m = inertial.find("mass")
+        m.set("value", repr(float(m.get("value")) * k))
+        inertia = inertial.find("inertia")
+        for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz") if inertia is not None else ():
+            if inertia.get(name) is not None:
+                inertia.set(name, repr(float(inertia.get(name)) * k))
+        if link.get("name") == floating:
+            origin = inertial.find("origin")
+            if origin is None:
+                origin = ET.SubElement(inertial, "origin")
+            xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()]) + com * rng.uniform(-1.0, 1.0, 3)
+            origin.set("xyz", " ".join(repr(float(v)) for v in xyz))
+    for joint in root.findall("joint"):
+        origin = joint.find("origin")
+        if joint.get("type") == "fixed" or origin is None:
+            continue
+        k = 1.0 + length * rng.uniform(-1.0, 1.0)
+        origin.set("xyz", " ".join(repr(float(v) * k) for v in origin.get("xyz", "0 0 0").split()))
+
+
+def UrdfText(path: Path, arm: bool = False, locked: dict = None, light: dict = None, perturb=None) -> tuple:
     """(text, actuated joints, effort limits) of the URDF as locosoil adds it: without its <collision>
     geometry (the soil system is the only contact, and Drake takes convex hulls of .obj, .vtk and
     .gltf meshes only, not the Unitree models' .stl), its relative mesh paths made absolute; an arm's
@@ -72,11 +102,14 @@ def UrdfText(path: Path, arm: bool = False, locked: dict = None, light: dict = N
     taken out (their joints returned: AddRobotFromSpec adds the actuators in locosoil's order), with
     each joint's `<limit effort>` (N m); each joint in `locked` (name -> angle, rad) becomes a fixed
     joint at that angle about its axis. `light`: the package folders (name -> folder), to draw the
-    links by _LightVisuals; None: the URDF's visuals."""
+    links by _LightVisuals; None: the URDF's visuals. `perturb`: a function of the parsed tree
+    (PerturbUrdf's, bound to its numbers), applied before anything else: a model error."""
     from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.math import RollPitchYaw, RotationMatrix
 
     root = ET.parse(path).getroot()
+    if perturb is not None:
+        perturb(root)
     if light is not None:
         _LightVisuals(root, path, light)
     for link in root.findall("link"):

@@ -14,6 +14,7 @@ from locosoil.models.errors import ParameterError
 from locosoil.models.robots.robot import END_EFFECTOR
 
 IK_TOLERANCE = 1e-6  # m, per axis: the end-effector point at the target
+IK_ANGLE_TOLERANCE = 1e-4  # rad: the end-effector frame at a target orientation
 IK_SEEDS = 8  # attempts: the standing pose, then seeded draws within the arm's joint limits
 NEAREST_FRACTION = 0.11  # of the reach: the paper robot's 0.2 m of its 1.8 m
 FARTHEST_FRACTION = 0.95  # of the reach
@@ -45,9 +46,10 @@ class StandingArm:
                 j.set_angle(ctx, float(q))
         return self.plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation().copy()
 
-    def solve_ik(self, target):
+    def solve_ik(self, target, R_WT=None):
         """Arm angles (rad, base to wrist) that put the end-effector point at `target` (m, world)
-        within IK_TOLERANCE, the trunk and legs in the standing pose; None when no attempt does."""
+        within IK_TOLERANCE (and, given R_WT (3 x 3), its frame at that orientation within
+        IK_ANGLE_TOLERANCE), the trunk and legs in the standing pose; None when no attempt does."""
         from pydrake.multibody.inverse_kinematics import InverseKinematics
         from pydrake.solvers import Solve
 
@@ -66,6 +68,11 @@ class StandingArm:
             prog.AddBoundingBoxConstraint(q0[fixed], q0[fixed], q[fixed])
             ik.AddPositionConstraint(plant.GetFrameByName(END_EFFECTOR), np.zeros(3), plant.world_frame(),
                                      target - IK_TOLERANCE, target + IK_TOLERANCE)
+            if R_WT is not None:
+                from pydrake.math import RotationMatrix
+
+                ik.AddOrientationConstraint(plant.world_frame(), RotationMatrix(np.asarray(R_WT, float)),
+                                            plant.GetFrameByName(END_EFFECTOR), RotationMatrix(), IK_ANGLE_TOLERANCE)
             seed = q0.copy()
             if attempt:
                 seed[arm] = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
@@ -75,10 +82,11 @@ class StandingArm:
                 return result.GetSolution(q)[arm]
         return None
 
-    def check_reachable(self, target, field: str = "target"):
+    def check_reachable(self, target, field: str = "target", R_WT=None, rpy_deg=None):
         """Raises ParameterError (one line) when `target` (m, world) is nearer the shoulder than
         NEAREST_FRACTION of the reach, farther than FARTHEST_FRACTION of it, or the inverse
-        kinematics finds no arm pose that reaches it."""
+        kinematics finds no arm pose that reaches it (with the end-effector frame at R_WT, given
+        as `rpy_deg` in the message, when R_WT is given)."""
         target = np.asarray(target, float)
         shown = [round(float(x), 6) for x in target]
         dist = float(np.linalg.norm(target - self.shoulder))
@@ -87,7 +95,11 @@ class StandingArm:
         if not lo <= dist <= hi:
             raise ParameterError(f"{field} = {shown} is unreachable by robot {self.spec.name}: {where}; "
                                  f"allowed {lo:.3f} to {hi:.3f} m")
-        if self.solve_ik(target) is None:
+        if R_WT is not None and self.solve_ik(target, R_WT) is None:
+            raise ParameterError(f"target_rpy = {list(rpy_deg)} is unreachable at {field} = {shown} by robot "
+                                 f"{self.spec.name}: no arm pose within its joint limits turns the gripper so; "
+                                 "allowed an orientation the inverse kinematics solves")
+        if R_WT is None and self.solve_ik(target) is None:
             raise ParameterError(f"{field} = {shown} is unreachable by robot {self.spec.name}: {where}, "
                                  "and no arm pose within its joint limits reaches it; allowed a target the inverse "
                                  "kinematics solves")

@@ -37,7 +37,9 @@ class WholeBodyCommandGains:
     limit: np.ndarray  # na, N m, the actuators' effort limits
 
     @staticmethod
-    def Of(plant, params: WholeBodyCommandParams = None) -> "WholeBodyCommandGains":
+    def Of(plant, params: WholeBodyCommandParams = None, wrist_pd: bool = True) -> "WholeBodyCommandGains":
+        """The law's gains; wrist_pd False: the wrist only damped, its angles left to the arm MPC
+        (the gripper's whole pose, ArmMotionMpc's `pose`)."""
         params = params or WholeBodyCommandParams()
         qi, vi = actuated_joint_indices(plant)
         nq, nv = plant.num_positions(), plant.num_velocities()
@@ -48,11 +50,19 @@ class WholeBodyCommandGains:
         d[wrist] = params.wrist_kd
         K = np.zeros((n, nq + nv))
         K[np.arange(n), nq + vi] = -d
-        K[wrist, qi[wrist]] -= params.wrist_kp
+        kp = params.wrist_kp if wrist_pd else 0.0
+        K[wrist, qi[wrist]] -= kp
         stand = plant.GetDefaultPositions()  # the standing pose (AddRobot's, a spec's `standing`)
         k0 = np.zeros(n)
-        k0[wrist] = params.wrist_kp * stand[qi[wrist]]
+        k0[wrist] = kp * stand[qi[wrist]]
         return WholeBodyCommandGains(K, k0, effort_limits(plant))
+
+    def ArmDamping(self, plant) -> np.ndarray:
+        """The damping (N m s/rad) on the arm's joints, base to wrist (what the arm MPC's pose model
+        takes in: ArmMotionMpc's `joint_damping`)."""
+        _, vi = actuated_joint_indices(plant)
+        arm = np.arange(N_LEG_ACTUATORS, len(vi))
+        return -self.K[arm, plant.num_positions() + vi[arm]]
 
     def Apply(self, tau_mpc, x) -> np.ndarray:
         """The clipped actuation (N m) for MPC torques tau_mpc (na) at plant state x."""

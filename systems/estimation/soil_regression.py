@@ -135,7 +135,12 @@ def foot_update(theta, R, z, J, N, f, d, d_dot, y, prm):
         r00, r01, r10, r11 = r00 + w * a * a, r01 + w * a * b, r10 + w * b * a, r11 + w * b * b
         z0, z1 = z0 + w * y * a, z1 + w * y * b
         det = r00 * r11 - r01 * r10
-        theta[f, c, 0], theta[f, c, 1] = (r11 * z0 - r01 * z1) / det, (r00 * z1 - r10 * z0) / det
+        # Solved only where the information resolves both directions: the first sample after a
+        # reset, deep in a soft soil (phi ~ 1e5), makes R = I / p0 + phi phi^T, whose determinant
+        # (|phi|^2 / p0) is lost to rounding against r00 r11 (measured: det = 0 exactly, 88 mm deep
+        # in dry sand); theta then keeps its value until a second direction comes.
+        if det > 1e-12 * r00 * r11:
+            theta[f, c, 0], theta[f, c, 1] = (r11 * z0 - r01 * z1) / det, (r00 * z1 - r10 * z0) / det
         R[f, c, 0, 0], R[f, c, 0, 1], R[f, c, 1, 0], R[f, c, 1, 1] = r00, r01, r10, r11
         z[f, c, 0], z[f, c, 1] = z0, z1
         # A residual counts at most half the force (10 N at least) in the law's choice: a transient

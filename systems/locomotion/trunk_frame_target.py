@@ -5,28 +5,50 @@ while walking: the gripper should not move while the base walks). With `then` = 
 p_WT), from t_reach on the target is the world point p_WT and its velocity zero (fetch: carry
 the gripper while walking to the stance, then reach).
 
+With an orientation R_BT (the gripper's whole pose, issue 22), the target's orientation is
+R_WB R_BT, and frozen or switched, R_WT (the `then`'s third entry) likewise.
+
 Ports: input `state` ([q; v]); outputs `target` (3, m, world) = p_WB + R_WB p_BT and
-`target_velocity` (3, m/s, world) = v_WB + w_WB x (R_WB p_BT) (zero when frozen).
-State (frozen): the world point (discrete, set at initialization).
+`target_velocity` (3, m/s, world) = v_WB + w_WB x (R_WB p_BT) (zero when frozen); with R_BT,
+`target_orientation` (4, quaternion wxyz of R_WB R_BT) and `target_angular_velocity` (3,
+rad/s, world: w_WB, zero when frozen or switched).
+State (frozen): the world point and orientation (discrete, set at initialization).
 """
 
 import numpy as np
+from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.systems.multibody.leg_kinematics import rotation_from_quaternion
 
 
 class TrunkFrameTarget(LeafSystem):
-    """Args: p_BT (3, m): the point in the trunk frame; nq: the plant's position count."""
+    """Args: p_BT (3, m): the point in the trunk frame; nq: the plant's position count; R_BT: its
+    orientation in the trunk frame (3 x 3; None: a point target); then: (t_reach, p_WT[, R_WT])."""
 
-    def __init__(self, p_BT, nq: int, nv: int, frozen: bool = False, then=None):
+    def __init__(self, p_BT, nq: int, nv: int, frozen: bool = False, then=None, R_BT=None):
         super().__init__()
         self._p_BT = np.asarray(p_BT, float)
         self._p_BT_list = self._p_BT.tolist()
-        self._then = None if then is None else (float(then[0]), np.asarray(then[1], float).reshape(3))
+        self._then = None if then is None else (float(then[0]), np.asarray(then[1], float).reshape(3),
+                                                *([np.asarray(then[2], float)] if len(then) > 2 else []))
         if self._then is not None and frozen:
             raise ValueError("a frozen target cannot also switch to a world point (then)")
         self._state = self.DeclareVectorInputPort("state", nq + nv)
+        if R_BT is not None:
+            self._R_BT = np.asarray(R_BT, float)
+            if self._then is not None and len(self._then) < 3:
+                raise ValueError("an oriented target switches to an oriented world pose: then = (t, p_WT, R_WT)")
+            if frozen:
+                self._held_q = self.DeclareDiscreteState(4)
+                self.DeclareInitializationDiscreteUpdateEvent(
+                    lambda c, ds: ds.get_mutable_vector(self._held_q).SetFromVector(self._Orientation(c)))
+                self.DeclareStateOutputPort("target_orientation", self._held_q)
+                self.DeclareVectorOutputPort("target_angular_velocity", 3, lambda c, o: o.SetFromVector(np.zeros(3)))
+            else:
+                self.DeclareVectorOutputPort("target_orientation", 4,
+                                             lambda c, o: o.SetFromVector(self._Orientation(c)))
+                self.DeclareVectorOutputPort("target_angular_velocity", 3, self._AngularVelocity)
         if frozen:
             self._held = self.DeclareDiscreteState(3)
             self.DeclareInitializationDiscreteUpdateEvent(
@@ -57,6 +79,16 @@ class TrunkFrameTarget(LeafSystem):
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_from_quaternion(x[0:4]).tolist()
         p0, p1, p2 = self._p_BT_list
         return [r00 * p0 + r01 * p1 + r02 * p2, r10 * p0 + r11 * p1 + r12 * p2, r20 * p0 + r21 * p1 + r22 * p2]
+
+    def _Orientation(self, context):
+        """The quaternion wxyz of R_WB R_BT (or of the switched-to R_WT)."""
+        if self._Switched(context):
+            return RotationMatrix(self._then[2]).ToQuaternion().wxyz()
+        R_WB = rotation_from_quaternion(self._state.Eval(context)[0:4])
+        return RotationMatrix(R_WB @ self._R_BT).ToQuaternion().wxyz()
+
+    def _AngularVelocity(self, context, output):
+        output.SetFromVector(np.zeros(3) if self._Switched(context) else self._state.Eval(context)[self._nq:self._nq + 3])
 
     def _Point(self, context):
         if self._Switched(context):

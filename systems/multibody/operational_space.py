@@ -21,6 +21,11 @@ which reduce to eq. 10 when S_j = I (then S_j^dagger S_j = I and h_v = Jdot v).
 `selection` chooses the velocities that count as actuated (default: the 18 joints); `free`
 restricts the model to a sub-chain with everything else held (the arm on a trunk that the legs
 hold: free = selection = the arm's six joints, a fixed-base OSF).
+
+A frame named in `spatial` is a 6-D task, the gripper's whole pose: x_dot = [v_WE; w_WE] (m/s,
+rad/s, world; translational rows first, so that its first three rows are the position task),
+J from Drake's spatial Jacobian with its rows swapped, and Lambda (6 x 6, kg and kg m^2), mu, p
+(N and N m) by the same equations.
 """
 
 from __future__ import annotations
@@ -74,6 +79,12 @@ class TaskSpace:
     J_dagger: np.ndarray  # n_sel x 3, dynamically consistent inverse
     mu: np.ndarray  # N, Coriolis and centrifugal, eq. 10 (floating-base exact, see module)
     p: np.ndarray  # N, gravity, eq. 10
+    R_W: np.ndarray = None  # R_WE (3 x 3) of a spatial task (None: a position task)
+    w_W: np.ndarray = None  # rad/s, w_WE of a spatial task (world)
+
+    @property
+    def spatial(self) -> bool:
+        return self.R_W is not None
 
 
 @dataclasses.dataclass
@@ -97,8 +108,23 @@ class OperationalSpaceModel:
         return self.tasks[frame]
 
 
+def _TaskKinematics(plant, context, frame, spatial: bool):
+    """(J (3 or 6 x nv), Jdot v, p_W, R_W or None) of `frame`'s origin, world; a spatial task's
+    rows [translational; rotational]."""
+    world, kV = plant.world_frame(), JacobianWrtVariable.kV
+    if not spatial:
+        J = plant.CalcJacobianTranslationalVelocity(context, kV, frame, np.zeros(3), world, world)
+        Jdot_v = plant.CalcBiasTranslationalAcceleration(context, kV, frame, np.zeros(3), world, world)[:, 0]
+        return J, Jdot_v, plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0], None
+    X_WE = frame.CalcPoseInWorld(context)
+    J = plant.CalcJacobianSpatialVelocity(context, kV, frame, np.zeros(3), world, world)
+    A = plant.CalcBiasSpatialAcceleration(context, kV, frame, np.zeros(3), world, world)
+    return np.vstack([J[3:6], J[0:3]]), np.r_[A.translational(), A.rotational()], X_WE.translation(), \
+        X_WE.rotation().matrix()
+
+
 def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None, free=None,
-                              task_inertias=True):
+                              task_inertias=True, spatial=()):
     """Evaluates eqs. 5-10 at the context's state.
 
     Args:
@@ -110,6 +136,7 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         task_inertias: False skips the actuated-space terms (Mbar, S_dagger, Cbar, Gbar) and each
             task's Jbar, Lambda, J_dagger, mu and p (left None): a controller that needs only
             M^-1, C, G and the tasks' kinematics saves their cost.
+        spatial: names (among `frames`) of the 6-D pose tasks (see the module docstring).
     """
     nv = plant.num_velocities()
     free = np.arange(nv) if free is None else np.asarray(free)
@@ -126,18 +153,14 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     S[np.arange(len(sel)), sel] = 1.0
     Minv = np.linalg.inv(M)
     Minv = 0.5 * (Minv + Minv.T)
-    world = plant.world_frame()
     v_full = plant.GetVelocities(context)
     if not task_inertias:
         tasks = {}
         for name in frames:
-            frame = _Frame(plant, name)
-            J_full = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3),
-                                                             world, world)
-            Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3),
-                                                             world, world)[:, 0]
-            p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
-            tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J_full[:, free], Jdot_v, None, None, None, None, None)
+            J_full, Jdot_v, p_W, R_W = _TaskKinematics(plant, context, _Frame(plant, name), name in spatial)
+            xd = J_full @ v_full
+            tasks[name] = TaskSpace(name, p_W, xd[0:3], J_full[:, free], Jdot_v, None, None, None, None, None, R_W,
+                                    None if R_W is None else xd[3:6])
         return OperationalSpaceModel(free, sel, M, Minv, C, G, S, None, None, None, None, tasks)
     Mbar = np.linalg.inv(S @ Minv @ S.T)  # eq. 6
     Mbar = 0.5 * (Mbar + Mbar.T)
@@ -147,15 +170,8 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     Mbar_inv = S @ Minv @ S.T  # = Mbar^-1 by eq. 6, no second inverse
     tasks = {}
     for name in frames:
-        frame = _Frame(plant, name)
-        J_full = plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
-        )
+        J_full, Jdot_v, p_W, R_W = _TaskKinematics(plant, context, _Frame(plant, name), name in spatial)
         J = J_full[:, free]
-        Jdot_v = plant.CalcBiasTranslationalAcceleration(
-            context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world
-        )[:, 0]
-        p_W = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[:, 0]
         Jbar = J @ S_dagger  # eq. 7
         Lambda = np.linalg.inv(Jbar @ Mbar_inv @ Jbar.T)  # eq. 10
         Lambda = 0.5 * (Lambda + Lambda.T)
@@ -164,5 +180,7 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         h_g = -J @ P_base @ Minv @ G
         mu = J_dagger.T @ Cbar - Lambda @ h_v
         p = J_dagger.T @ Gbar - Lambda @ h_g
-        tasks[name] = TaskSpace(name, p_W, J_full @ v_full, J, Jdot_v, Jbar, Lambda, J_dagger, mu, p)
+        xd = J_full @ v_full
+        tasks[name] = TaskSpace(name, p_W, xd[0:3], J, Jdot_v, Jbar, Lambda, J_dagger, mu, p, R_W,
+                                None if R_W is None else xd[3:6])
     return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)

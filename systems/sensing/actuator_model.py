@@ -32,12 +32,15 @@ class ActuatorParams:
 
 
 class ActuatorModel(LeafSystem):
-    """Args: na (actuators, in the plant's actuation order = its joints' velocity order after
-    the floating base), limits (na, N m), the plant step h (s), params, nq, nv."""
+    """Args: na (actuators, in the plant's actuation order), limits (na, N m), the plant step h
+    (s), params, nq, nv; velocity_indices: each actuator's joint rate in v (na; None: the joints'
+    velocity order after the floating base, 6..6 + na, the paper robot's)."""
 
-    def __init__(self, na: int, limits, time_step: float, params: ActuatorParams, nq: int, nv: int):
+    def __init__(self, na: int, limits, time_step: float, params: ActuatorParams, nq: int, nv: int,
+                 velocity_indices=None):
         super().__init__()
         self._p, self._na, self._nq = params, na, nq
+        self._vi = nq + (np.arange(6, 6 + na) if velocity_indices is None else np.asarray(velocity_indices, int))
         self._limit = np.asarray(limits, float)
         self._n = max(int(round(params.delay / time_step)) - 1, 0)  # the latch itself is one step
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * params.bandwidth * time_step) if params.bandwidth > 0 else 1.0
@@ -68,5 +71,5 @@ class ActuatorModel(LeafSystem):
 
     def _Output(self, context, output):
         tau_m = context.get_discrete_state(self._x).value()[self._na * self._n:]
-        qdot = self._state.Eval(context)[self._nq + 6:]
+        qdot = self._state.Eval(context)[self._vi]
         output.SetFromVector(np.clip(tau_m, -self._limit, self._limit) - self.friction(qdot))

@@ -43,6 +43,7 @@ from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, rotation_from_quaternion
+from locosoil.systems.multibody.serial_leg import SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.sensing.terrain_view import gradient, height
 
 N_FEET = len(LEG_NAMES)
@@ -102,15 +103,19 @@ def quaternion_from_rotation(R) -> np.ndarray:
 class TrunkStateEstimator(LeafSystem):
     """Args: plant (the controllers' model, finalized: its leg chains), params, period (s: the
     IMU's output period, which each prediction integrates over), terrain (the ground's shape as the
-    robot sees it, a HeightMap, or None: flat at z = 0)."""
+    robot sees it, a HeightMap, or None: flat at z = 0); legs: another robot's
+    (serial_leg.RobotLegs: its serial chains, each foot's point the sphere's lowest in the trunk
+    frame), None: the paper robot's LegChains."""
 
-    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002, terrain=None, seed: int = 0):
+    def __init__(self, plant, params: EstimatorParams = None, period: float = 0.002, terrain=None, seed: int = 0,
+                 legs=None):
         super().__init__()
         self._seed = int(seed)
         self._terrain = terrain
         self._p = params or EstimatorParams()
         self._h = float(period)
-        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES]
+        self._chains = [LegChain(plant, leg) for leg in LEG_NAMES] if legs is None else None
+        self._serial = None if legs is None else SerialChainArrays(plant, legs)
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         nj = self._nq - 7
         self._a = self.DeclareVectorInputPort("measured_acceleration", 3)
@@ -147,6 +152,10 @@ class TrunkStateEstimator(LeafSystem):
         x[0] = 1.0
         x[7:self._nq] = qj
         x[self._nq + 6:] = vj
+        if self._serial is not None:
+            out = np.zeros((N_FEET, 9))
+            serial_foot_kinematics(x, self._nq, *self._serial, out)
+            return out[:, 3:6].copy(), out[:, 6:9].copy()
         P, U = foot_kinematics(self._chains, x.tolist(), self._nq)
         return np.array(P), np.array(U)
 

@@ -14,12 +14,14 @@ Layout of the arguments (LEG_NAMES order, 4 feet), beside soil_kernel's x, act, 
   (4 x 5, flat);
 - prints: [created (count of footprints ever made), then per footprint x, y (m, its centre),
   z_p (m, plastic depth), sigma_peak (Pa), t_made (s)] (1 + 5 N, flat): a ring of N footprints,
-  the oldest overwritten when full; t: the step's time (s).
+  the oldest overwritten when full; t: the step's time (s);
+- entry, entry_out: per foot the law row of the soil it entered, before and after the step (-1:
+  out of the soil; soil_kernel's, `ground_frames.keep_entry_soil`).
 A pad that goes below the undisturbed surface (z > 0) takes the nearest footprint whose centre
 (world x, y) lies within one radius of it (it steps back into its print), or makes a new one on
 virgin soil; the footprint's depths are along the normal.
 Outputs: `out` (4 x 9: force, p_WF, v_WF), `slipping`, `tau` (J^T f), `feet_out`, `prints_out`,
-`depth` (4 x 2: z along the normal and its rate).
+`entry_out`, `depth` (4 x 2: z along the normal and its rate).
 """
 
 import math
@@ -73,8 +75,8 @@ def find_footprint(prints, px, py, radius):
 
 
 @njit(cache=True)
-def bekker_step(x, nq, act, feet, prints, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out,
-                slipping, tau, feet_out, prints_out, t, depth):
+def bekker_step(x, nq, act, feet, prints, entry, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out,
+                slipping, tau, feet_out, prints_out, entry_out, t, depth):
     """One step of the Bekker soil at state x (see the module docstring); fills the outputs and
     returns how many feet in the soil the implicit solve released."""
     R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
@@ -82,8 +84,8 @@ def bekker_step(x, nq, act, feet, prints, chain, qi, vi, laws, rects, grid, meta
     mapped = meta[0] != 0.0  # each pad in its contact frame (ground_frames); the law below is the flat one
     frames = np.empty((4 if mapped else 0, FRAME_FIELDS))
     world = np.empty((4, 6))
-    feet, mob = enter_frames(out, feet, FOOT_FIELDS, 2, rects, chain, grid, meta, implicit, mob, act, soil, frames,
-                             world, depth)
+    feet, mob = enter_frames(out, feet, FOOT_FIELDS, 2, rects, chain, grid, meta, implicit, mob, act, entry,
+                             entry_out, soil, frames, world, depth)
     cap_n = (prints.shape[0] - 1) // PRINT_FIELDS
     prints_out[:] = prints
     feet_out[:] = feet

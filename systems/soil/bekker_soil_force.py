@@ -21,7 +21,8 @@ Ports:
   sigma_peak (Pa), t_made (s) per footprint] (1 + 5 capacity); `Footprints(context)` returns
   them as rows.
 State: the feet's memory (footprint, touching, shear origin, slip; bekker_kernel's layout), the
-footprints, the mobility terms and the step's generalized force.
+footprints, the mobility terms, the step's generalized force and the soil each pad entered (a pad
+keeps it while in the soil, across a patch's edge: `ground_frames.keep_entry_soil`).
 
 Initialization: a foot that starts below the surface (the robot put down at its static
 sinkage) is taken as pressed there quasi-statically: its footprint's plastic depth is where the
@@ -95,6 +96,7 @@ class BekkerSoilForce(LeafSystem):
         self._prints_index = self.DeclareDiscreteState(self._n_prints)
         self._mobility_index = self.DeclareDiscreteState(1 + 9 * n * n + 3 * n * na + 3 * n + n)  # + loaded pads
         self._tau_index = self.DeclareDiscreteState(self._nv)
+        self._entry_index = self.DeclareDiscreteState(np.full(n, -1.0))  # the soil each pad entered
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
         # Scratch, fully overwritten by every kernel call (copies into the state are ~1 us; numpy
@@ -102,6 +104,7 @@ class BekkerSoilForce(LeafSystem):
         self._scratch = SoilSolution(n, self._nv, True)
         self._feet_out = np.zeros(FOOT_FIELDS * n)
         self._prints_out = np.zeros(self._n_prints)
+        self._entry_out = np.zeros(n)
         self._solution = self.DeclareCacheEntry(
             description="bekker soil solution",
             value_producer=self._Producer(n),
@@ -158,7 +161,7 @@ class BekkerSoilForce(LeafSystem):
         return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), loaded]
 
     # ---- the step -------------------------------------------------------------------------------
-    def _Solve(self, context, sol, feet=None, prints=None, mob=None, fresh=None):
+    def _Solve(self, context, sol, feet=None, prints=None, mob=None, fresh=None, entry=None):
         """Solves the step into sol (and the memory scratch); with a list `fresh`, a step whose pads
         loaded differ from those when the mobility terms were computed, or that releases a pad in
         the soil, is re-solved on fresh terms, appended to it."""
@@ -169,9 +172,11 @@ class BekkerSoilForce(LeafSystem):
             mob = context.get_discrete_state(self._mobility_index).CopyToVector()
             if mob[0] != 1.0:  # a Context that was never initialized
                 mob = self.CalcMobility(x)
-        args = (x, self._nq, self._actuation_port.Eval(context), feet, prints, self._chain, self._qi, self._vi,
-                *self._ground_args, self._h, self._implicit)
-        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, context.get_time(), sol.depth)
+        entry = context.get_discrete_state(self._entry_index).CopyToVector() if entry is None else entry
+        args = (x, self._nq, self._actuation_port.Eval(context), feet, prints, entry, self._chain, self._qi,
+                self._vi, *self._ground_args, self._h, self._implicit)
+        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, self._entry_out, context.get_time(),
+                sol.depth)
         released = bekker_step(*args, mob, *outs)
         if fresh is not None and self._implicit and (released or np.any((sol.out[:, 2] > 0.0) != (mob[-4:] > 0.5))):
             # Lagging terms across a touchdown or lift-off may leave a pad sinking unloaded: re-solve.
@@ -189,6 +194,7 @@ class BekkerSoilForce(LeafSystem):
         ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
         ds.get_mutable_vector(self._feet_index).SetFromVector(self._feet_out)
         ds.get_mutable_vector(self._prints_index).SetFromVector(self._prints_out)
+        ds.get_mutable_vector(self._entry_index).SetFromVector(self._entry_out)
         if not fresh and round(context.get_time() / self._h) % MOBILITY_REFRESH_STEPS == 0:
             fresh.append(self.CalcMobility(self._state_port.Eval(context), self._scratch.out[:, 2] > 0.0))
         if fresh:
@@ -208,7 +214,8 @@ class BekkerSoilForce(LeafSystem):
         ds = state.get_mutable_discrete_state()
         ds.get_mutable_vector(self._feet_index).SetFromVector(feet)
         ds.get_mutable_vector(self._prints_index).SetFromVector(prints)
-        self._Solve(context, self._scratch, feet, prints, mob)
+        self._Solve(context, self._scratch, feet, prints, mob, entry=np.full(4, -1.0))
+        ds.get_mutable_vector(self._entry_index).SetFromVector(self._entry_out)
         mob[-4:] = self._scratch.out[:, 2] > 0.0  # the pads the terms were computed with
         ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
         ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)

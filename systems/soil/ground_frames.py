@@ -187,21 +187,44 @@ def mobility_to_local(mob, frames, act, mob_local):
 
 
 @njit(cache=True)
-def enter_frames(out, anchors, stride, offset, rects, chain, grid, meta, implicit, mob, act, soil, frames, world,
-                 depth):
-    """A kernel's preamble after the feet's world kinematics: each foot's soil (its patch) into
-    `soil`; with a map, out[:, 3:9], the anchors and the mobility terms into the feet's contact
-    frames (`to_local`, `mobility_to_local`: frames and world filled); without one, the depth is
-    -p_z and world's x, y the feet's. Returns (the anchors, the mobility terms) to use."""
+def keep_entry_soil(depth, entry, soil, entry_out):
+    """A foot in the soil (depth[i, 0] > 0) keeps the soil it entered (entry[i] >= 0: its index in
+    the laws), whatever patch its point has moved over since: a stance foot that slides across a
+    patch's edge is still in the hole it made in the first soil, and the second one's law, from
+    its own surface, would take the whole depth as new penetration (measured: a rear foot 25 mm
+    deep in dry sand slid back 2 cm over the edge into gravel and was thrown out, 0.16 m in 5 ms).
+    `soil` holds each foot's patch by position on entry and its soil on return; entry_out the
+    entries after this step (-1: out of the soil). Both soil families' kernels run this on the
+    same kinematics, so they agree on which of them holds each foot."""
+    for i in range(4):
+        if depth[i, 0] > 0.0:
+            if entry[i] >= 0.0:
+                soil[i] = int(entry[i])
+            entry_out[i] = float(soil[i])
+        else:
+            entry_out[i] = -1.0
+
+
+@njit(cache=True)
+def enter_frames(out, anchors, stride, offset, rects, chain, grid, meta, implicit, mob, act, entry, entry_out,
+                 soil, frames, world, depth):
+    """A kernel's preamble after the feet's world kinematics: each foot's soil into `soil` (see
+    `keep_entry_soil`: the patch it entered the soil in, `entry`, while it stays in; else the
+    patch it is over), the entries after this step into `entry_out`; with a map, out[:, 3:9], the
+    anchors and the mobility terms into the feet's contact frames (`to_local`,
+    `mobility_to_local`: frames and world filled); without one, the depth is -p_z and world's x,
+    y the feet's. Returns (the anchors, the mobility terms) to use."""
     for i in range(4):
         soil[i] = soil_index(rects, out[i, 3], out[i, 4])
     if meta[0] == 0.0:
         for i in range(4):
             depth[i, 0], depth[i, 1] = -out[i, 5], -out[i, 8]
             world[i, 0], world[i, 1] = out[i, 3], out[i, 4]
+        keep_entry_soil(depth, entry, soil, entry_out)
         return anchors, mob
     local_anchors = np.empty(anchors.shape[0])
     to_local(out, anchors, stride, offset, chain, grid, meta, frames, world, depth, local_anchors)
+    keep_entry_soil(depth, entry, soil, entry_out)
     if not implicit:
         return local_anchors, mob
     mob_local = np.empty(mob.shape[0])

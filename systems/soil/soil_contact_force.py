@@ -45,7 +45,9 @@ Ports:
   p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.soil.contact_state`;
 - discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
   every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v), the feet in
-  the soil then]; group 2 (kernel path), the generalized force of the step (N, N m).
+  the soil then]; group 2 (kernel path), the generalized force of the step (N, N m); group 3
+  (kernel path), per foot the law row of the soil it entered (-1: out of the soil): a foot keeps
+  that soil while it stays in, across a patch's edge (`ground_frames.keep_entry_soil`).
 """
 
 import math
@@ -172,12 +174,14 @@ def SoilContactForce_(T):
                 self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m + n)
             if self._kernel:
                 self._tau_index = self.DeclareDiscreteState(self._nv)
+                self._entry_index = self.DeclareDiscreteState(np.full(n, -1.0))  # the soil each foot entered
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
                 self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
                 self._kernel_args = self._KernelConstants()
                 # Scratch (overwritten by each call) and the explicit scheme's (unused) mobility.
                 self._scratch = SoilSolution(n, self._nv, True)
                 self._scratch_anchors = np.zeros(3 * n)
+                self._scratch_entry = np.zeros(n)
                 self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
             elif self._fixed_anchors is None:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
@@ -267,9 +271,10 @@ def SoilContactForce_(T):
             """Solves the step into sol, tau, anchors_out; returns the feet released in the soil."""
             x = self._state_port.Eval(context)
             return soil_step(x, self._nq, self._actuation_port.Eval(context),
-                             context.get_discrete_state(self._anchor_index).CopyToVector(), *self._kernel_args,
+                             context.get_discrete_state(self._anchor_index).CopyToVector(),
+                             context.get_discrete_state(self._entry_index).CopyToVector(), *self._kernel_args,
                              self._h, self._implicit, self._MobilityVector(context, x) if mob is None else mob,
-                             sol.out, sol.slipping, tau, anchors_out, sol.depth)
+                             sol.out, sol.slipping, tau, anchors_out, self._scratch_entry, sol.depth)
 
         def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
             """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
@@ -324,6 +329,7 @@ def SoilContactForce_(T):
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
             ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
             ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
+            ds.get_mutable_vector(self._entry_index).SetFromVector(self._scratch_entry)
 
         def _FootPoints(self, x):
             """The feet's contact points p_WF (per foot [x, y, z], m) at plant state x."""
@@ -346,10 +352,12 @@ def SoilContactForce_(T):
             mob = self.CalcMobility(x) if self._implicit else self._no_mobility
             if self._stateful_mobility:
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
-            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, *self._kernel_args, self._h,
+            entry = np.full(4, -1.0)  # the put-down's feet enter the soil they stand over
+            soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, entry, *self._kernel_args, self._h,
                       self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
-                      self._scratch_anchors, self._scratch.depth)
+                      self._scratch_anchors, self._scratch_entry, self._scratch.depth)
             ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
+            ds.get_mutable_vector(self._entry_index).SetFromVector(self._scratch_entry)
 
         def _CalcSpatialForces(self, context, output):
             sol = self._solution.Eval(context)

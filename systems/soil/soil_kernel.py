@@ -7,11 +7,13 @@ to 1e-12 (tests/test_soil_system.py).
 
 Layout of the arguments (LEG_NAMES order, 4 feet):
 - x: plant state [q (25); v (24)]; act: actuation (na); anchors: [a_x, a_y, slip] per foot (12);
+- entry: per foot the law row of the soil it entered (-1: out of the soil;
+  `ground_frames.keep_entry_soil`), entry_out the same after the step (4 each);
 - chain, qi, vi: the legs as serial chains (systems/multibody/serial_leg.py: any robot's three
   revolute joints per leg, from the plant's joint origins and axes), and their indices into q, v;
 - laws: one row per soil, [K_N, damping, n, nonlinear (0/1), K_H, B_H, mu] (SoilLaw's fields):
   row 0 the scenario's terrain, row k the ground's k-th patch; each foot takes the row of the patch
-  it stands in (`ground_frames.soil_index` over `rects`); a row of -1 (ground_frames.ABSENT) is a
+  it entered the soil in (`ground_frames.soil_index` over `rects` at its entry); a row of -1 (ground_frames.ABSENT) is a
   region of the other soil family (a Bekker patch, whose system is BekkerSoilForce): a foot there
   is out of this law's soil, its anchor following it as in the air;
 - rects, grid, meta: the ground (`systems.soil.ground_frames`): with a height map (meta[0] = 1)
@@ -100,8 +102,8 @@ def _solve(A, b):
 
 
 @njit(cache=True)
-def soil_step(x, nq, act, anchors, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out, slipping, tau,
-              anchors_out, depth):
+def soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out, slipping,
+              tau, anchors_out, entry_out, depth):
     """One evaluation of the soil force at state x (see the module docstring): fills out,
     slipping, tau, anchors_out and depth; returns how many feet in the soil the solve released."""
     R = serial_foot_kinematics(x, nq, chain, qi, vi, out)
@@ -109,8 +111,8 @@ def soil_step(x, nq, act, anchors, chain, qi, vi, laws, rects, grid, meta, h, im
     mapped = meta[0] != 0.0  # each foot in its contact frame (ground_frames); the law below is the flat one
     frames = np.empty((4 if mapped else 0, FRAME_FIELDS))
     world = np.empty((4, 6))
-    anchors, mob = enter_frames(out, anchors, 3, 0, rects, chain, grid, meta, implicit, mob, act, soil, frames, world,
-                                depth)
+    anchors, mob = enter_frames(out, anchors, 3, 0, rects, chain, grid, meta, implicit, mob, act, entry, entry_out,
+                                soil, frames, world, depth)
     F0 = np.zeros(12)
     G = np.zeros(12)
     rhs = np.zeros(12)

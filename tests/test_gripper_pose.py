@@ -1,0 +1,96 @@
+"""The gripper's whole pose (issue 22, point 5): the arm MPC's 6-D task (position and orientation)
+in the reach and while the base walks, its model's joint damping, and bad orientations."""
+
+import numpy as np
+import pytest
+
+from locosoil.diagrams.builders.closed_loop import RunReach
+from locosoil.diagrams.cli.main import main
+from locosoil.diagrams.scenario.schema import Scenario
+from locosoil.systems.control.arm_motion_mpc import ArmDoubleIntegrator, quaternion_rotation, rotation_vector
+
+STANDING_RPY = [180.0, 42.4901, 180.0]  # deg, the paper robot's gripper standing (roll 180 = pitch 137.5)
+
+
+def test_rotation_vector_and_quaternion_round_trip(rng):
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+
+    for _ in range(20):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = rng.uniform(0.0, 3.0)
+        R = RotationMatrix(AngleAxis(angle, axis))
+        np.testing.assert_allclose(rotation_vector(R.matrix()), angle * axis, atol=1e-12)
+        np.testing.assert_allclose(quaternion_rotation(2.0 * R.ToQuaternion().wxyz()), R.matrix(), atol=1e-12)
+
+
+def test_the_damped_model_is_the_closed_form_first_order_lag():
+    """One axis of the pose model with damping c (1/s): velocity after a hold T under a constant
+    input u is u (1 - e^{-c T}) / c, position u (T - (1 - e^{-c T}) / c) / c (closed form, 1e-12)."""
+    c, T, lam_inv = 625.0, 0.02, 1250.0  # the paper wrist's 0.5 N m s/rad on 8e-4 kg m^2
+    A, B, _ = ArmDoubleIntegrator(np.eye(1) * lam_inv, T, damping=np.eye(1) * c)
+    g = (1.0 - np.exp(-c * T)) / c
+    np.testing.assert_allclose(B[:, 0], [lam_inv * (T - g) / c, lam_inv * g], rtol=1e-12)
+    np.testing.assert_allclose(A, [[1.0, g], [0.0, np.exp(-c * T)]], rtol=1e-12, atol=1e-15)
+    A0, B0, _ = ArmDoubleIntegrator(np.eye(1) * lam_inv, T)  # undamped: the double integrator
+    np.testing.assert_allclose(B0[:, 0], [lam_inv * T * T / 2, lam_inv * T], rtol=1e-12)
+
+
+@pytest.mark.parametrize("rpy", [STANDING_RPY, [160.0, 30.0, 170.0]])
+def test_a_reach_turns_the_gripper_to_its_target_orientation(rpy):
+    """The paper's sand target 1 with the gripper held at its standing orientation, and turned
+    20.4 deg from it. Measured: every axis within 6e-6 mm and the orientation within 0.0009 deg
+    (mean over the last 0.5 s); the bounds (1e-3 mm, 0.01 deg) leave two orders for the machine's
+    arithmetic. Without the joints' damping in the MPC's model the gripper turned 5 deg during the
+    reach and was still 0.5 deg off at 5 s."""
+    r, logs = RunReach(Scenario(duration=5.0, target_rpy=rpy))
+    assert r.success, r.failure
+    assert max(r.error_abs) <= 1e-6 and r.orientation_error_deg <= 0.01
+    assert r.target_rpy == rpy
+    assert np.degrees(logs.ee_rotation_error[logs.times >= 1.5]).max() <= 0.1  # the approach's end, on
+
+
+@pytest.mark.slow
+def test_the_gripper_keeps_its_pose_while_the_base_walks():
+    """The loco suite's hold (trot 0.3 m at 0.3 m/s on sand, the gripper held in world) with the
+    orientation held too: the issue's 5 mm and 3 deg (qm_control holds 2.6 deg). Measured: 3.13 mm
+    and 0.30 deg (position alone: 3.24 mm and 7.73 deg)."""
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+
+    walk, total = WalkPlan("trot", 0.3, distance=0.3, hold="world")
+    r, _ = RunWalk(Scenario(terrain="sand", duration=total, target_rpy=STANDING_RPY), walk)
+    assert r.success, r.failure
+    assert r.ee_deviation_max <= 5e-3 and r.ee_orientation_deviation_max_deg <= 3.0
+
+
+@pytest.mark.parametrize("text, field", [("{target_rpy: [1.0, 2.0]}", "target_rpy"),
+                                         ("{target_rpy: [0.0, 400.0, 0.0]}", "target_rpy")])
+def test_a_bad_orientation_is_one_line(text, field, capsys):
+    assert main(["reach", "--scenario-text", text]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0] and "allowed" in err[0]
+
+
+def test_an_unreachable_orientation_is_one_line(capsys, example_robot_data):
+    """The Go2 + Z1's gripper pointed backwards at its default target: no arm pose within the Z1's
+    joint limits (Drake's InverseKinematics with an orientation constraint, 8 seeds) turns it so."""
+    assert main(["reach", "--robot", "go2_z1", "--target-rpy", "0", "-90", "180"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("locosoil: error: target_rpy = [0.0, -90.0, 180.0] is unreachable")
+
+
+def test_a_fetch_turns_the_gripper_back_to_its_world_orientation():
+    """The fetch across loose clay's boundary target [2.6, 0.6, 1.1] m: the base turns 13 deg to
+    face it and walks 1.7 m carrying the gripper; the reach then turns it to target_rpy (the
+    standing orientation, in world). Measured: 1e-4 mm per axis, 0.013 deg; bounds 1e-3 mm and
+    0.1 deg (ten times)."""
+    from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
+    from locosoil.diagrams.builders.closed_loop import ScenarioOrientation
+
+    s = Scenario(terrain="sand", target_rpy=STANDING_RPY)
+    plan = PlanFetch([2.6, 0.6, 1.1], R_WT=ScenarioOrientation(s, check=False))
+    assert abs(plan.turn) > 0.2
+    r, _ = RunFetch(s, plan)
+    assert r.success, r.failure
+    assert max(r.error_abs) <= 1e-6 and r.orientation_error_deg <= 0.1
