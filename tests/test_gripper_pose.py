@@ -1,5 +1,7 @@
 """The gripper's whole pose (issue 22, point 5): the arm MPC's 6-D task (position and orientation)
-in the reach and while the base walks, its model's joint damping, and bad orientations."""
+in the reach and the fetch, its model's joint damping, and bad orientations. Holding it while the
+base walks is the loco suite's hold and carry (tests/test_loco_suite.py: its goldens and the
+issue's 3 deg)."""
 
 import numpy as np
 import pytest
@@ -49,19 +51,6 @@ def test_a_reach_turns_the_gripper_to_its_target_orientation(rpy):
     assert max(r.error_abs) <= 1e-6 and r.orientation_error_deg <= 0.01
     assert r.target_rpy == rpy
     assert np.degrees(logs.ee_rotation_error[logs.times >= 1.5]).max() <= 0.1  # the approach's end, on
-
-
-@pytest.mark.slow
-def test_the_gripper_keeps_its_pose_while_the_base_walks():
-    """The loco suite's hold (trot 0.3 m at 0.3 m/s on sand, the gripper held in world) with the
-    orientation held too: the issue's 5 mm and 3 deg (qm_control holds 2.6 deg). Measured: 3.13 mm
-    and 0.30 deg (position alone: 3.24 mm and 7.73 deg)."""
-    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
-
-    walk, total = WalkPlan("trot", 0.3, distance=0.3, hold="world")
-    r, _ = RunWalk(Scenario(terrain="sand", duration=total, target_rpy=STANDING_RPY), walk)
-    assert r.success, r.failure
-    assert r.ee_deviation_max <= 5e-3 and r.ee_orientation_deviation_max_deg <= 3.0
 
 
 @pytest.mark.parametrize("text, field", [("{target_rpy: [1.0, 2.0]}", "target_rpy"),

@@ -137,6 +137,18 @@ def test_loco_suite_goldens(suite, update_goldens):
 
 
 @pytest.mark.slow
+def test_the_held_gripper_keeps_its_pose(suite):
+    """The hold and the carry keep the gripper's whole pose (its standing orientation, target_rpy):
+    the issue's 5 mm and 3 deg on every soil (qm_control holds 2.6 deg). Measured: 3.07-3.63 mm,
+    0.07-0.35 deg; with the position alone the sand hold turned 7.73 deg."""
+    _, rows = suite
+    held = [r for r in rows if r["kind"] in ("hold", "carry")]
+    assert len(held) == 8 and all(r["target_rpy"] is not None for r in held)
+    assert all(r["ee_deviation_max"] <= 5e-3 and r["ee_orientation_deviation_max_deg"] <= 3.0 for r in held), \
+        [(r["case"], r["ee_deviation_max"], r["ee_orientation_deviation_max_deg"]) for r in held]
+
+
+@pytest.mark.slow
 def test_loco_suite_writes_its_tables_and_figures(suite):
     out, rows = suite
     table = list(csv.DictReader(io.StringIO((out / "table_loco.csv").read_text())))

@@ -54,7 +54,7 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
       `contact_state` (32; locosoil.systems.soil.contact_state reads it by leg and field),
       `leg_mpc_status`, `arm_mpc_status` ([solver status, solve time (ms), linearizations]),
       `actuation` (18, N m), `foot_forces` (12, N, the leg MPC's commanded forces), `ee_force`
-      (3, N), `body_poses` (the plant's).
+      (3, N; with target_rpy 6, the force and the moment, N and N m), `body_poses` (the plant's).
 
     Returns:
         (diagram, info, loggers): loggers by name: "state", "end_effector_position",

@@ -233,6 +233,7 @@ class WalkResult:
     # The soil learnt under each foot and its error against the truth (analysis/outcome/
     # soil_estimate_metrics.py; on a ground map also per region and the re-convergence times).
     soil_estimate: Optional[dict] = None
+    target_rpy: Optional[list] = None  # deg, the gripper's orientation held (None: its point alone)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -337,7 +338,8 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
         fell=fell, mpc_solve_ms_p50=solve["leg"][0]["p50"], mpc_solve_ms_p99=solve["leg"][0]["p99"],
         mpc_solve_ms={k: v[0] for k, v in solve.items()}, deadline_misses={k: v[1] for k, v in solve.items()},
         realtime_factor=float(times[-1] / wall) if wall > 0 else float("inf"), sim_step=info.time_step,
-        duration=float(times[-1]), success=success, failure=failure, robot=scenario.robot)
+        duration=float(times[-1]), success=success, failure=failure, robot=scenario.robot,
+        target_rpy=scenario.target_rpy)
     if info.ground is not None:
         asked = np.array([float(np.hypot(*body_velocity(cmd, start, ti)[:2])) for ti in times])
         result.regions = gm.patch_figures(times, state, contact, cs, info.ground.patches.index,

@@ -52,6 +52,12 @@ def ControllerModelsAt(scenario: Scenario) -> ControllerModels:
     """The two MPCs' models after 0.1 s of standing still on the scenario's terrain."""
     from pydrake.systems.analysis import Simulator
 
+    from locosoil.models.errors import ParameterError
+
+    if scenario.target_rpy is not None:
+        raise ParameterError(f"target_rpy = {scenario.target_rpy!r} with stability: the analysis linearizes the "
+                             "paper's position task of the arm; allowed none")
+
     from locosoil.diagrams.builders.closed_loop import FixScenarioInputs, MakeClosedLoop
     from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
     from locosoil.models.robots.robot import END_EFFECTOR

@@ -20,8 +20,10 @@ Every T = 0.02 s:
 - torques by eq. 12: tau_arm = Jbar^T F_e.
 
 The gripper's whole pose (`pose=True`, issue 22): the task is 6-D (the OSF's spatial task, its
-Lambda 6 x 6), the state x (12) = [p_WE - p_target, e_R, v_WE, w_WE] with e_R the rotation
-vector of R_WE R_WT^T (rad, world: R_WE = exp(e_R) R_WT), the input [F; M] (6: N, N m) bounded
+Lambda 6 x 6), the state x (12) = [p_WE - p_target, e_R, v_WE - v_target, w_WE - w_target] with
+e_R the rotation vector of R_WE R_WT^T (rad, world: R_WE = exp(e_R) R_WT; near 180 deg its axis
+flips, so a target about pi from the gripper's orientation has no continuous path: turn it in two
+targets), the input [F; M] (6: N, N m) bounded
 per axis by f_max and m_max; the rotation's reference shrinks e_R along its axis (the geodesic)
 on the same minimum-jerk time law, and the arm's six joints all take Jbar^T F_e (the wrist's
 PD of the whole-body command is then off). Rotational weights: an error of 0.1 rad costs as one

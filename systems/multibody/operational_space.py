@@ -67,16 +67,17 @@ def actuated_velocity_indices(plant, joints=None) -> np.ndarray:
 
 @dataclasses.dataclass
 class TaskSpace:
-    """The OSF terms of one task point (3-D position task)."""
+    """The OSF terms of one task point: a 3-D position task, or a spatial (6-D pose) task whose
+    rows are [translational; rotational] (k = 3 or 6 below)."""
 
     frame: str
     p_W: np.ndarray  # m, position in world
     v_W: np.ndarray  # m/s
-    J: np.ndarray  # 3 x n_free, d(v_W)/d(v_free)
-    Jdot_v: np.ndarray  # m/s^2, bias acceleration
-    Jbar: np.ndarray  # 3 x n_sel, eq. 7
-    Lambda: np.ndarray  # kg, 3 x 3, eq. 10
-    J_dagger: np.ndarray  # n_sel x 3, dynamically consistent inverse
+    J: np.ndarray  # k x n_free, d(x_dot)/d(v_free)
+    Jdot_v: np.ndarray  # m/s^2 (and rad/s^2), bias acceleration
+    Jbar: np.ndarray  # k x n_sel, eq. 7
+    Lambda: np.ndarray  # kg (and kg m^2), k x k, eq. 10
+    J_dagger: np.ndarray  # n_sel x k, dynamically consistent inverse
     mu: np.ndarray  # N, Coriolis and centrifugal, eq. 10 (floating-base exact, see module)
     p: np.ndarray  # N, gravity, eq. 10
     R_W: np.ndarray = None  # R_WE (3 x 3) of a spatial task (None: a position task)
