@@ -61,6 +61,21 @@ def test_a_bad_orientation_is_one_line(text, field, capsys):
     assert len(err) == 1 and field in err[0] and "allowed" in err[0]
 
 
+def test_another_robots_reach_holds_its_gripper_pose(example_robot_data):
+    """The B1 + Z1's default reach with its gripper at its standing orientation ([0, 17.19, 0] deg,
+    `locosoil robots`): the Z1's end-effector point sits 0.1 m out of its wrist, so the wrist's
+    joints move the point too and the 6-D task takes all six. Measured: 1.1e-4 mm per axis at
+    most, 0.008 deg (1.86 deg at most on the way); bounds 1e-3 mm and 0.05 deg."""
+    from locosoil.diagrams.scenario.robot import RobotGripperRpy
+    from locosoil.models.robots.spec import LoadRobotSpec
+
+    rpy = RobotGripperRpy(LoadRobotSpec("b1_z1"))
+    assert rpy == pytest.approx([0.0, 17.1887, 0.0], abs=1e-4)
+    r, _ = RunReach(Scenario(robot="b1_z1", duration=5.0, target_rpy=rpy))
+    assert r.success, r.failure
+    assert max(r.error_abs) <= 1e-6 and r.orientation_error_deg <= 0.05
+
+
 def test_an_unreachable_orientation_is_one_line(capsys, example_robot_data):
     """The Go2 + Z1's gripper pointed backwards at its default target: no arm pose within the Z1's
     joint limits (Drake's InverseKinematics with an orientation constraint, 8 seeds) turns it so."""
