@@ -142,6 +142,10 @@ def test_a_model_error_perturbs_the_spec_urdf_by_its_numbers(example_robot_data)
         if np.linalg.norm(p0) > 0:
             k = np.linalg.norm(p1) / np.linalg.norm(p0)
             assert abs(k - 1.0) <= 0.005 + 1e-12
+    from locosoil.diagrams.scenario.robot import RobotArm
+
+    # The workspace the controllers check and plan in (a reach's target, a fetch's stance) is theirs.
+    assert not np.array_equal(RobotArm(spec, (0, 0.05, 0.005, 0.005)).shoulder, RobotArm(spec).shoulder)
     total = plants[0].CalcTotalMass(plants[0].CreateDefaultContext())
     assert total != nominal.CalcTotalMass(ctx) and abs(total / nominal.CalcTotalMass(ctx) - 1.0) <= 0.05
 

@@ -17,8 +17,8 @@ from pydrake.systems.framework import DiagramBuilder
 from locosoil.models.robots.spec import DEFAULT_ROBOT
 from locosoil.diagrams.builders.blas_threads import OneBlasThread
 from locosoil.analysis.outcome import metrics
-from locosoil.diagrams.scenario.robot import (RefuseForSpecRobot, RobotArm, RobotConfig, RobotDefaultTarget,
-                                              RobotFallHeight, ScenarioRobot, check_reachable)
+from locosoil.diagrams.scenario.robot import (ControllerModelError, RefuseForSpecRobot, RobotArm, RobotConfig,
+                                              RobotDefaultTarget, RobotFallHeight, ScenarioRobot, check_reachable)
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.diagrams.builders.realistic_robot import (AddRealism, ControllerGeometry, ControllerRobot, ControllerSoil,
                                                         ControllerTerrain, MakeControllerPlant, MpcOutput)
@@ -181,7 +181,7 @@ def ScenarioTarget(scenario: Scenario) -> np.ndarray:
     if robot is not None:
         target = np.asarray(scenario.target if scenario.target is not None else RobotDefaultTarget(robot, DEFAULT_TARGET),
                             float)
-        RobotArm(robot).check_reachable(target)
+        RobotArm(robot, ControllerModelError(scenario)).check_reachable(target)  # the controllers' own model
         return target
     target = np.asarray(scenario.target if scenario.target is not None else DEFAULT_TARGET, float)
     check_reachable(target, ControllerGeometry(scenario))
@@ -200,7 +200,9 @@ def ScenarioOrientation(scenario: Scenario, check: bool = True):
     if check:
         from locosoil.models.robots.spec import LoadRobotSpec
 
-        RobotArm(ScenarioRobot(scenario) or LoadRobotSpec(DEFAULT_ROBOT)).check_reachable(
+        robot = ScenarioRobot(scenario)
+        arm = RobotArm(robot, ControllerModelError(scenario)) if robot is not None else RobotArm(LoadRobotSpec(DEFAULT_ROBOT))
+        arm.check_reachable(
             ScenarioTarget(scenario), R_WT=R_WT, rpy_deg=scenario.target_rpy)
     return R_WT
 

@@ -76,7 +76,7 @@ def _segment(amount: float, rate: float, accel_time: float):
     return 0.0, need / (a / 4)
 
 
-def _ArmOf(geometry, robot):
+def _ArmOf(geometry, robot, model_error=None):
     """(standing shoulder p_WS (m), the shoulder's offset from the trunk's centre (x, y, m), the
     stance's shoulder-to-target distance (m), the speed scale, the IK check (p_WT, p_WS) -> None or
     why not) of the paper robot's `geometry` or of a robot spec: another robot stands as far from
@@ -94,7 +94,7 @@ def _ArmOf(geometry, robot):
     from locosoil.diagrams.scenario.robot import FroudeSpeedScale, RobotArm
     from locosoil.models.robots.robot import PAPER_SCALES
 
-    arm = RobotArm(robot)
+    arm = RobotArm(robot, model_error)  # the controllers' own model of the arm
 
     def ik(p, p_WS, turn):  # the target's offset from the stance's shoulder, in the stance's heading
         c, s = math.cos(turn), math.sin(turn)
@@ -105,28 +105,30 @@ def _ArmOf(geometry, robot):
     return arm.shoulder, arm.shoulder[0:2].copy(), stance_reach, FroudeSpeedScale(robot), ik
 
 
-def _PoseReachable(robot, d, turn: float, R_WT) -> bool:
+def _PoseReachable(robot, d, turn: float, R_WT, model_error=None) -> bool:
     """Whether the arm of `robot` (None: the paper's spec) reaches the offset d (m, world) from its
     shoulder with the gripper at R_WT, the trunk standing turned by `turn` (rad)."""
     from locosoil.diagrams.scenario.robot import RobotArm
     from locosoil.models.robots.spec import LoadRobotSpec
 
-    arm = RobotArm(robot or LoadRobotSpec(DEFAULT_ROBOT))
+    arm = RobotArm(robot, model_error) if robot is not None else RobotArm(LoadRobotSpec(DEFAULT_ROBOT))
     c, s = math.cos(turn), math.sin(turn)
     R_SW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world into the stance's heading
     return arm.solve_ik(arm.shoulder + R_SW @ d, R_SW @ np.asarray(R_WT, float)) is not None
 
 
 def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float = 0.02, robot=None,
-              R_WT=None) -> FetchPlan:
+              R_WT=None, model_error=None) -> FetchPlan:
     """The stance and the route for a world target; ParameterError when it cannot be fetched.
     `robot`: a RobotSpec (its arm's workspace, models.robots.workspace), or None: the paper's
     `geometry` (its arm's closed-form inverse kinematics). R_WT (3 x 3): the gripper's orientation
-    at the target (scenario.target_rpy), checked by the spec's inverse kinematics from the stance."""
+    at the target (scenario.target_rpy), checked by the spec's inverse kinematics from the stance.
+    `model_error`: a spec robot's controllers' model error (scenario.robot.ControllerModelError),
+    whose arm plans, as the paper robot's perturbed `geometry` does."""
     p = np.asarray(target, float).reshape(-1)
     if p.size != 3 or not np.all(np.isfinite(p)):
         raise ParameterError(f"--target = {list(target)!r} is not a point: allowed three finite numbers (m, world)")
-    shoulder, mount, stance_reach, speed_scale, arm_ik = _ArmOf(geometry, robot)
+    shoulder, mount, stance_reach, speed_scale, arm_ik = _ArmOf(geometry, robot, model_error)
     distance = float(np.hypot(p[0] - shoulder[0], p[1] - shoulder[1]))
     if distance > FETCH_MAX_DISTANCE:
         _refuse(p, f"is {distance:.2f} m away", f"up to {FETCH_MAX_DISTANCE:g} m from the robot (horizontal)")
@@ -171,7 +173,8 @@ def PlanFetch(target, geometry: RobotGeometry = RobotGeometry(), period: float =
     why = arm_ik(p, np.array([shoulder_xy[0], shoulder_xy[1], shoulder[2]]), turn)
     if why is not None:
         _refuse(p, f"has no arm inverse kinematics from its stance ({why})", "a target within the arm's reach")
-    if R_WT is not None and not _PoseReachable(robot, p - [shoulder_xy[0], shoulder_xy[1], shoulder[2]], turn, R_WT):
+    if R_WT is not None and not _PoseReachable(robot, p - [shoulder_xy[0], shoulder_xy[1], shoulder[2]], turn, R_WT,
+                                               model_error):
         raise ParameterError("target_rpy is unreachable at the fetch's target from its stance: no arm pose within "
                              "the joint limits turns the gripper so; allowed an orientation the inverse kinematics solves")
     _, path = reference_path(command, START_TIME, period, reach_time)

@@ -52,9 +52,9 @@ def ControllerRobot(scenario: Scenario, robot):
     if robot is None:  # the geometry's mass, as summed before any other robot was built (to the bit)
         geometry = ControllerGeometry(scenario)
         return MakeControllerPlant(geometry), None, geometry.total_mass
-    r = scenario.realism
-    error = (scenario.random_seed, r.model.mass, r.model.com, r.model.length) if r.on("model_error") else None
-    plant = MakeControllerPlant(robot=robot, model_error=error)
+    from locosoil.diagrams.scenario.robot import ControllerModelError
+
+    plant = MakeControllerPlant(robot=robot, model_error=ControllerModelError(scenario))
     radii = [leg.foot.radius for leg in robot.legs.by_name().values()]
     return plant, radii, plant.CalcTotalMass(plant.CreateDefaultContext())
 

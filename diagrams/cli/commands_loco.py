@@ -36,11 +36,12 @@ def cmd_fetch(args):
 
     from locosoil.diagrams.builders.closed_loop import ScenarioOrientation
     from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
-    from locosoil.diagrams.scenario.robot import ScenarioRobot
+    from locosoil.diagrams.scenario.robot import ControllerModelError, ScenarioRobot
 
     scenario = _scenario(args, Scenario())
     plan = PlanFetch(args.target, ControllerGeometry(scenario), robot=ScenarioRobot(scenario),
-                     R_WT=ScenarioOrientation(scenario, check=False))  # refuses a target
+                     R_WT=ScenarioOrientation(scenario, check=False),
+                     model_error=ControllerModelError(scenario))  # refuses a target
     # it cannot fetch, before the run
     if args.duration is not None:  # the plan's duration, or longer (more time to settle)
         if not args.duration >= plan.reach_time + 0.5:

@@ -100,9 +100,10 @@ def LocoCases(terrains=SOFT_TERRAINS, seed: int = LOCO_SEED, robot: str = None) 
 def _run_fetch(case, task):
     from locosoil.diagrams.builders.fetch import PlanFetch, RunFetch
     from locosoil.diagrams.builders.realistic_robot import ControllerGeometry
-    from locosoil.diagrams.scenario.robot import ScenarioRobot
+    from locosoil.diagrams.scenario.robot import ControllerModelError, ScenarioRobot
 
-    plan = PlanFetch(task["target"], ControllerGeometry(case.scenario), robot=ScenarioRobot(case.scenario))  # its own model plans
+    plan = PlanFetch(task["target"], ControllerGeometry(case.scenario), robot=ScenarioRobot(case.scenario),
+                     model_error=ControllerModelError(case.scenario))  # its own model plans
     r, logs = RunFetch(case.scenario, plan)
     d = r.to_json()
     p = np.asarray(plan.target)

@@ -27,14 +27,22 @@ def ScenarioRobot(scenario):
     return LoadRobotSpec(scenario.robot)
 
 
-def RobotArm(robot):
-    """The robot spec's StandingArm (models/robots/workspace.py: its shoulder, reach, inverse kinematics)."""
+def RobotArm(robot, model_error=None):
+    """The robot spec's StandingArm (models/robots/workspace.py: its shoulder, reach, inverse
+    kinematics); `model_error` (ControllerModelError's): the controllers' perturbed model of it."""
     from locosoil.models.robots.workspace import StandingArm
 
-    key = ("arm", repr(robot))
+    key = ("arm", repr(robot), model_error)
     if key not in _BUILT:
-        _BUILT[key] = StandingArm(robot)
+        _BUILT[key] = StandingArm(robot, model_error)
     return _BUILT[key]
+
+
+def ControllerModelError(scenario):
+    """(seed, mass, com, length) of the controllers' model error of a spec robot under the
+    scenario's realism (models.robots.urdf_text.PerturbUrdf's numbers), or None (no model error)."""
+    r = scenario.realism
+    return (scenario.random_seed, r.model.mass, r.model.com, r.model.length) if r.on("model_error") else None
 
 
 def RobotGripperRpy(robot) -> list:

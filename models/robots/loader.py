@@ -249,13 +249,13 @@ def _AddActuation(plant, spec: RobotSpec, instances, actuated: list, efforts: di
         _Joint(plant, name, instances).set_default_damping(d)
 
 
-def StandingPlant(spec: RobotSpec, time_step: float = 0.0):
+def StandingPlant(spec: RobotSpec, time_step: float = 0.0, model_error=None):
     """(plant, context, model) of the robot alone, finalized, in its standing pose with the floating
-    body at the origin (the feet below it)."""
+    body at the origin (the feet below it); `model_error`: AddRobotFromSpec's (the controllers' belief)."""
     from pydrake.multibody.plant import MultibodyPlant
 
     plant = MultibodyPlant(time_step)
-    model = AddRobotFromSpec(plant, spec)
+    model = AddRobotFromSpec(plant, spec, model_error=model_error)
     plant.Finalize()
     return plant, plant.CreateDefaultContext(), model
 

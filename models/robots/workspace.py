@@ -21,15 +21,16 @@ FARTHEST_FRACTION = 0.95  # of the reach
 
 
 class StandingArm:
-    """A robot spec's plant standing, with what the workspace needs of it."""
+    """A robot spec's plant standing, with what the workspace needs of it (`model_error`: the
+    controllers' perturbed model of it, loader.AddRobotFromSpec's; None: the spec's)."""
 
-    def __init__(self, spec):
+    def __init__(self, spec, model_error=None):
         from pydrake.math import RigidTransform
 
         from locosoil.models.robots.loader import ArmReach, StandingHeight, StandingPlant
 
         self.spec = spec
-        self.plant, ctx, self.model = StandingPlant(spec)
+        self.plant, ctx, self.model = StandingPlant(spec, model_error=model_error)
         body = self.plant.GetBodyByName(spec.floating_body)
         self.height = StandingHeight(self.plant, ctx, spec, self.model)
         self.plant.SetFloatingBaseBodyPoseInWorldFrame(ctx, body, RigidTransform([0.0, 0.0, self.height]))
