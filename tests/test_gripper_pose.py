@@ -98,3 +98,22 @@ def test_a_fetch_turns_the_gripper_back_to_its_world_orientation():
     r, _ = RunFetch(s, plan)
     assert r.success, r.failure
     assert max(r.error_abs) <= 1e-6 and r.orientation_error_deg <= 0.1
+
+
+def test_a_held_pose_is_measured_from_its_target_orientation():
+    """The walk's gripper rotation (ee_orientation_deviation_max_deg) with target_rpy is measured
+    from the orientation held, not from where the gripper started: the paper robot standing, its
+    gripper 10 deg of yaw from the target, reads 10 deg (1e-9); without a target it reads 0."""
+    from pydrake.math import RollPitchYaw
+
+    from locosoil.analysis.outcome.walking_metrics import end_effector_deviation_series
+    from locosoil.diagrams.builders.realistic_robot import MakeControllerPlant
+
+    plant = MakeControllerPlant()
+    x = np.r_[plant.GetDefaultPositions(), np.zeros(plant.num_velocities())]
+    state = np.column_stack([x, x])
+    R_ref = RollPitchYaw(np.radians(np.array(STANDING_RPY) + [0.0, 0.0, 10.0])).ToRotationMatrix().matrix()
+    for frame in ("world", "trunk"):  # the trunk stands level at the origin: both frames agree
+        d, angles = end_effector_deviation_series(plant, state, frame, R_ref)
+        assert np.all(d == 0.0) and angles == pytest.approx([10.0, 10.0], abs=1e-9)
+        assert np.all(end_effector_deviation_series(plant, state, frame)[1] == 0.0)

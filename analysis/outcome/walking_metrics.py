@@ -100,9 +100,10 @@ def touchdown_errors(times, contact, schedule) -> np.ndarray:
     return np.array(out)
 
 
-def end_effector_deviation_series(plant, state, frame: str = "world"):
+def end_effector_deviation_series(plant, state, frame: str = "world", R_ref=None):
     """(distance (m), rotation (deg)) per sample of the end effector from where it was at the
-    first sample (the point it is held at), measured in world or in the trunk frame."""
+    first sample (the point it is held at), measured in world or in the trunk frame; the rotation
+    from R_ref (3 x 3, in that frame: the orientation it is held at) when given."""
     from locosoil.models.robots.robot import END_EFFECTOR, floating_body
 
     ctx = plant.CreateDefaultContext()
@@ -116,13 +117,18 @@ def end_effector_deviation_series(plant, state, frame: str = "world"):
         p.append(X.translation())
         R.append(X.rotation())
     d = np.linalg.norm(np.array(p) - p[0], axis=1)
+    if R_ref is not None:
+        from pydrake.math import RotationMatrix
+
+        R = [RotationMatrix(np.asarray(R_ref, float))] + R  # the held orientation first, dropped below
+        return d, np.array([np.degrees((R[0].inverse() @ r).ToAngleAxis().angle()) for r in R[1:]])
     return d, np.array([np.degrees((R[0].inverse() @ r).ToAngleAxis().angle()) for r in R])
 
 
-def end_effector_deviation(plant, state, frame: str = "world", mask=None):
+def end_effector_deviation(plant, state, frame: str = "world", mask=None, R_ref=None):
     """(max, rms) of end_effector_deviation_series's distance (m) over the samples in `mask`
-    (default all), and its largest rotation (deg)."""
-    d, angles = end_effector_deviation_series(plant, state, frame)
+    (default all), and its largest rotation (deg; from R_ref when given)."""
+    d, angles = end_effector_deviation_series(plant, state, frame, R_ref)
     mask = np.ones(len(d), bool) if mask is None else np.asarray(mask, bool)
     d, angles = d[mask], angles[mask]
     if len(d) == 0:  # no sample in the mask (a run that ended before it)

@@ -324,7 +324,12 @@ def RunWalk(scenario: Scenario, walk: WalkSettings) -> tuple:
     success = failure is None
     # The gripper over the walk (from the gait's start: an unknown payload's first sag, while
     # standing, is the reach's business).
-    ee_max, ee_rms, ee_rot = wm.end_effector_deviation(plant, state, walk.hold, times >= walk.gait.start_time)
+    R_ref = None  # the held orientation (target_rpy's: in world, or in the trunk frame as MakeWalkingLoop's R_BT)
+    if scenario.target_rpy is not None and walk.reach is None:
+        R_WB0 = floating_body(plant).EvalPoseInWorld(plant.CreateDefaultContext()).rotation().matrix()
+        R_ref = ScenarioOrientation(scenario, check=False)
+        R_ref = R_ref if walk.hold == "world" else R_WB0.T @ R_ref
+    ee_max, ee_rms, ee_rot = wm.end_effector_deviation(plant, state, walk.hold, times >= walk.gait.start_time, R_ref)
     result = WalkResult(
         terrain=info.soil.name, gait=walk.gait.gait,
         command={"speed": cmd.speed, "lateral": cmd.lateral, "yaw_rate": cmd.yaw_rate},
