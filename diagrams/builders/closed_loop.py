@@ -188,10 +188,11 @@ def ScenarioTarget(scenario: Scenario) -> np.ndarray:
     return target
 
 
-def ScenarioOrientation(scenario: Scenario, check: bool = True):
+def ScenarioOrientation(scenario: Scenario, check: bool = True, target=None):
     """R_WT (3 x 3) of the scenario's target_rpy (deg, Drake's RollPitchYaw), or None (the point
-    alone); `check`: the pose reachable at the scenario's target, by the inverse kinematics of the
-    robot's spec (the paper robot's own, models/robots/paper.yaml; ParameterError otherwise)."""
+    alone); `check`: the pose reachable at the scenario's target (`target`, ScenarioTarget's when
+    None), by the inverse kinematics of the robot's spec (the paper robot's own,
+    models/robots/paper.yaml; ParameterError otherwise)."""
     if scenario.target_rpy is None:
         return None
     from pydrake.math import RollPitchYaw
@@ -202,8 +203,8 @@ def ScenarioOrientation(scenario: Scenario, check: bool = True):
 
         robot = ScenarioRobot(scenario)
         arm = RobotArm(robot, ControllerModelError(scenario)) if robot is not None else RobotArm(LoadRobotSpec(DEFAULT_ROBOT))
-        arm.check_reachable(
-            ScenarioTarget(scenario), R_WT=R_WT, rpy_deg=scenario.target_rpy)
+        arm.check_reachable(ScenarioTarget(scenario) if target is None else target, R_WT=R_WT,
+                            rpy_deg=scenario.target_rpy)
     return R_WT
 
 
@@ -211,8 +212,9 @@ def FixScenarioInputs(diagram, context, scenario: Scenario):
     """Fixes the closed loop's `target` input in `context` (the root Context) to the scenario's
     target (ScenarioTarget), and `target_orientation` to its target_rpy's (ScenarioOrientation).
     `applied_spatial_force` stays free: unconnected, it adds nothing."""
-    diagram.GetInputPort("target").FixValue(context, ScenarioTarget(scenario))
-    R_WT = ScenarioOrientation(scenario)
+    target = ScenarioTarget(scenario)  # checked reachable once (a spec robot's by its inverse kinematics)
+    diagram.GetInputPort("target").FixValue(context, target)
+    R_WT = ScenarioOrientation(scenario, target=target)
     if R_WT is not None:
         from pydrake.math import RotationMatrix
 

@@ -258,9 +258,8 @@ def RunFetch(scenario, plan: FetchPlan) -> tuple:
         sim_step=walk_result.sim_step, duration=walk_result.duration, fell=fell, success=success, failure=failure,
         robot=scenario.robot, target_rpy=scenario.target_rpy)
     if scenario.target_rpy is not None:
-        from pydrake.math import RollPitchYaw
+        from locosoil.diagrams.builders.closed_loop import ScenarioOrientation
 
-        R_WT = RollPitchYaw(np.radians(scenario.target_rpy)).ToRotationMatrix().matrix()
-        angle = metrics.end_effector_rotation_errors(logs["plant"], state, R_WT)
+        angle = metrics.end_effector_rotation_errors(logs["plant"], state, ScenarioOrientation(scenario, check=False))
         result.orientation_error_deg = float(np.degrees(metrics.window_mean(times, angle[None, :], 0.5)[0]))
     return result, logs
