@@ -333,16 +333,17 @@ def test_a_course_meets_its_targets(name):
     """Scenario regression of the two hardest courses, ideal robot, one controller configuration
     (experiments/courses.py, COURSE_FRICTION): no fall; every leg's and every crossed region's
     speed within 10 %; on the steps, no swing foot striking an edge (measured: 0 of 0; 17 before the
-    step-over swing); the transition crosses all four soils (dry sand last: fell with the default
-    pyramid of 0.6, crossed with 0.35; measured: 1.68 m of dry sand at +3.6 %). It fell at 18.5 s
+    step-over swing); the transition crosses all four soils (dry sand last: with the fixed soil model
+    it fell at the default pyramid of 0.6 and crossed at 0.35, 1.68 m at +3.6 %). It fell at 18.5 s
     before a foot kept the soil it entered (a rear foot 25 mm deep in the dry sand slid back over
-    x = 6.5 m into the gravel, whose law took the whole depth: ground_frames.keep_entry_soil). The
-    transition runs the fixed soil model (adapt off): with the learnt soil it crosses the dry sand
-    too (1.95 m) but falls settling there after the stop, at 21.75 s (issue 25; the steps run the
-    default, adapt on)."""
+    x = 6.5 m into the gravel, whose law took the whole depth: ground_frames.keep_entry_soil). Both
+    run the default, the learnt soil (adapt on): the transition fell settling in the dry sand after
+    the stop, at 21.75 s, before the leg MPC's sinkage bound rose to a foot's measured depth (a foot
+    60-95 mm deep under a learnt soft law left no feasible plan: 25 fallbacks, the trunk dropped
+    16 cm; measured since: 0 fallbacks, 1.71 m of dry sand at +3.8 %, tilt 1.3 deg)."""
     from locosoil.diagrams.experiments.courses import RunCourse
 
-    d, _ = RunCourse(name, adapt=name != "transition")
+    d, _ = RunCourse(name)
     assert not d["fell"] and d["meets_targets"], d["failure"]
     assert all(abs(g["speed_error"]) <= 0.10 for g in d["legs"])
     if name == "transition":

@@ -78,6 +78,33 @@ def test_output_bounds_hold_over_the_horizon():
     assert np.all(mpc.Predict(np.zeros(2), sol.plan)[:, 0] <= 0.05 + 1e-5)
 
 
+def test_a_per_solve_output_bound_replaces_the_constructors_where_it_bounds():
+    """SolveWith's y_max: a state already past the constructor's bound (x = 0.08 > 0.05) leaves no
+    feasible plan (the fallback); the bound raised to it for this solve is feasible, held over the
+    horizon, and a state the constructor leaves unbounded (the velocity) stays unbounded (its
+    entry 0 here is ignored); the next solve without it has the constructor's again."""
+    A, B = zoh_discretize(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), T)
+    mpc = LinearMpc(2, 1, 2, MpcHorizon(), Q=[1e4, 1.0], R=1e-4, u_min=[-1.0], u_max=[1.0], y_max=[0.05, np.inf])
+    model = mpc.Condense(A, B, np.eye(2))
+    x0, r = np.array([0.08, 0.0]), np.array([0.1, 0.0])
+    plan = np.zeros((mpc.Nc, 1))
+    stuck = mpc.SolveWith(model, x0, r, np.zeros(1), plan=plan)
+    assert stuck.status == STATUS_FALLBACK
+    def peaks(bound):
+        sol = mpc.SolveWith(model, x0, r, np.zeros(1), plan=plan, y_max=bound)
+        x, top, rising = x0.copy(), 0.0, 0.0
+        for k in range(mpc.N):
+            x = A @ x + B @ sol.plan[min(k, mpc.Nc - 1)]
+            top, rising = max(top, x[0]), max(rising, x[1])
+        return sol.status, top, rising
+
+    status, top, _ = peaks([0.08, 0.0])
+    assert status == STATUS_OPTIMAL and top <= 0.08 + 1e-6
+    status, top, rising = peaks([0.2, 0.0])  # towards r = 0.1: it rises (v > 0 despite the 0 entry)
+    assert status == STATUS_OPTIMAL and top > 0.09 and rising > 0.1
+    assert mpc.SolveWith(model, x0, r, np.zeros(1), plan=plan).status == STATUS_FALLBACK
+
+
 def test_unconstrained_path_is_the_qp_optimum_and_binding_constraints_go_to_the_solver():
     """The closed-form path agrees with OSQP when no constraint binds (1e-6: OSQP's eps 1e-7 on
     a problem scaled ~10); a binding bound goes to OSQP and is held."""

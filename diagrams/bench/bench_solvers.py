@@ -46,8 +46,8 @@ def CapturedQps(nu: int = 12):
     calls, original = [], linear_mpc.LinearMpc.SolveWith
 
     def recording(self, model, x0, r, u_prev, w=None, u_ref=None, plan=None, G_u=None, g_u=None, fail=False,
-                  u_min=None, u_max=None):
-        args = copy.deepcopy((model, x0, r, u_prev, w, u_ref, plan, G_u, g_u, fail, u_min, u_max))
+                  u_min=None, u_max=None, y_max=None):
+        args = copy.deepcopy((model, x0, r, u_prev, w, u_ref, plan, G_u, g_u, fail, u_min, u_max, y_max))
         sol = original(self, *args)
         if self.nu == nu and sol.method not in ("unconstrained", None):
             calls.append((self, args, sol))

@@ -17,7 +17,10 @@ model is the trunk's dynamics with the robot-soil interaction:
   velocity innovation and carried in the model's affine term, so a constant model error (the arm's
   reaction, the legs' own dynamics, soil mismatch) leaves no steady-state offset;
 - constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z, leg torque
-  limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max_sinkage;
+  limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max(max_sinkage, d_i now)
+  (a foot that a plastic soil holds deeper than the bound may not be pushed deeper, but a bound
+  below its depth left no feasible plan: measured, 60-95 mm in dry sand under a learnt soft law,
+  every tick failed and the trot fell);
 - re-linearization rule: (A, B) are rebuilt when a foot's lever arm r_i moved more than
   `relinearize_distance`, or the trunk rotated more than `relinearize_angle`, since the last
   linearization, or the stance set changed (walking), or a foot's estimated stiffness moved by
@@ -154,6 +157,7 @@ class LegForceMpc(MpcController):
                             np.zeros(N_FEET)])
         # Output order = state order: [p, theta, w, v, d]; theta/w and p/v as in the state.
         y_max = np.concatenate([np.full(12, np.inf), np.full(N_FEET, params.max_sinkage)])
+        self._y_max = y_max
         self._n_general = N_FEET * (4 + 6)
         self._G_static = np.zeros((self._n_general, 3 * N_FEET))  # the friction pyramids' rows
         for i in range(N_FEET):
@@ -335,8 +339,11 @@ class LegForceMpc(MpcController):
             G[row + 3:row + 6, c] = JT
             g[row + 3:row + 6] = tau_max[3 * i:3 * i + 3] - tg
         u_lo, u_hi = self._MoveBounds(context, stance)
+        y_max = self._y_max.copy()  # the sinkage bound, or a foot's depth where it is deeper
+        y_max[12:] = np.maximum(y_max[12:], d)
         sol = self._mpc.SolveWith(model.condensed, xm, r_traj, u_prev, w=Bw @ (a0 + d_hat), u_ref=u_ref,
-                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context), u_min=u_lo, u_max=u_hi)
+                                  plan=memory.plan, G_u=G, g_u=g, fail=self._Failing(context), u_min=u_lo, u_max=u_hi,
+                                  y_max=y_max)
         f = sol.u
         # Eq. 12 with the OSF terms compensated: tau_leg = -J^T f - tau_g,leg + C_leg.
         tau = np.zeros(12)

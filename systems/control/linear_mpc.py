@@ -282,7 +282,7 @@ class LinearMpc:
 
     # ---- solve ------------------------------------------------------------------------------
     def SolveWith(self, model: CondensedModel, x0, r, u_prev, w=None, u_ref=None, plan=None,
-                  G_u=None, g_u=None, fail: bool = False, u_min=None, u_max=None) -> MpcSolution:
+                  G_u=None, g_u=None, fail: bool = False, u_min=None, u_max=None, y_max=None) -> MpcSolution:
         """One MPC step from `model`; pure in everything but the scratch program.
 
         Args:
@@ -295,6 +295,9 @@ class LinearMpc:
             fail: make this solve fail as a solver failure would (fault injection).
             u_min, u_max: this step's input bounds per move (Nc x nu; default the constructor's
                 on every move): e.g. a contact schedule that bounds a swing foot's force to zero.
+            y_max: this step's output upper bounds (ny, or N x ny; default the constructor's): only
+                the outputs the constructor bounds are bounded (an infinite entry there stays
+                unbounded), e.g. a sinkage bound raised to a foot's measured depth.
         """
         x0 = np.asarray(x0, float)
         w = np.zeros(self.nx) if w is None else np.asarray(w, float)
@@ -317,7 +320,10 @@ class LinearMpc:
         g = model.GamTQ @ e - model.DdTR @ E - model.Rubar @ np.tile(u_ref, self.Nc)
         lo = hi = None
         if self._has_output:
-            lo, hi = self._y_lo - free, self._y_hi - free
+            y_hi = self._y_hi
+            if y_max is not None:
+                y_hi = np.where(np.isfinite(y_hi), np.broadcast_to(np.asarray(y_max, float), (self.N, self.ny)).ravel(), y_hi)
+            lo, hi = self._y_lo - free, y_hi - free
         ok, method, iterations = False, None, 0
         if not fail:
             # The QP is convex: when its unconstrained minimizer -H^-1 g satisfies every
