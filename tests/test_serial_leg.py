@@ -1,7 +1,8 @@
 """The legs as serial chains (systems/multibody/serial_leg.py) against Drake's own kinematics, on
 the paper's robot and on the two Unitree robots, whose legs have hip offsets and welded links on
 the way: foot positions, velocities and J^T f to 1e-12 at random states (the same arithmetic up to
-rounding: the errors measured are 2e-16 to 7e-16)."""
+rounding: the errors measured are 2e-16 to 7e-16); and the legs' rows of the inverse dynamics
+(systems/multibody/leg_dynamics.py) against Drake's mass matrix, bias and gravity terms."""
 
 import hashlib
 import importlib.util
@@ -62,8 +63,36 @@ def _check(plant, ctx, legs, rng, states=5):
         np.testing.assert_allclose(tau, tau_drake, atol=1e-10)  # N m: forces of ~100 N, at the centres
 
 
+def _check_dynamics(plant, ctx, legs, rng, states=5):
+    """The compiled leg rows of M v_dot + C v - tau_g at random states and accelerations against
+    Drake's CalcMassMatrix, CalcBiasTerm and CalcGravityGeneralizedForces (reflected inertias
+    included), to 1e-9 of the largest (the same physics, another order of the sums); the other
+    rows are left untouched."""
+    from locosoil.systems.multibody.leg_dynamics import LegInertias, leg_inverse_dynamics
+
+    chain, qi, vi = SerialChainArrays(plant, legs)
+    inertia, reflected = LegInertias(plant, legs)
+    gravity = np.array(plant.gravity_field().gravity_vector())
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    for _ in range(states):
+        x = plant.GetPositionsAndVelocities(ctx).copy()
+        quat = rng.normal(size=4)
+        x[0:4] = quat / np.linalg.norm(quat)
+        x[7:nq] += 0.4 * rng.normal(size=nq - 7)
+        x[nq:] = 2.0 * rng.normal(size=nv)
+        vdot = 20.0 * rng.normal(size=nv)
+        plant.SetPositionsAndVelocities(ctx, x)
+        ref = plant.CalcMassMatrix(ctx) @ vdot + plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+        rhs = np.full(nv, 7.0)
+        leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, reflected, gravity, rhs)
+        rows = vi.ravel()
+        np.testing.assert_allclose(rhs[rows], ref[rows], rtol=0, atol=1e-9 * np.abs(ref[rows]).max())
+        assert np.all(np.delete(rhs, rows) == 7.0)
+
+
 def test_the_paper_robots_legs_match_drake(robot_plant, rng):
     _check(robot_plant, robot_plant.CreateDefaultContext(), RobotLegs(robot_plant), rng)
+    _check_dynamics(robot_plant, robot_plant.CreateDefaultContext(), RobotLegs(robot_plant), rng)
 
 
 @pytest.mark.parametrize("name", ["b1_z1", "go2_z1"])
@@ -71,6 +100,7 @@ def test_a_unitree_robots_legs_match_drake(name, rng, example_robot_data):
     spec = LoadRobotSpec(name)
     plant, ctx, _ = StandingPlant(spec)
     _check(plant, ctx, _legs(plant, spec), rng)
+    _check_dynamics(plant, ctx, _legs(plant, spec), rng)
 
 
 def test_a_leg_named_with_the_wrong_joints_is_refused(robot_plant):

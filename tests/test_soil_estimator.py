@@ -229,7 +229,8 @@ def sand_trot():
 
 
 def test_the_observer_s_compiled_pieces_match_drake_s_multibody_terms():
-    """At a random state: the observer's right-hand side (one inverse-dynamics pass) equals
+    """At a random state: the observer's right-hand side (the legs' rows of one compiled
+    Newton-Euler pass, and its reference, the plant's inverse dynamics, on every row) equals
     M v_dot + C v - tau_g - B u from Drake's mass matrix, bias and gravity terms, and the compiled
     leg solve recovers chosen foot forces from J_leg^T f with the feet's points and velocities
     Drake's (to rounding: 1e-9 relative)."""
@@ -256,9 +257,13 @@ def test_the_observer_s_compiled_pieces_match_drake_s_multibody_terms():
     plant.SetPositionsAndVelocities(ctx, mid)
     ref = (plant.CalcMassMatrix(ctx) @ ((x1[nq:] - x0[nq:]) / H) + plant.CalcBiasTerm(ctx)
            - plant.CalcGravityGeneralizedForces(ctx) - plant.MakeActuationMatrix() @ u)
-    rhs = FootForceObserver(plant).residual(x0, x1, u, H)
-    assert np.max(np.abs(rhs - ref)) <= 1e-9 * np.max(np.abs(ref))
+    observer = FootForceObserver(plant)
     chain, qi, vi = SerialChainArrays(plant, RobotLegs(plant))
+    rows = vi.ravel()  # the compiled right-hand side has the legs' rows (the observer's), zeros elsewhere
+    rhs = observer.residual(x0, x1, u, H)
+    assert np.max(np.abs(rhs[rows] - ref[rows])) <= 1e-9 * np.max(np.abs(ref[rows]))
+    assert not np.any(np.delete(rhs, rows))
+    assert np.max(np.abs(observer.drake_residual(x0, x1, u, H) - ref)) <= 1e-9 * np.max(np.abs(ref))
     plant.SetPositionsAndVelocities(ctx, x1)
     f_true, rhs = 100.0 * rng.standard_normal((4, 3)), np.zeros(nv)
     p, v = np.zeros((4, 3)), np.zeros((4, 3))

@@ -13,6 +13,9 @@ matrix: `FootForceObserver.residual`); the feet's points, velocities and leg Jac
 the legs' serial chains (systems/multibody/serial_leg, compiled) and the solves from
 `leg_forces`, compiled. Exact but for the variation of M, C over 0.5 ms and of the state-feedback
 part of u within the step; measured against the soil's own force in tests/test_soil_estimator.py.
+The right-hand side's leg rows are those of one compiled Newton-Euler pass over the legs
+(systems/multibody/leg_dynamics, ~7 us), the plant's own inverse dynamics (`drake_residual`,
+~40 us from Python) its reference.
 """
 
 import math
@@ -21,7 +24,9 @@ import numpy as np
 from pydrake.multibody.tree import MultibodyForces
 
 # Called by their own names (see systems/soil/soil_kernel.py: a dispatcher bound to another name is slower).
-from locosoil.systems.multibody.serial_leg import FlushStaleCallers, leg_jacobian_body, serial_foot_kinematics
+from locosoil.systems.multibody.leg_dynamics import LegInertias, leg_residual
+from locosoil.systems.multibody.serial_leg import (FlushStaleCallers, RobotLegs, SerialChainArrays, leg_jacobian_body,
+                                                   serial_foot_kinematics)
 
 try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
     from numba import njit
@@ -31,26 +36,42 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 
 
 class FootForceObserver:
-    """The plant's part of the observer, on a scratch context of `plant` (overwritten by every call).
+    """The plant's part of the observer.
 
     Args:
         plant: the robot model the estimator believes (the controllers' plant).
+        legs: its legs (serial_leg.RobotLegs' form); None: the plant's point feet.
     """
 
-    def __init__(self, plant):
+    def __init__(self, plant, legs=None):
         self._plant = plant
-        self._ctx = plant.CreateDefaultContext()
+        self._ctx = plant.CreateDefaultContext()  # scratch of drake_residual, overwritten by every call
         self._forces = MultibodyForces(plant)
         self._B = plant.MakeActuationMatrix()
         self._nq = plant.num_positions()
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
+        self._inertia, self._reflected = LegInertias(plant, legs or RobotLegs(plant))
+        self._gravity = np.array(plant.gravity_field().gravity_vector(), float)
+        self._B_legs = np.ascontiguousarray(self._B[self._vi.ravel()])  # the legs' rows of B (12 x na)
+
+    def _Midpoint(self, x_prev, x):
+        mid = 0.5 * (x_prev + x)
+        mid[0:4] *= 1.0 / math.sqrt(mid[0] * mid[0] + mid[1] * mid[1] + mid[2] * mid[2] + mid[3] * mid[3])
+        return mid
 
     def residual(self, x_prev, x, u, h: float) -> np.ndarray:
         """M v_dot + C v - tau_g - B u (nv) over the step from x_prev to x (h s) under actuation
-        u, with M, C v and tau_g at the step's midpoint (its quaternion normalized)."""
+        u, with M, C v and tau_g at the step's midpoint (its quaternion normalized), on the legs'
+        rows (the observer's only ones; the other rows are 0)."""
+        rhs = np.empty(len(x) - self._nq)
+        leg_residual(x_prev, x, u, h, self._nq, self._chain, self._qi, self._vi, self._inertia, self._reflected,
+                     self._gravity, self._B_legs, rhs)
+        return rhs
+
+    def drake_residual(self, x_prev, x, u, h: float) -> np.ndarray:
+        """`residual` on every row from the plant's inverse dynamics (the reference)."""
         plant, ctx, nq = self._plant, self._ctx, self._nq
-        mid = 0.5 * (x_prev + x)
-        mid[0:4] *= 1.0 / math.sqrt(mid[0] * mid[0] + mid[1] * mid[1] + mid[2] * mid[2] + mid[3] * mid[3])
-        plant.SetPositionsAndVelocities(ctx, mid)
+        plant.SetPositionsAndVelocities(ctx, self._Midpoint(x_prev, x))
         plant.CalcForceElementsContribution(ctx, self._forces)  # gravity
         return plant.CalcInverseDynamics(ctx, (x[nq:] - x_prev[nq:]) / h, self._forces) - self._B @ u
 

@@ -15,8 +15,9 @@ and per foot in stance
 - the force's normal and tangential parts, and whether the foot slides (tangential speed);
 and runs the regressions of `soil_regression` (the normal law by a bank of RLS) and
 `traction_fit` (the friction from slipping samples, or a lower bound, and the shear curve). No
-true soil, no true state under `realistic`. Per step: the observer's inverse-dynamics pass (Drake)
-and one compiled call (`estimator_step`) for the rest; ~90 us a step (was 700 in numpy).
+true soil, no true state under `realistic`. Per step: the observer's inverse-dynamics pass on the
+legs (compiled, systems/multibody/leg_dynamics) and one compiled call (`estimator_step`) for the
+rest; ~70 us a step (105 with the plant's own inverse dynamics; 700 in numpy).
 
 Ports: inputs `state` (nq + nv), `actuation` (na), `contact` (4); outputs `soil_estimate` (60,
 systems.soil.soil_estimate's layout; current at multiples of READ_PERIOD, 5 ms, held between) and `foot_forces` (12, N, world: the observer's forces).
@@ -74,7 +75,8 @@ class SoilEstimator(LeafSystem):
         super().__init__()
         self._h, self._params, self._traction = period, params, traction
         self._pack_every = max(1, int(round(READ_PERIOD / period)))
-        self._feedback = None if feedback is None else np.asarray(feedback, float)
+        # u's state feedback K x moved from the period's end to its mean state: + (K / 2) (x_prev - x)
+        self._half_feedback = None if feedback is None else 0.5 * np.asarray(feedback, float)
         # The ratios |f_t| / f_n of feet carrying less than this are left out of the friction:
         # the observer's error (~10 N) over a light load is no ratio (N).
         weight = plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81  # N
@@ -85,7 +87,7 @@ class SoilEstimator(LeafSystem):
         nq, nv = plant.num_positions(), plant.num_velocities()
         self._nq, self._nx = nq, nq + nv
         self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
-        self._observer = FootForceObserver(plant)
+        self._observer = FootForceObserver(plant, legs)
         self._S = _layout(self._nx)
         x0 = np.zeros(self._S["forces"].stop)
         x0[self._S["x_prev"]] = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
@@ -127,8 +129,8 @@ class SoilEstimator(LeafSystem):
             xd[S["x_prev"]], xd[S["started"]] = x, 1.0
             return
         x_prev, u = xd[S["x_prev"]].copy(), np.array(self._actuation.Eval(context))
-        if self._feedback is not None:  # the state-feedback part of u, averaged over the period
-            u += self._feedback @ (0.5 * (x_prev + x) - x)
+        if self._half_feedback is not None:  # the state-feedback part of u, averaged over the period
+            u += self._half_feedback @ (x_prev - x)
         shape = (N_FEET, N_CANDIDATES)
         theta, R, z = xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2)), xd[S["z"]].reshape(shape + (2,))
         J, N, Y, fr = xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["Y"]], xd[S["friction"]].reshape(N_FEET, -1)

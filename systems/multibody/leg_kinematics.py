@@ -84,7 +84,7 @@ def foot_kinematics(chains, x: list, nq: int, sin=math.sin, cos=math.cos):
 def rotation_from_quaternion(q) -> np.ndarray:
     """R (3 x 3) of a quaternion (w, x, y, z), normalized here (in plain floats: numpy's scalar
     arithmetic costs ~10x more, and this runs several times a plant step while walking)."""
-    w, x, y, z = (float(v) for v in q)
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else (float(v) for v in q)  # tolist: 2.6 us less
     n = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
