@@ -65,7 +65,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     assert all(v["stand_realtime_factor"] > 0 and v["closed_loop"]["realtime_factor"] > 0 for v in b["robots"].values())
     assert set(b["walking"]) == {"trot", "pace", "walk"}
     for gait, w in b["walking"].items():
-        assert w["realtime_factor"] > 0 and not w["fell"], gait
+        assert w["realtime_factor"] > 0 and not w["fell"] and w["floor_realtime_factor"] > 0, gait
         assert 0 < w["leg_mpc_ms"]["p50"] <= w["leg_mpc_ms"]["p99"] <= w["leg_mpc_ms"]["max"]
         assert w["deadline_misses"]["leg"] >= 0
     # The solver comparison: every solver solved the same QPs, and agrees with the reference

@@ -23,17 +23,22 @@ WALKING_ROWS = (("trot", 0.5), ("pace", 0.3), ("walk", 0.15))  # gait, m/s on sa
 
 def WalkingRows(duration: float = 3.0, repeats: int = 1) -> dict:
     """Per gait of WALKING_ROWS on sand for `duration` s (the fastest of `repeats`):
-    {"realtime_factor", "leg_mpc_ms": {p50, p99, max}, "deadline_misses"}."""
+    {"realtime_factor", "leg_mpc_ms": {p50, p99, max}, "deadline_misses", "floor_realtime_factor"},
+    the last the plant-only floor measured just before the row (fastest of `repeats` too): one
+    machine's speed drifts within a run (measured: a floor of 6.1x before the walking rows and 9.0x
+    after them), and a row is judged against the floor of its own minute."""
+    from locosoil.diagrams.bench.bench import FloorRealtimeFactor
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     rows = {}
     for gait, speed in WALKING_ROWS:
+        floor = FloorRealtimeFactor(duration, repeats=max(1, repeats))
         walk, _ = WalkPlan(gait, speed, duration=duration)
         runs = [RunWalk(Scenario(terrain="sand", duration=duration), walk)[0] for _ in range(max(1, repeats))]
         best = max(runs, key=lambda r: r.realtime_factor)
         rows[gait] = {"speed": speed, "realtime_factor": best.realtime_factor, "leg_mpc_ms": best.mpc_solve_ms["leg"],
                       "arm_mpc_ms": best.mpc_solve_ms["arm"], "deadline_misses": best.deadline_misses,
-                      "fell": best.fell}
+                      "fell": best.fell, "floor_realtime_factor": floor}
     return rows
 
 
@@ -101,11 +106,13 @@ def CompareSolvers(duration: float = 3.0, solvers=SOLVERS, repeats: int = 3) -> 
 
 
 def FormatWalking(rows: dict, floor: float) -> list:
-    lines = [f"walking on sand (floor {floor:.2f}x):{'':<4}{'RTF':>7}{'/floor':>8}{'leg MPC p50/p99/max ms':>26}"
-             f"{'misses':>8}"]
+    """The walking rows, each against the floor measured beside it (`floor`, the run's first, where a
+    row has none)."""
+    lines = [f"walking on sand (floor {floor:.2f}x at the start):{'':<1}{'RTF':>7}{'floor':>7}{'/floor':>8}"
+             f"{'leg MPC p50/p99/max ms':>26}{'misses':>8}"]
     for gait, r in rows.items():
-        leg = r["leg_mpc_ms"]
-        lines.append(f"  {gait} {r['speed']:g} m/s{'':<17}{r['realtime_factor']:>7.2f}{r['realtime_factor'] / floor:>8.3f}"
+        leg, f = r["leg_mpc_ms"], r.get("floor_realtime_factor", floor)
+        lines.append(f"  {gait} {r['speed']:g} m/s{'':<24}{r['realtime_factor']:>7.2f}{f:>7.2f}{r['realtime_factor'] / f:>8.3f}"
                      f"{leg['p50']:>10.3f} /{leg['p99']:>6.3f} /{leg['max']:>6.2f}{r['deadline_misses']['leg']:>8d}"
                      + ("  FELL" if r["fell"] else ""))
     return lines
