@@ -64,14 +64,15 @@ def _check(plant, ctx, legs, rng, states=5):
 
 
 def _check_dynamics(plant, ctx, legs, rng, states=5):
-    """The compiled leg rows of M v_dot + C v - tau_g at random states and accelerations against
-    Drake's CalcMassMatrix, CalcBiasTerm and CalcGravityGeneralizedForces (reflected inertias
-    included), to 1e-9 of the largest (the same physics, another order of the sums); the other
-    rows are left untouched."""
+    """The compiled leg rows of M v_dot + C v - tau_g + D v at random states and accelerations
+    against Drake's CalcMassMatrix (reflected inertias included), CalcBiasTerm,
+    CalcGravityGeneralizedForces and the joints' damping, to 1e-9 of the largest (the same
+    physics, another order of the sums); the other rows are left untouched."""
+    from pydrake.multibody.tree import JointIndex
     from locosoil.systems.multibody.leg_dynamics import LegInertias, leg_inverse_dynamics
 
     chain, qi, vi = SerialChainArrays(plant, legs)
-    inertia, reflected = LegInertias(plant, legs)
+    inertia, terms = LegInertias(plant, legs)
     gravity = np.array(plant.gravity_field().gravity_vector())
     nq, nv = plant.num_positions(), plant.num_velocities()
     for _ in range(states):
@@ -83,8 +84,12 @@ def _check_dynamics(plant, ctx, legs, rng, states=5):
         vdot = 20.0 * rng.normal(size=nv)
         plant.SetPositionsAndVelocities(ctx, x)
         ref = plant.CalcMassMatrix(ctx) @ vdot + plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+        for j in range(plant.num_joints()):
+            joint = plant.get_joint(JointIndex(j))
+            if joint.num_velocities() == 1:
+                ref[joint.velocity_start()] += joint.GetDampingVector(ctx)[0] * x[nq + joint.velocity_start()]
         rhs = np.full(nv, 7.0)
-        leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, reflected, gravity, rhs)
+        leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, terms, gravity, rhs)
         rows = vi.ravel()
         np.testing.assert_allclose(rhs[rows], ref[rows], rtol=0, atol=1e-9 * np.abs(ref[rows]).max())
         assert np.all(np.delete(rhs, rows) == 7.0)
@@ -93,6 +98,45 @@ def _check_dynamics(plant, ctx, legs, rng, states=5):
 def test_the_paper_robots_legs_match_drake(robot_plant, rng):
     _check(robot_plant, robot_plant.CreateDefaultContext(), RobotLegs(robot_plant), rng)
     _check_dynamics(robot_plant, robot_plant.CreateDefaultContext(), RobotLegs(robot_plant), rng)
+
+
+def _paper_plant(rotors=False, toe=False):
+    """A fresh paper robot (its hip links are massless): with rotors (rotor inertia and gear ratio
+    on every leg actuator, damping on every leg joint) or a toe on a revolute joint below one foot."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import RevoluteJoint, SpatialInertia
+
+    from locosoil.models.robots.robot import LEG_NAMES, AddRobot, foot_frame_name
+
+    plant = MultibodyPlant(0.0005)
+    AddRobot(plant)
+    if rotors:
+        for k, a in enumerate(plant.GetJointActuatorIndices()[:12]):
+            actuator = plant.get_joint_actuator(a)
+            actuator.set_default_rotor_inertia(1e-4 * (1 + k % 3))
+            actuator.set_default_gear_ratio(6.0 + k % 3)
+            actuator.joint().set_default_damping(0.3 + 0.1 * (k % 3))
+    if toe:
+        foot = plant.GetFrameByName(foot_frame_name(LEG_NAMES[0])).body()
+        body = plant.AddRigidBody("toe", foot.model_instance(), SpatialInertia.SolidSphereWithMass(0.5, 0.02))
+        plant.AddJoint(RevoluteJoint("toe_joint", foot.body_frame(), body.body_frame(), [0.0, 1.0, 0.0]))
+    plant.Finalize()
+    return plant
+
+
+def test_the_paper_robots_leg_dynamics_with_rotors_and_damping_match_drake(rng):
+    plant = _paper_plant(rotors=True)
+    _check_dynamics(plant, plant.CreateDefaultContext(), RobotLegs(plant), rng)
+
+
+def test_a_leg_link_with_a_moving_side_branch_is_refused():
+    """A toe on a joint below a foot: the chain's rows would leave its motion out (measured 0.16-0.95
+    N m off); refused, naming the joint."""
+    from locosoil.systems.multibody.leg_dynamics import LegInertias
+
+    plant = _paper_plant(toe=True)
+    with pytest.raises(ValueError, match=r"carries the moving joint\(s\) \['toe_joint'\]"):
+        LegInertias(plant, RobotLegs(plant))
 
 
 @pytest.mark.parametrize("name", ["b1_z1", "go2_z1"])

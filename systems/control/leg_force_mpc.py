@@ -204,8 +204,9 @@ class LegForceMpc(MpcController):
         rows = foot_rows(self._estimate_port.Eval(context))
         out = [FromEstimate(row, self._law, self._params.friction) for row in rows]
         # A law under which a stance foot of a trot (half the weight) would sink past half the
-        # sinkage bound is not taken: the bound would make the QP infeasible (a plastic soil's
-        # sinkage, tens of millimetres, is not the elastic spring the model has); the prior stays.
+        # sinkage bound is not taken: the model would plan the foot against the bound, a stance
+        # foot's force capped by it (a plastic soil's sinkage, tens of millimetres, is not the
+        # elastic spring the model has); the prior stays.
         laws = [law if (self._half_weight / law.K_N) ** (1.0 / law.n) <= 0.5 * self._params.max_sinkage
                 else self._law for law, _ in out]
         return laws, [o[1] for o in out]

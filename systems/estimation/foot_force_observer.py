@@ -3,10 +3,10 @@ legs' rows, with the acceleration differenced over one sample period.
 
 Over one plant step [t - h, t] the soil's force on foot i, f_i (N, world), is held (the soil
 system's step), and the leg joints' rows of
-    M(q) v_dot + C(q, v) v = tau_g(q) + B u + sum_i J_i^T f_i
+    M(q) v_dot + C(q, v) v = tau_g(q) - D v + B u + sum_i J_i^T f_i   (D: the joints' damping)
 hold the three unknowns of each foot alone (a foot's force reaches no other leg's joints). With
 v_dot = (v(t) - v(t - h)) / h and M, C v, tau_g at the step's midpoint, per leg
-    J_i,leg^T f_i = [M v_dot + C v - tau_g - B u]_leg,
+    J_i,leg^T f_i = [M v_dot + C v - tau_g + D v - B u]_leg,
 a 3 x 3 solve; u is the actuation applied over the step (what the robot commands, or its joint
 torque sensing). The right-hand side is one inverse-dynamics pass of the plant (O(n), no mass
 matrix: `FootForceObserver.residual`); the feet's points, velocities and leg Jacobians come from
@@ -49,8 +49,9 @@ class FootForceObserver:
         self._forces = MultibodyForces(plant)
         self._B = plant.MakeActuationMatrix()
         self._nq = plant.num_positions()
-        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
-        self._inertia, self._reflected = LegInertias(plant, legs or RobotLegs(plant))
+        legs = legs or RobotLegs(plant)
+        self._chain, self._qi, self._vi = SerialChainArrays(plant, legs)
+        self._inertia, self._joint_terms = LegInertias(plant, legs)
         self._gravity = np.array(plant.gravity_field().gravity_vector(), float)
         self._B_legs = np.ascontiguousarray(self._B[self._vi.ravel()])  # the legs' rows of B (12 x na)
 
@@ -60,11 +61,11 @@ class FootForceObserver:
         return mid
 
     def residual(self, x_prev, x, u, h: float) -> np.ndarray:
-        """M v_dot + C v - tau_g - B u (nv) over the step from x_prev to x (h s) under actuation
+        """M v_dot + C v - tau_g + D v - B u (nv) over the step from x_prev to x (h s) under actuation
         u, with M, C v and tau_g at the step's midpoint (its quaternion normalized), on the legs'
         rows (the observer's only ones; the other rows are 0)."""
         rhs = np.empty(len(x) - self._nq)
-        leg_residual(x_prev, x, u, h, self._nq, self._chain, self._qi, self._vi, self._inertia, self._reflected,
+        leg_residual(x_prev, x, u, h, self._nq, self._chain, self._qi, self._vi, self._inertia, self._joint_terms,
                      self._gravity, self._B_legs, rhs)
         return rhs
 
@@ -72,7 +73,7 @@ class FootForceObserver:
         """`residual` on every row from the plant's inverse dynamics (the reference)."""
         plant, ctx, nq = self._plant, self._ctx, self._nq
         plant.SetPositionsAndVelocities(ctx, self._Midpoint(x_prev, x))
-        plant.CalcForceElementsContribution(ctx, self._forces)  # gravity
+        plant.CalcForceElementsContribution(ctx, self._forces)  # gravity, the joints' damping
         return plant.CalcInverseDynamics(ctx, (x[nq:] - x_prev[nq:]) / h, self._forces) - self._B @ u
 
 

@@ -13,12 +13,14 @@ joint's origin o_k, axis z_k in world)
 and inwards, with link k's mass m_k, centre c_k (r_c = c_k - o_k) and central inertia I_k (world),
     f_k = m_k (a_k + w_dot_k x r_c + w_k x (w_k x r_c)),   n_k = I_k w_dot_k + w_k x I_k w_k,
     F_k = f_k + F_(k+1),   N_k = n_k + r_c x f_k + N_(k+1) + (o_(k+1) - o_k) x F_(k+1),
-    tau_k = z_k . N_k + J_r,k qdd_k   (J_r the actuator's reflected inertia, rotor x gear^2).
+    tau_k = z_k . N_k + J_r,k qdd_k + D_k qd_k   (J_r the actuator's reflected inertia, rotor x
+    gear^2; D_k the joint's viscous damping, a force element of Drake's, as its inverse dynamics
+    with the plant's force elements has it).
 Gravity enters as the world accelerating upwards: the trunk's origin's acceleration is v_dot's
 less the gravity vector, which moves every body of the tree by the same -g (the generalized
 gravity force is M times that acceleration). Drake's CalcInverseDynamics with the gravity field's
-forces is the reference: tests/test_soil_estimator.py compares them to 1e-9 on the paper's robot,
-the B1 + Z1 and the Go2 + Z1. ~7 us for four legs, against ~40 us for the plant's whole pass from
+forces is the reference: tests/test_serial_leg.py compares them to 1e-9 on the paper's robot (also
+with rotor inertia and joint damping on its legs), the B1 + Z1 and the Go2 + Z1. ~7 us for four legs, against ~40 us for the plant's whole pass from
 Python (systems/estimation/foot_force_observer.py's per-step right-hand side).
 """
 
@@ -37,41 +39,51 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 LINK_WIDTH = 13  # m (kg), c (3, m, in M_k), I about c (9, kg m^2, in M_k, row-major)
 
 
-def _WeldedBodies(plant, body) -> list:
-    """The indices of `body` and of every body welded below it (through joints that do not move)."""
+def _WeldedBodies(plant, body) -> tuple:
+    """(the indices of `body` and of every body welded below it (through joints that do not move),
+    the names of the moving joints below them)."""
     from pydrake.multibody.tree import JointIndex
 
     joints = [plant.get_joint(JointIndex(j)) for j in range(plant.num_joints())]
-    out, todo = [], [body.index()]
+    out, moving, todo = [], [], [body.index()]
     while todo:
         b = todo.pop()
         out.append(b)
-        todo += [j.child_body().index() for j in joints if j.parent_body().index() == b and j.num_velocities() == 0]
-    return out
+        for j in joints:
+            if j.parent_body().index() == b:
+                (moving.append(j.name()) if j.num_velocities() > 0 else todo.append(j.child_body().index()))
+    return out, moving
 
 
 def LegInertias(plant, legs) -> tuple:
-    """(inertia (n x 3 x LINK_WIDTH), reflected (n x 3, kg m^2)) of `legs` (serial_leg.RobotLegs'
+    """(inertia (n x 3 x LINK_WIDTH), joint_terms (n x 3 x 2)) of `legs` (serial_leg.RobotLegs'
     form): per leg and joint k, the mass, centre and central inertia of the bodies welded to the
     joint's child, in the joint's child frame M_k (the frame the chain's next pose is taken from),
-    and the joint's actuator's reflected inertia (0 without one)."""
+    and the joint's [reflected inertia of its actuator (kg m^2, 0 without one), viscous damping
+    (N m s/rad)]. ValueError where a leg's link carries a moving joint beside the chain (a toe):
+    its rows would be silently wrong."""
     ctx = plant.CreateDefaultContext()
     reflected_by_joint = {}
     for a in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(a)
         reflected_by_joint[actuator.joint().index()] = float(actuator.default_reflected_inertia())
-    inertia, reflected = np.zeros((len(legs), 3, LINK_WIDTH)), np.zeros((len(legs), 3))
+    inertia, terms = np.zeros((len(legs), 3, LINK_WIDTH)), np.zeros((len(legs), 3, 2))
     for i, leg in enumerate(legs):
         for k, name in enumerate(leg[1]):
             joint = plant.GetJointByName(name)
             frame = joint.frame_on_child()
-            M = plant.CalcSpatialInertia(ctx, frame, _WeldedBodies(plant, joint.child_body()))
+            bodies, moving = _WeldedBodies(plant, joint.child_body())
+            extra = sorted(set(moving) - set(leg[1][k + 1:k + 2]))
+            if extra:
+                raise ValueError(f"the leg link after {name} carries the moving joint(s) {extra} beside the leg's "
+                                 "chain: the legs' dynamics take serial chains of three joints only")
+            M = plant.CalcSpatialInertia(ctx, frame, bodies)
             m, c = M.get_mass(), np.asarray(M.get_com())
             I_o = M.CalcRotationalInertia().CopyToFullMatrix3()  # about M_k's origin
             I_c = I_o - m * (float(c @ c) * np.eye(3) - np.outer(c, c))  # parallel axes, to the centre
             inertia[i, k] = np.concatenate([[m], c, I_c.ravel()])
-            reflected[i, k] = reflected_by_joint.get(joint.index(), 0.0)
-    return inertia, reflected
+            terms[i, k] = reflected_by_joint.get(joint.index(), 0.0), float(joint.default_damping())
+    return inertia, terms
 
 
 @njit(cache=True)
@@ -107,10 +119,11 @@ def _axis_rotation(a, q, R):
 
 
 @njit(cache=True)
-def leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, reflected, gravity, rhs):
-    """rhs[vi[i, k]] = [M v_dot + C v - tau_g] on each leg joint (N m) at state x (q, v; the
+def leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, joint_terms, gravity, rhs):
+    """rhs[vi[i, k]] = [M v_dot + C v - tau_g + D v] on each leg joint (N m) at state x (q, v; the
     quaternion need not be unit) and generalized acceleration v_dot (nv), under `gravity` (3,
-    m/s^2, world); the other rows of rhs are left as they are. See the module docstring."""
+    m/s^2, world); joint_terms: LegInertias'; the other rows of rhs are left as they are. See the
+    module docstring."""
     R_WB = trunk_rotation(x)
     # per link k = 0..2 and the trunk at 3: R_WM, origin, axis, w, w_dot, a (world)
     R = np.empty((4, 3, 3))
@@ -174,12 +187,14 @@ def leg_inverse_dynamics(x, vdot, nq, chain, qi, vi, inertia, reflected, gravity
             for c in range(3):
                 N[c] = nk[c] + t1[c] + N[c] + t2[c]
                 F[c] = f[c] + F[c]
-            rhs[vi[i, k]] = z[k, 0] * N[0] + z[k, 1] * N[1] + z[k, 2] * N[2] + reflected[i, k] * vdot[vi[i, k]]
+            j = vi[i, k]
+            rhs[j] = (z[k, 0] * N[0] + z[k, 1] * N[1] + z[k, 2] * N[2] + joint_terms[i, k, 0] * vdot[j]
+                      + joint_terms[i, k, 1] * x[nq + j])
 
 
 @njit(cache=True)
-def leg_residual(x_prev, x, u, h, nq, chain, qi, vi, inertia, reflected, gravity, B_legs, rhs):
-    """rhs (nv, zeroed here) = [M v_dot + C v - tau_g - B u] on the legs' rows over the step from
+def leg_residual(x_prev, x, u, h, nq, chain, qi, vi, inertia, joint_terms, gravity, B_legs, rhs):
+    """rhs (nv, zeroed here) = [M v_dot + C v - tau_g + D v - B u] on the legs' rows over the step from
     x_prev to x (h s) under actuation u: the dynamics at the step's midpoint (its quaternion
     normalized), v_dot = (v - v_prev) / h; B_legs: the legs' rows of B in vi's order (12 x na)."""
     nv = len(x) - nq
@@ -191,7 +206,7 @@ def leg_residual(x_prev, x, u, h, nq, chain, qi, vi, inertia, reflected, gravity
     for j in range(nv):
         vdot[j] = (x[nq + j] - x_prev[nq + j]) / h
         rhs[j] = 0.0
-    leg_inverse_dynamics(mid, vdot, nq, chain, qi, vi, inertia, reflected, gravity, rhs)
+    leg_inverse_dynamics(mid, vdot, nq, chain, qi, vi, inertia, joint_terms, gravity, rhs)
     for i in range(vi.shape[0]):
         for k in range(3):
             row, b = vi[i, k], 3 * i + k
