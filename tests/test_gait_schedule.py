@@ -143,9 +143,10 @@ def test_swing_feet_carry_no_force_over_the_mpc_horizon():
     assert support == pytest.approx(75.0 * 9.81, rel=0.05)  # the stance pair holds the weight
 
 
-def _swing_controller(foot_lift: float, foot_speed: float, t: float):
+def _swing_controller(foot_lift: float, foot_speed: float, t: float, sensed_fz=None):
     """The swing controller's contact flags after one update at time t, the robot standing
-    with the trunk raised by foot_lift (m) and moving down at foot_speed (m/s)."""
+    with the trunk raised by foot_lift (m) and moving down at foot_speed (m/s); sensed_fz (4, N):
+    the feet's sensed normal forces on its `foot_forces` input (None: unconnected)."""
     from pydrake.multibody.plant import MultibodyPlant
 
     from locosoil.models.robots.robot import AddRobot
@@ -164,6 +165,8 @@ def _swing_controller(foot_lift: float, foot_speed: float, t: float):
     x[plant.num_positions() + 5] = foot_speed  # the trunk's (and so every foot's) vertical velocity
     swing.GetInputPort("state").FixValue(ctx, x)
     swing.GetInputPort("mpc_leg_torque").FixValue(ctx, np.zeros(12))
+    if sensed_fz is not None:
+        swing.GetInputPort("foot_forces").FixValue(ctx, np.column_stack([np.zeros((4, 2)), sensed_fz]).ravel())
     update = swing.EvalUniquePeriodicDiscreteUpdate(ctx)
     return update.get_vector(2).CopyToVector()  # the contact flags (LEG_NAMES order)
 
@@ -180,3 +183,15 @@ def test_touchdown_is_detected_from_kinematics_and_commanded_force():
     np.testing.assert_array_equal(falling[[0, 3]], [0, 0])  # not stopped yet: still swinging
     early = _swing_controller(0.0, 0.0, 0.75)  # at the ground early in the swing: not a touchdown
     np.testing.assert_array_equal(early[[0, 3]], [0, 0])
+
+
+def test_a_stance_foot_sensed_pressing_stays_in_stance_wherever_it_looks():
+    """The stance pair (front_right, rear_left) 5 cm above the ground it expects (a height estimate
+    off by centimetres) is taken as lifted, unless the force observer senses it pressing: above
+    `stance_force` (60 N) it stays in stance; 40 N does not hold it; the swing pair is unaffected."""
+    lifted = _swing_controller(0.05, 0.0, 0.8)
+    np.testing.assert_array_equal(lifted, [0, 0, 0, 0])
+    pressing = _swing_controller(0.05, 0.0, 0.8, sensed_fz=[0.0, 300.0, 300.0, 0.0])
+    np.testing.assert_array_equal(pressing, [0, 1, 1, 0])
+    light = _swing_controller(0.05, 0.0, 0.8, sensed_fz=[300.0, 40.0, 40.0, 300.0])
+    np.testing.assert_array_equal(light, [0, 0, 0, 0])

@@ -169,6 +169,7 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
                                  None if sensed else WholeBodyCommandGains.Of(plant, config.command, not pose).K,
                                  legs=RobotLegs(plant, radii))
     logged["soil_estimate"] = estimator.GetOutputPort("soil_estimate")
+    builder.Connect(estimator.GetOutputPort("foot_forces"), swing.GetInputPort("foot_forces"))  # the sensed forces
     if config.adapt:  # the learnt soil feeds the leg MPC (else it is only reported)
         builder.Connect(estimator.GetOutputPort("soil_estimate"), leg.GetInputPort("soil_estimate"))
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")

@@ -16,7 +16,12 @@ state and the leg MPC's torques and, per foot:
   force pushes it down by more than `touchdown_force`; a foot that lands early becomes stance at
   once;
 - in stance: the MPC's torques; a stance foot found `liftoff_height` above the ground it expects
-  (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down.
+  (bounced off a stiff soil, or not down yet) is not counted as stance: it reaches straight down;
+  but one that the optional `foot_forces` input (the joint-torque force observer's, world) finds
+  pressing on the ground by more than `stance_force` stays in stance wherever its kinematics put
+  it: the robot's own height estimate can be off by centimetres (under `realistic` on a soil 10x
+  softer than loose clay the EKF's trunk stood 24 mm high 0.3 s into the trot, every loaded foot
+  looked lifted, and the robot fell flat).
 
 The ground it expects is the one the robot sees (`terrain`: a height map from perception,
 systems/sensing/terrain_view.py; None: flat at z = 0): the foothold's height, the stance checks'
@@ -24,7 +29,8 @@ ground under each foot, and the swing's apex, raised by how far the ground along
 above both ends (a step's edge).
 
 Ports: inputs `state` ([q; v]), `mpc_leg_torque` (12), optional `gait_clock` (2: the gait's
-[start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own); outputs `leg_torque` (12, N m), `contact`
+[start_time, stop_time] (s) from a StepTrigger, in place of the schedule's own), optional
+`foot_forces` (12, N, world: the ground's force on each foot as the robot senses it); outputs `leg_torque` (12, N m), `contact`
 (4, 1 = stance). State (discrete): per foot [swinging, t_liftoff, p_liftoff (3), touched-in-this-
 window, stepping over an edge, the side its foothold was moved to off an edge], the held torques and
 contact flags.
@@ -61,6 +67,7 @@ class SwingParams:
     touchdown_speed: float = 0.05  # m/s
     touchdown_height: float = 0.01  # m: a foot this close to the ground it expects (or below) may have landed
     liftoff_height: float = 0.02  # m: a stance foot this far above the ground it expects has bounced off
+    stance_force: float = 60.0  # N, the sensed normal force above which a stance foot is down wherever it looks
     arrive_fraction: float = 0.8  # the planned path reaches the foothold at this fraction of the swing
     below_ground: float = None  # m, the path's end below the expected ground; None: the gait's
     # (BELOW_GROUND: a trot lands softly at the ground, 1 cm below bounced on gravel; a pace, whose
@@ -97,6 +104,7 @@ class SwingLegController(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._mpc = self.DeclareVectorInputPort("mpc_leg_torque", 3 * N_FEET)
         self._clock = self.DeclareVectorInputPort("gait_clock", 2)
+        self._forces = self.DeclareVectorInputPort("foot_forces", 3 * N_FEET)
         self._feet = self.DeclareDiscreteState(PER_FOOT * N_FEET)
         self._tau = self.DeclareDiscreteState(3 * N_FEET)
         self._contact = self.DeclareDiscreteState(np.ones(N_FEET))
@@ -121,6 +129,8 @@ class SwingLegController(LeafSystem):
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
         stance_time = schedule.stance_duration()
         depth = schedule.params.touchdown_depth
+        pressing = (self._forces.Eval(context)[2::3] > p.stance_force if self._forces.HasValue(context)
+                    else np.zeros(N_FEET, bool))
         for i, leg in enumerate(LEG_NAMES):
             ground = height(self._terrain, P[i][0], P[i][1]) - depth  # m, where this foot expects the ground
             s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
@@ -129,7 +139,7 @@ class SwingLegController(LeafSystem):
             if window is None:
                 s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
             if stance:
-                if P[i][2] > ground + p.liftoff_height:  # bounced off (or not yet down): reach down
+                if P[i][2] > ground + p.liftoff_height and not pressing[i]:  # bounced off (or not down): reach down
                     J = self._J[i]
                     F = p.kp * (np.array([0.0, 0.0, ground - p.below_ground - P[i][2]])) - p.kd * np.asarray(U[i])
                     tau[3 * i:3 * i + 3] += J.T @ F
