@@ -1,4 +1,4 @@
-"""The legs' rows of the robot's inverse dynamics, compiled: [M(q) v_dot + C(q, v) v - tau_g(q) + D v]
+"""The legs' rows of the robot's inverse dynamics, compiled: [M(q) v_dot + C(q, v) v - tau_g(q) + D v] on
 each leg's three joints, by the recursive Newton-Euler algorithm over the leg's serial chain
 (systems/multibody/serial_leg's layout), numba (the `fast` extra; plain Python without it, the
 same results).
