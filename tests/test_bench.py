@@ -25,16 +25,17 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
                 "case_peak_memory_mb"):
         assert key in b
     r = b["terrains"]["sand"]
-    for key in ("stand_realtime_factor", "closed_loop_realtime_factor", "stand_over_floor",
+    for key in ("floor_realtime_factor", "stand_realtime_factor", "closed_loop_realtime_factor", "stand_over_floor",
                 "closed_loop_over_floor", "leg_mpc_ms", "arm_mpc_ms", "soil_step_us"):
         assert key in r
     for key in ("p50", "p99", "max"):
         assert math.isfinite(r["leg_mpc_ms"][key]) and r["leg_mpc_ms"][key] > 0
     # Figures against independent expectations (not only their presence):
     # - the closed loop does the floor's plant work and more (soil, two MPCs): measured at 0.26-0.33
-    #   of the floor; at or above it, something is not being run;
-    assert r["closed_loop_realtime_factor"] < b["floor_realtime_factor"]
-    assert r["closed_loop_over_floor"] == pytest.approx(r["closed_loop_realtime_factor"] / b["floor_realtime_factor"])
+    #   of the floor; at or above it, something is not being run (each row against the floor
+    #   measured beside it: the machine's speed drifts within a run);
+    assert r["closed_loop_realtime_factor"] < r["floor_realtime_factor"]
+    assert r["closed_loop_over_floor"] == pytest.approx(r["closed_loop_realtime_factor"] / r["floor_realtime_factor"])
     # - a percentile is ordered;
     for key in ("leg_mpc_ms", "arm_mpc_ms"):
         assert 0 < r[key]["p50"] <= r[key]["p99"] <= r[key]["max"]

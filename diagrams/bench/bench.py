@@ -278,14 +278,16 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
     out["mujoco"] = MujocoFloor(config.duration, config.repeats)  # None without the `bench` extra
     for t in config.terrains:
         note(f"{t}: station + PD (b), closed loop (c), soil step ...")
-        row = {"stand_realtime_factor": StandRealtimeFactor(t, config.duration, config.repeats)}
+        # the floor beside the row (the machine's speed drifts within a run: bench_solvers.WalkingRows)
+        row = {"floor_realtime_factor": FloorRealtimeFactor(config.duration, repeats=config.repeats)}
+        row["stand_realtime_factor"] = StandRealtimeFactor(t, config.duration, config.repeats)
         row.update({f"closed_loop_{k}" if k == "realtime_factor" else k: v
                     for k, v in ClosedLoopFigures(t, config.duration, config.repeats).items()})
         row["soil_step_us"] = SoilStepMicroseconds(t, config.soil_steps)
         if t == config.terrains[0]:  # the plain-Python reference path, for the kernel's speed-up
             row["soil_step_reference_us"] = SoilStepMicroseconds(t, max(300, config.soil_steps // 5), use_kernel=False)
-        row["stand_over_floor"] = row["stand_realtime_factor"] / out["floor_realtime_factor"]
-        row["closed_loop_over_floor"] = row["closed_loop_realtime_factor"] / out["floor_realtime_factor"]
+        row["stand_over_floor"] = row["stand_realtime_factor"] / row["floor_realtime_factor"]
+        row["closed_loop_over_floor"] = row["closed_loop_realtime_factor"] / row["floor_realtime_factor"]
         out["terrains"][t] = row
     note("bekker soils: soil step ...")
     out["bekker_soil_step_us"] = {t: SoilStepMicroseconds(t, config.soil_steps) for t in BEKKER_BENCH_SOILS}
@@ -337,12 +339,13 @@ def FormatBench(b: dict) -> str:
              f"{b.get('repeats', 1)}); "
              f"(a) floor: plant + PD, no soil: real-time factor {b['floor_realtime_factor']:.2f}",
              f"peer floor: {peer}",
-             f"{'terrain':<14}{'RTF (b)':>9}{'(b)/(a)':>9}{'RTF (c)':>9}{'(c)/(a)':>9}"
+             f"{'terrain':<14}{'(a) here':>9}{'RTF (b)':>9}{'(b)/(a)':>9}{'RTF (c)':>9}{'(c)/(a)':>9}"
              f"{'leg MPC p50/p99/max ms':>25}{'arm MPC p50/p99/max ms':>25}{'soil us/step':>14}"]
     for t, r in b["terrains"].items():
         leg, arm = r["leg_mpc_ms"], r["arm_mpc_ms"]
         lines.append(
-            f"{t:<14}{r['stand_realtime_factor']:>9.2f}{r['stand_over_floor']:>9.2f}"
+            f"{t:<14}{r.get('floor_realtime_factor', b['floor_realtime_factor']):>9.2f}"
+            f"{r['stand_realtime_factor']:>9.2f}{r['stand_over_floor']:>9.2f}"
             f"{r['closed_loop_realtime_factor']:>9.2f}{r['closed_loop_over_floor']:>9.2f}"
             f"{leg['p50']:>9.3f} /{leg['p99']:>6.3f} /{leg['max']:>6.2f}"
             f"{arm['p50']:>9.3f} /{arm['p99']:>6.3f} /{arm['max']:>6.2f}"
