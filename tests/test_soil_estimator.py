@@ -57,6 +57,24 @@ def test_the_nonlinear_exponent_between_grid_points_is_interpolated(n):
     assert 0.0 < e["sd_n"] < 0.1  # the parabola's curvature gives a spread, below the grid step
 
 
+def test_wongs_lowest_exponent_is_inside_the_grid_and_one_beyond_it_is_no_estimate():
+    """n = 0.5 (Wong's clayey soil, the lowest of his Table 2.3) lies inside the grid: recovered
+    within 0.01 and valid. Eq. 4 data with n = 3.0, beyond the grid's top (2.5): the best law is at
+    the edge, whose residuals may still fall beyond it, so n is not resolved (sd_n infinite) and
+    the law is not valid (the leg MPC keeps its prior). Before, the edge's law was taken as valid
+    with sd_n = 0: on the clayey soil a pace's front feet read n = 2.5, K_N 1.4e10 N/m^n, and the
+    leg MPC took them."""
+    for n, ok in ((0.5, True), (3.0, False)):
+        law = SoilLaw(K_N=3.4e5 * 6e-3 ** (1.0 - n), damping=1.8e3 / 6e-3**n, n=n, nonlinear=True,
+                      K_H=2.6e5, B_H=1.5e3, mu=0.8)
+        e = _fit([_stance(law, 6e-3)] * 3)
+        assert e["nonlinear"] == 1.0
+        if ok:
+            assert abs(e["n"] - n) <= 0.01 and e["valid"] == 1.0 and 0.0 < e["sd_n"] < 0.1
+        else:
+            assert e["n"] == 2.5 and e["sd_n"] == np.inf and e["valid"] == 0.0
+
+
 def test_a_put_down_transient_does_not_decide_the_law():
     """A handful of samples that no candidate explains (170 N at 15 um, a put-down's first
     milliseconds) before clean eq. 4 data: the residual cap keeps the law's choice right."""

@@ -11,7 +11,8 @@ the best candidate, and for eq. 4 a parabola through the residuals of its neighb
 with ln K and ln lambda interpolated at that n (a narrow band of depths makes ln K_c linear in
 n_c). Variances: sigma^2 P per
 coefficient (sigma^2 the best candidate's mean residual, P the inverse information); for n, from
-the parabola's curvature, sd_n = sqrt(J_min / (N_eff a)). The forgetting is directional (see
+the parabola's curvature, sd_n = sqrt(J_min / (N_eff a)); a best law at the grid's edge (n = 0.3
+or 2.5) has no parabola, its n is a bound (sd_n infinite) and the law is never valid. The forgetting is directional (see
 `update_normal`): no wind-up in a direction the data stop exciting. A change of soil under a foot
 (its best law's prediction off by 50 % for 20 ms) resets that foot's banks (`foot_reset`).
 """
@@ -27,7 +28,10 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     def njit(*args, **kwargs):
         return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
-N_GRID = np.round(np.arange(0.5, 2.5001, 0.05), 10)
+# The exponents eq. 4 is fitted on: Wong's soils run n = 0.5-1.6 (clayey soil to snow), inside the
+# grid; a best law at an edge has its minimum at or beyond it, so its n is not resolved (see
+# foot_estimate: such a law is reported, never valid).
+N_GRID = np.round(np.arange(0.3, 2.5001, 0.05), 10)
 CANDIDATE_N = np.concatenate([[1.0], N_GRID])  # candidate 0: eq. 3; then eq. 4 on the grid
 CANDIDATE_NONLINEAR = np.concatenate([[False], np.ones(len(N_GRID), bool)])
 N_CANDIDATES = len(CANDIDATE_N)
@@ -212,11 +216,13 @@ def foot_estimate(theta, R, J, N, Y, f, prm, out):
             sd_n = math.sqrt(max(j1, 1e-300) / (N[f] * a))
         else:
             sd_n = _STEP
+    elif nonlinear:  # the grid's edge: the residuals may still fall beyond it, so n is a bound
+        sd_n = np.inf
     det = R[f, c, 0, 0] * R[f, c, 1, 1] - R[f, c, 0, 1] * R[f, c, 1, 0]  # diag(R^-1) = (R11, R00) / det
     sd_K = math.sqrt(s2 * R[f, c, 1, 1] / det) / abs(theta[f, c, 0]) if theta[f, c, 0] != 0 else np.inf
     sd_b = math.sqrt(s2 * R[f, c, 0, 0] / det) / abs(theta[f, c, 1]) if theta[f, c, 1] != 0 else np.inf
     explained = Y[f] <= 0.0 or math.sqrt(s2 * N[f] / Y[f]) <= max_residual
-    valid = N[f] >= min_samples and sd_K <= max_sd_K and K > 0 and explained
+    valid = N[f] >= min_samples and sd_K <= max_sd_K and K > 0 and explained and sd_n < np.inf
     out[0], out[1], out[2], out[3] = K, b, n, 1.0 if nonlinear else 0.0
     out[4], out[5], out[6], out[7] = 1.0 if valid else 0.0, sd_K, sd_b, sd_n
 
