@@ -134,6 +134,10 @@ def _write(tmp_path, base: str, edit) -> str:
      r"^robot paper: urdf\.path = .*nowhere\.urdf' does not exist"),
     (lambda t: t.replace("  arm_elbow: 2.4", "  arm_elbow: [2.4]"),
      r"^robot spec robot\.yaml: standing\.arm_elbow = \[2\.4\] is out of range: allowed a number$"),
+    (lambda t: t + "gain_overrides: {arm_impedance: 0.1}\n",
+     r"^robot spec robot\.yaml: gain_overrides\.reason = '' is out of range: allowed the measurement that asks"),
+    (lambda t: t + "gain_overrides: {reason: measured, arm_impedance: 0.0}\n",
+     r"^robot spec robot\.yaml: gain_overrides\.arm_impedance = 0\.0 is out of range: allowed 0 < factor <= 10$"),
 ])
 def test_a_broken_spec_is_one_line_naming_the_field(tmp_path, edit, message):
     path = _write(tmp_path, "paper", edit)
@@ -157,7 +161,9 @@ def test_the_robots_command_lists_and_writes_json(tmp_path, capsys, example_robo
     payload = json.loads(capsys.readouterr().out)
     assert [r["name"] for r in payload["robots"]] == ["paper", "go2_z1"]
     for r in payload["robots"]:
-        assert set(r) >= {"mass_kg", "dof", "standing_height_m", "arm_reach_m", "source", "license"}
+        assert set(r) >= {"mass_kg", "dof", "standing_height_m", "arm_reach_m", "source", "license", "gain_overrides"}
+    assert payload["robots"][0]["gain_overrides"] is None and payload["robots"][1]["gain_overrides"]["arm_impedance"] == 0.1
+    assert "go2_z1 gain overrides: arm_impedance x 0.1. The rule scales" in out  # listed with its reason
     assert main(["robots", "--robot", "spot"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "allowed paper, b1_z1, go2_z1 or a spec file" in err

@@ -56,6 +56,12 @@ def test_a_smaller_robot_steps_faster_and_shorter_by_the_rule(example_robot_data
     assert scaled.f_max == pytest.approx(walk.f_max * mass / 75.0, rel=1e-12)
     assert config.leg.f_max == pytest.approx(2000.0 * mass / 75.0, rel=1e-12)  # the MPC's own bound alike
     assert RobotWalk(Scenario(), walk)[2] is walk  # the paper robot's walk is its own
+    # The gripper's impedance by the arm's mass (s_a), and on the Go2 its spec's override (0.1, with its reason).
+    s_a = {n: RobotSizes(LoadRobotSpec(n))[0]["arm_mass"] / 5.0 for n in ("b1_z1", "go2_z1")}
+    b1 = RobotWalk(Scenario(robot="b1_z1"), walk)[2].impedance
+    assert b1.kp == pytest.approx(walk.impedance.kp * s_a["b1_z1"], rel=1e-12) and b1.kr == walk.impedance.kr
+    assert scaled.impedance.kp == pytest.approx(walk.impedance.kp * s_a["go2_z1"] * 0.1, rel=1e-12)
+    assert scaled.impedance.kd == pytest.approx(walk.impedance.kd * s_a["go2_z1"] * 0.1, rel=1e-12)
 
 
 @pytest.mark.parametrize("name, speed", [("b1_z1", 0.5), ("go2_z1", 0.4)])
@@ -71,17 +77,20 @@ def test_a_unitree_robot_trots_on_sand(name, speed, example_robot_data):
     assert r.distance_travelled == pytest.approx(2.0, abs=0.05)
 
 
-def test_a_unitree_robot_recovers_from_a_push_by_stepping(example_robot_data):
-    """Issue 22's push target on one case: a velocity change of 0.6 m/s backwards (36.5 N s on the
-    60.9 kg B1 + Z1; 50 N s is the paper robot's), held on sand by stepping: no fall, tilt under
-    10 deg, at rest again by the end (measured: tilt 1.2 deg, at rest 0.9 s after the push)."""
+@pytest.mark.parametrize("name, impulse, direction", [("b1_z1", 36.5, 180.0), ("go2_z1", 12.8, 90.0)])
+def test_a_unitree_robot_recovers_from_a_push_by_stepping(name, impulse, direction, example_robot_data):
+    """Issue 22's push target on one case per robot: a velocity change of 0.6 m/s (36.5 N s
+    backwards on the 60.9 kg B1 + Z1, 12.8 N s to the left on the 21.3 kg Go2 + Z1; 50 N s is the
+    paper robot's), held on sand by stepping: no fall, tilt under 10 deg, at rest again by the
+    end (measured: B1 tilt 1.2 deg, at rest 0.9 s after the push; Go2 2.5 deg, 0.74 s, which at
+    the rule's gripper impedance, without its spec's override, never came to rest)."""
     import dataclasses
 
     from locosoil.diagrams.builders.push_recovery import PushRecoveryRun, PushScenario
 
-    s = dataclasses.replace(PushScenario("sand", 36.5, 180.0), robot="b1_z1")
-    r, _ = PushRecoveryRun("sand", 36.5, 180.0, scenario=s)
-    assert r.held and not r.fell and r.robot == "b1_z1", r.failure
+    s = dataclasses.replace(PushScenario("sand", impulse, direction), robot=name)
+    r, _ = PushRecoveryRun("sand", impulse, direction, scenario=s)
+    assert r.held and not r.fell and r.robot == name, r.failure
     assert r.steps > 0 and r.trunk_tilt_max_deg <= 10.0
 
 

@@ -74,4 +74,9 @@ def cmd_robots(args):
     print("DoF: the floating base's 6 and every joint's; L: locked (a gripper held); stand: the floating body "
           "above flat ground in the standing pose; reach: the arm's first joint to the end effector, at most; "
           "gripper rpy: its standing orientation (--target-rpy)")
+    for f in facts:  # what a spec needs beyond the gain rule, with why (the spec's gain_overrides)
+        g = f["gain_overrides"]
+        if g is not None:
+            factors = ", ".join(f"{k} x {v:g}" for k, v in g.items() if k != "reason")
+            print(f"{f['name']} gain overrides: {factors}. {g['reason']}")
     return 0

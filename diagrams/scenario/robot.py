@@ -106,6 +106,9 @@ def RobotWalk(scenario, walk):
     RefuseForSpecRobot(scenario, robot)
     scales, height = RobotSizes(robot)
     gait, swing, impedance, f_max = ScaledWalkParts(walk.gait, walk.swing, walk.impedance, walk.f_max, scales, height)
+    if impedance is not None and robot.gain_overrides is not None:  # the spec's override, with its reason
+        k = robot.gain_overrides.arm_impedance
+        impedance = dataclasses.replace(impedance, kp=impedance.kp * k, kd=impedance.kd * k)
     trigger = ScaledStepTrigger(walk.step_trigger, height, RobotGeometry().stand_height)
     return robot, RobotConfig(scenario, robot), dataclasses.replace(walk, gait=gait, swing=swing, impedance=impedance,
                                                                     f_max=f_max, step_trigger=trigger)

@@ -62,3 +62,12 @@ effort_limits:  # go2.urdf's <limit effort>, given here because Drake takes an a
   values: {FL_hip_joint: 23.7, FL_thigh_joint: 23.7, FL_calf_joint: 45.43, FR_hip_joint: 23.7, FR_thigh_joint: 23.7,
            FR_calf_joint: 45.43, RL_hip_joint: 23.7, RL_thigh_joint: 23.7, RL_calf_joint: 45.43, RR_hip_joint: 23.7,
            RR_thigh_joint: 23.7, RR_calf_joint: 45.43}
+gain_overrides:  # an override beyond the gain rule (issue 22), measured on sand
+  reason: >-
+    The rule scales the walking loop's gripper impedance by the arm's mass, but the 4.7 kg Z1 is a
+    fifth of this 21 kg robot (the paper's arm a fifteenth): at the rule's gains the impedance shook
+    the trunk (trot at 0.4 m/s on the four soft soils: height rms 20-24 mm, tilt 2.6-5.5 deg) and a
+    0.6 m/s push in none of 8 directions came to rest; at 0.1 of them 7 mm, 1.1-1.2 deg, and 8 of 8
+    at rest within 1.05 s (0.05 and 0.2 the same; 0.3: 2 of 8). The carry's gripper (trunk frame)
+    moves 13 mm against 3.8.
+  arm_impedance: 0.1

@@ -23,6 +23,7 @@ of its joint limits), source and license.
 """
 
 import contextlib
+import dataclasses
 import importlib.metadata
 import logging
 import math
@@ -281,7 +282,8 @@ def RobotFacts(spec: RobotSpec) -> dict:
             "dof": plant.num_velocities(), "leg_joints": len(spec.leg_joints()), "arm_joints": len(spec.arm.joints),
             "locked_joints": len(spec.arm.locked), "actuators": plant.num_actuators(),
             "standing_height_m": stand_height, "arm_reach_m": ArmReach(plant, ctx, spec, model),
-            "gripper_rpy_deg": GripperRpy(plant, ctx), "source": spec.source, "license": spec.license}
+            "gripper_rpy_deg": GripperRpy(plant, ctx), "source": spec.source, "license": spec.license,
+            "gain_overrides": dataclasses.asdict(spec.gain_overrides) if spec.gain_overrides is not None else None}
 
 
 def GripperRpy(plant, context) -> list:

@@ -104,6 +104,14 @@ class Actuators:
 
 
 @dataclasses.dataclass
+class GainOverrides:
+    """What a robot still needs beyond the gain rule (systems/control/gain_rule.py), with why."""
+
+    reason: str = ""  # the measurement that asked for it
+    arm_impedance: float = 1.0  # the walking loop's gripper impedance (position gains) times this
+
+
+@dataclasses.dataclass
 class RobotSpec:
     name: str = ""
     description: str = ""
@@ -119,6 +127,7 @@ class RobotSpec:
     actuators: Optional[Actuators] = None
     effort_limits: Optional[JointValues] = None
     damping: Optional[JointValues] = None
+    gain_overrides: Optional[GainOverrides] = None
     spec_dir: str = ""  # the folder relative paths start from (LoadRobotSpec sets it: the spec file's)
 
     def leg_joints(self) -> list:
@@ -200,6 +209,12 @@ def ValidateRobotSpec(spec: RobotSpec, label: str = "") -> None:
         for joint, v in values.values.items():
             if not (math.isfinite(v) and (v > 0 if positive else v >= 0)):
                 bad(f"{field}.values.{joint}", v, "> 0" if positive else ">= 0")
+    if spec.gain_overrides is not None:
+        g = spec.gain_overrides
+        if not g.reason:
+            bad("gain_overrides.reason", g.reason, "the measurement that asks for the override")
+        if not (math.isfinite(g.arm_impedance) and 0.0 < g.arm_impedance <= 10.0):
+            bad("gain_overrides.arm_impedance", g.arm_impedance, "0 < factor <= 10")
     if spec.actuators is not None and not spec.actuators.source:
         bad("actuators.source", spec.actuators.source, "where the actuators come from")
     if spec.mount is not None:
