@@ -75,6 +75,27 @@ def test_wongs_lowest_exponent_is_inside_the_grid_and_one_beyond_it_is_no_estima
             assert e["n"] == 2.5 and e["sd_n"] == np.inf and e["valid"] == 0.0
 
 
+def test_a_stiff_linear_soil_with_noisy_forces_keeps_the_linear_law():
+    """Eq. 3 at 1.6 um of sinkage (gravel x 10: K_N 2.3e8 N/m), the forces with 2 % noise (the
+    force observer's scale), 10 seeds: by least residual alone (`parsimony` 1.0, as before) eq. 4's
+    extra parameter fits the noise in 5 of them (n ~ 1.002, its damper in other units); eq. 4 must
+    beat eq. 3's residual by the parsimony share (0.7), so the law stays eq. 3 in all 10 and K_N
+    within 1 % (measured 0.22 %)."""
+    law = SoilLaw(K_N=2.3e8, damping=4.4e4, n=1.0, nonlinear=False, K_H=1.7e8, B_H=3.8e4, mu=0.8)
+    chosen_alone = 0
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        stances = []
+        for _ in range(3):
+            d, v, f = _stance(law, 1.6e-6)
+            stances.append((d, v, f * (1.0 + 0.02 * rng.standard_normal(len(f)))))
+        e = _fit(stances)
+        assert e["nonlinear"] == 0.0 and e["n"] == 1.0 and e["valid"] == 1.0
+        assert e["K"] == pytest.approx(2.3e8, rel=0.01)
+        chosen_alone += int(_fit(stances, RegressionParams(parsimony=1.0))["nonlinear"])
+    assert chosen_alone == 5
+
+
 def test_a_put_down_transient_does_not_decide_the_law():
     """A handful of samples that no candidate explains (170 N at 15 um, a put-down's first
     milliseconds) before clean eq. 4 data: the residual cap keeps the law's choice right."""

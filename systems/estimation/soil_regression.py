@@ -7,7 +7,7 @@ fits the two coefficients of
 (the damper acts only while the foot penetrates, as the law says), in scaled units (d in mm,
 d_dot in mm/s) so that the information matrix stays well conditioned. The candidates' a-priori
 (predictive) squared residuals, forgotten more slowly (whole loading cycles), choose the law:
-the best candidate, and for eq. 4 a parabola through the residuals of its neighbours gives n,
+the best candidate (eq. 4 only where it beats eq. 3 by `parsimony`), and for eq. 4 a parabola through the residuals of its neighbours gives n,
 with ln K and ln lambda interpolated at that n (a narrow band of depths makes ln K_c linear in
 n_c). Variances: sigma^2 P per
 coefficient (sigma^2 the best candidate's mean residual, P the inverse information); for n, from
@@ -59,6 +59,11 @@ class RegressionParams:
     # does not explain the force (a sinkage the robot cannot resolve: under `realistic`, the EKF's
     # millimetres against sand's 20 um) is no estimate, however many samples it has
     max_residual: float = 0.1
+    # Eq. 4 is chosen over eq. 3 only where its best exponent's residual is under this share of
+    # eq. 3's: eq. 4 has one parameter more (n), and at a stiff soil's micrometres of sinkage a
+    # band of exponents fits the same forces (measured on gravel x 10, linear: n 0.90-0.995 taken,
+    # K_N 50-74 % off in its units, the damper in another's).
+    parsimony: float = 0.7
 
 
 def initial_normal(n_feet: int, p0: float):
@@ -73,7 +78,7 @@ def regression_array(params: RegressionParams) -> np.ndarray:
     """The parameters the compiled steps read, as floats (in this order)."""
     return np.array([params.forgetting, params.selection_forgetting, params.p0, params.min_force, params.huber,
                      params.reset_error, params.reset_samples, params.min_samples, params.max_sd_K,
-                     params.max_residual])
+                     params.max_residual, params.parsimony])
 
 
 _NONLINEAR = CANDIDATE_NONLINEAR.astype(np.float64)
@@ -89,6 +94,17 @@ def _phi(d, d_dot, c):
 
 
 @njit(cache=True)
+def best_candidate(J, f, parsimony):
+    """Foot f's law: the eq. 4 exponent of least residual J (the argmin of J / N: N is the foot's,
+    the same for every candidate), unless eq. 3's (candidate 0) is within `parsimony` of it."""
+    c = 1
+    for k in range(2, J.shape[1]):
+        if J[f, k] < J[f, c]:
+            c = k
+    return c if J[f, c] < parsimony * J[f, 0] else 0
+
+
+@njit(cache=True)
 def foot_reset(theta, R, z, J, N, misses, f, d, d_dot, y, prm):
     """The change detector on foot f's sample (d, d_dot, y = f_n), in place: whether the best
     candidate's a-priori error exceeds `reset_error` of the force; `misses` counts such samples in
@@ -96,10 +112,7 @@ def foot_reset(theta, R, z, J, N, misses, f, d, d_dot, y, prm):
     p0, reset_error, reset_samples, min_samples = prm[2], prm[5], prm[6], prm[7]
     if N[f] <= min_samples:
         return
-    c = 0
-    for k in range(1, J.shape[1]):
-        if J[f, k] < J[f, c]:  # argmin of J / N: N is the foot's, the same for every candidate
-            c = k
+    c = best_candidate(J, f, prm[10])
     a, b = _phi(d, d_dot, c)
     e = y - (a * theta[f, c, 0] + b * theta[f, c, 1])
     misses[f] = misses[f] + 1.0 if abs(e) > reset_error * abs(y) else 0.0
@@ -191,10 +204,7 @@ def foot_estimate(theta, R, J, N, Y, f, prm, out):
     if N[f] <= 2.0:
         out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7] = 0.0, 0.0, 1.0, 0.0, 0.0, np.inf, np.inf, np.inf
         return
-    c = 0
-    for k in range(1, J.shape[1]):
-        if J[f, k] < J[f, c]:
-            c = k
+    c = best_candidate(J, f, prm[10])
     s2 = J[f, c] / N[f]
     n, nonlinear = CANDIDATE_N[c], _NONLINEAR[c] != 0.0
     K, b = _physical(theta[f, c, 0], theta[f, c, 1], n, nonlinear)
