@@ -311,6 +311,29 @@ def test_a_foothold_is_kept_off_an_edge_on_the_side_it_took():
     assert clear_foothold(m, np.array([0.5, 0.0]), (1.0, 0.0)) [0] == pytest.approx([0.5, 0.0])
 
 
+def test_the_leg_mpcs_friction_pyramid_is_in_the_grounds_frame():
+    """On flat ground the rows are the world pyramid's ([+-1, 0, -mu], [0, +-1, -mu]) exactly; on
+    any slope they are those rows rotated into the ground's frame [t_1 t_2 n] (to 1e-15), so a
+    force at mu in the local frame lies on the boundary. On a 10 deg slope the world pyramid accepts
+    f_x = 0.6 f_z uphill, a local ratio of 0.86 against mu 0.8: before, the feet slid 29-35 mm a
+    stance trotting up it (the next test; 2.7 mm since)."""
+    from locosoil.systems.control.leg_force_mpc import friction_pyramid
+
+    mu = 0.8
+    assert np.array_equal(friction_pyramid(mu), [[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu]])
+    for grad in ((math.tan(math.radians(10.0)), 0.0), (0.1, -0.25)):
+        rows = friction_pyramid(mu, grad)
+        n = np.array([-grad[0], -grad[1], 1.0]) / np.linalg.norm([grad[0], grad[1], 1.0])
+        t1 = np.cross([0.0, 1.0, 0.0], n)
+        t1 /= np.linalg.norm(t1)
+        R = np.column_stack([t1, np.cross(n, t1), n])  # ground frame in world
+        assert np.allclose(rows, friction_pyramid(mu) @ R.T, atol=1e-15)
+        assert rows[0] @ (R @ [mu, 0.0, 1.0]) == pytest.approx(0.0, abs=1e-15)
+    slope = friction_pyramid(mu, (math.tan(math.radians(10.0)), 0.0))
+    f = np.array([0.6, 0.0, 1.0])  # world: uphill push at 0.6 of the vertical
+    assert np.all(friction_pyramid(0.8) @ f <= 0.0) and (slope @ f).max() > 0.0
+
+
 @pytest.mark.slow
 def test_trotting_up_a_10_degree_sand_slope():
     """2 m at 0.4 m/s over a 10 deg sand slope 1.2 m long, stopping on its level top (the course

@@ -16,7 +16,8 @@ model is the trunk's dynamics with the robot-soil interaction:
 - offset-free: d_hat (6, rad/s^2 and m/s^2 on the base) is a disturbance estimated every tick from the
   velocity innovation and carried in the model's affine term, so a constant model error (the arm's
   reaction, the legs' own dynamics, soil mismatch) leaves no steady-state offset;
-- constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z, leg torque
+- constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z (on a ground map
+  in the frame of the ground under the foot, |t_a . f| <= mu n . f: `friction_pyramid`), leg torque
   limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max(max_sinkage, d_i now)
   (a foot that a plastic soil holds deeper than the bound may not be pushed deeper, but a bound
   below its depth left no feasible plan: measured, 60-95 mm in dry sand under a learnt soft law,
@@ -40,6 +41,7 @@ trunk pose it holds (p_ref, q_ref: measured at its first tick), and the model in
 
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -51,6 +53,7 @@ from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, Mp
 from locosoil.systems.control.condensed_model import zoh_discretize
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.sensing.terrain_view import gradient as ground_gradient
 from locosoil.systems.sensing.terrain_view import height as ground_height
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, FromEstimate, foot_rows
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
@@ -103,6 +106,17 @@ def LegModel(Psi, K, Bs, T: float):
         B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
     Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), T)
     return Ad, Bd_all[:, :nu], Bd_all[:, nu:]
+
+
+def friction_pyramid(mu: float, grad=(0.0, 0.0)) -> np.ndarray:
+    """The pyramid's rows (4 x 3) on a foot's world force f, rows @ f <= 0: |t_a . f| <= mu n . f
+    in the frame of the ground under it (normal n, tangents t_1 in the x-z plane and t_2 = n x t_1)
+    from the ground's gradient (dz/dx, dz/dy); on flat ground [+-1, 0, -mu], [0, +-1, -mu]."""
+    gx, gy = float(grad[0]), float(grad[1])
+    n = np.array([-gx, -gy, 1.0]) / math.sqrt(gx * gx + gy * gy + 1.0)
+    t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
+    t2 = np.cross(n, t1)
+    return np.array([t1 - mu * n, -t1 - mu * n, t2 - mu * n, -t2 - mu * n])
 
 
 def trunk_pose(x, nq):
@@ -278,10 +292,11 @@ class LegForceMpc(MpcController):
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks, stance)
         laws, mu = self._FootSoils(context)
-        r, d, K, Bs, J_leg = [], [], [], [], []
+        r, d, K, Bs, J_leg, xy = [], [], [], [], [], []
         for i, name in enumerate(self._feet):
             task = osf.task(name)
             r.append(task.p_W - p_WB)
+            xy.append(task.p_W[0:2])
             depth = ground_height(self._terrain, task.p_W[0], task.p_W[1]) - (task.p_W[2] - self._radii[i])
             di = max(depth, 0.0)
             d_dot = -task.v_W[2]
@@ -327,8 +342,11 @@ class LegForceMpc(MpcController):
         # Per foot 10 rows: the friction pyramid (4, at the foot's friction) and -tau_max <= -J^T f - tau_g <=
         # tau_max (6); the rows are rebuilt every tick.
         G = self._G_static.copy()
-        for i in range(N_FEET):  # each foot's pyramid at its soil's friction
-            G[10 * i:10 * i + 4, 3 * i + 2] = -mu[i]
+        for i in range(N_FEET):  # each foot's pyramid at its soil's friction, on a map in the ground's frame
+            if self._terrain is None:
+                G[10 * i:10 * i + 4, 3 * i + 2] = -mu[i]
+            else:
+                G[10 * i:10 * i + 4, 3 * i:3 * i + 3] = friction_pyramid(mu[i], ground_gradient(self._terrain, *xy[i]))
         g = np.zeros(self._n_general)
         tau_max = self._tau_max
         for i in range(N_FEET):
