@@ -7,13 +7,14 @@ fits the two coefficients of
 (the damper acts only while the foot penetrates, as the law says), in scaled units (d in mm,
 d_dot in mm/s) so that the information matrix stays well conditioned. The candidates' a-priori
 (predictive) squared residuals, forgotten more slowly (whole loading cycles), choose the law:
-the best candidate (eq. 4 only where it beats eq. 3 by `parsimony`), and for eq. 4 a parabola through the residuals of its neighbours gives n,
-with ln K and ln lambda interpolated at that n (a narrow band of depths makes ln K_c linear in
-n_c). Variances: sigma^2 P per
-coefficient (sigma^2 the best candidate's mean residual, P the inverse information); for n, from
-the parabola's curvature, sd_n = sqrt(J_min / (N_eff a)); a best law at the grid's edge (n = 0.3
-or 2.5) has no parabola, its n is a bound (sd_n infinite) and the law is never valid. The forgetting is directional (see
-`update_normal`): no wind-up in a direction the data stop exciting. A change of soil under a foot
+the best candidate (eq. 4 only where it beats eq. 3 by `parsimony`), and for eq. 4 a parabola
+through the residuals of its neighbours gives n, with ln K and ln lambda interpolated at that n
+(a narrow band of depths makes ln K_c linear in n_c). Variances: sigma^2 P per coefficient
+(sigma^2 the best candidate's mean residual, P the inverse information); for n, from the
+parabola's curvature, sd_n = sqrt(J_min / (N_eff a)); a best law at the grid's edge (n = 0.3 or
+2.5) has no parabola, its n is a bound (sd_n infinite) and the law is never valid. The
+forgetting is directional (see `update_normal`): no wind-up in a direction the data stop
+exciting. A change of soil under a foot
 (its best law's prediction off by 50 % for 20 ms) resets that foot's banks (`foot_reset`).
 """
 
@@ -96,7 +97,8 @@ def _phi(d, d_dot, c):
 @njit(cache=True)
 def best_candidate(J, f, parsimony):
     """Foot f's law: the eq. 4 exponent of least residual J (the argmin of J / N: N is the foot's,
-    the same for every candidate), unless eq. 3's (candidate 0) is within `parsimony` of it."""
+    the same for every candidate) where its J is under `parsimony` times eq. 3's, else eq. 3
+    (candidate 0)."""
     c = 1
     for k in range(2, J.shape[1]):
         if J[f, k] < J[f, c]:
