@@ -68,6 +68,6 @@ gain_overrides:  # an override beyond the gain rule (issue 22), measured on sand
     fifth of this 21 kg robot (the paper's arm a fifteenth): at the rule's gains the impedance shook
     the trunk (trot at 0.4 m/s on the four soft soils: height rms 20-24 mm, tilt 2.6-5.5 deg) and a
     0.6 m/s push in none of 8 directions came to rest; at 0.1 of them 7 mm, 1.1-1.2 deg, and 8 of 8
-    at rest within 1.05 s (0.05 and 0.2 the same; 0.3: 2 of 8). The carry's gripper (trunk frame)
+    at rest within 1.21 s (0.05 and 0.2 the same; 0.3: 2 of 8). The carry's gripper (trunk frame)
     moves 16.6 mm against 3.8.
   arm_impedance: 0.1
