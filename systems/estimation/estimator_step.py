@@ -15,11 +15,15 @@ the estimator's state (views of its Context's discrete state):
 
 import math
 
+import numpy as np
+
 # Called by their own names (see systems/soil/soil_kernel.py: a dispatcher bound to another name is slower).
 from locosoil.systems.estimation import foot_force_observer, soil_regression, traction_fit
 from locosoil.systems.estimation.foot_force_observer import leg_forces
 from locosoil.systems.estimation.soil_regression import foot_reset, foot_update
 from locosoil.systems.estimation.traction_fit import foot_traction
+from locosoil.systems.multibody import leg_dynamics
+from locosoil.systems.multibody.leg_dynamics import leg_residual
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers
 from locosoil.systems.soil import ground_frames
 from locosoil.systems.soil.ground_frames import ground_point
@@ -66,6 +70,37 @@ def estimator_step(x, nq, chain, qi, vi, rhs, stance, grid, meta, normal_prm, tr
         foot_traction(friction[i], in_stance, f_n > loads[0], f_n > loads[1], f_n, f_t, v_t, px, py, traction_prm)
 
 
+
+@njit(cache=True)
+def estimator_sample(xd, at, x, u, half_feedback, h, nq, chain, qi, vi, inertia, joint_terms, gravity, B_legs,
+                     stance, grid, meta, normal_prm, traction_prm, loads, n_candidates, samples):
+    """SoilEstimator's whole sample in one call, in place on its state vector xd (the Context's
+    discrete state): the actuation u's state feedback moved to the period's mean state (u +=
+    half_feedback (x_prev - x); half_feedback 0 x 0: none), the observer's residual
+    (leg_dynamics.leg_residual), `estimator_step`, the forces and x_prev written back. at: the
+    offsets in xd of [x_prev, theta, R, z, J, N, Y, misses, friction, forces, friction's fields]."""
+    nx, F, C = len(x), stance.shape[0], n_candidates
+    x_prev = xd[at[0]:at[0] + nx].copy()
+    if half_feedback.shape[0] > 0:
+        for r in range(len(u)):
+            acc = 0.0
+            for c in range(nx):
+                acc += half_feedback[r, c] * (x_prev[c] - x[c])
+            u[r] += acc
+    rhs = np.empty(nx - nq)
+    leg_residual(x_prev, x, u, h, nq, chain, qi, vi, inertia, joint_terms, gravity, B_legs, rhs)
+    estimator_step(x, nq, chain, qi, vi, rhs, stance, grid, meta, normal_prm, traction_prm, loads,
+                   xd[at[1]:at[1] + F * C * 2].reshape((F, C, 2)), xd[at[2]:at[2] + F * C * 4].reshape((F, C, 2, 2)),
+                   xd[at[3]:at[3] + F * C * 2].reshape((F, C, 2)), xd[at[4]:at[4] + F * C].reshape((F, C)),
+                   xd[at[5]:at[5] + F], xd[at[6]:at[6] + F], xd[at[7]:at[7] + F],
+                   xd[at[8]:at[8] + F * at[10]].reshape((F, at[10])), samples)
+    for i in range(F):
+        for k in range(3):
+            xd[at[9] + 3 * i + k] = samples[i, k]
+    xd[at[0]:at[0] + nx] = x
+
+
 # its cache holds the compiled functions it calls from these files (and serial_leg's)
-FlushStaleCallers(estimator_step, sources=[foot_force_observer.__file__, soil_regression.__file__, traction_fit.__file__,
-                                           ground_frames.__file__])
+FlushStaleCallers(estimator_step, estimator_sample, sources=[
+    foot_force_observer.__file__, soil_regression.__file__, traction_fit.__file__, ground_frames.__file__,
+    leg_dynamics.__file__])

@@ -54,6 +54,9 @@ class FootForceObserver:
         self._inertia, self._joint_terms = LegInertias(plant, legs)
         self._gravity = np.array(plant.gravity_field().gravity_vector(), float)
         self._B_legs = np.ascontiguousarray(self._B[self._vi.ravel()])  # the legs' rows of B (12 x na)
+        # what leg_residual takes (estimator_step.estimator_sample calls it compiled)
+        self.inertia, self.joint_terms, self.gravity, self.B_legs = (self._inertia, self._joint_terms, self._gravity,
+                                                                     self._B_legs)
 
     def _Midpoint(self, x_prev, x):
         mid = 0.5 * (x_prev + x)

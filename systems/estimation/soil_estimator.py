@@ -15,9 +15,10 @@ and per foot in stance
 - the force's normal and tangential parts, and whether the foot slides (tangential speed);
 and runs the regressions of `soil_regression` (the normal law by a bank of RLS) and
 `traction_fit` (the friction from slipping samples, or a lower bound, and the shear curve). No
-true soil, no true state under `realistic`. Per step: the observer's inverse-dynamics pass on the
-legs (compiled, systems/multibody/leg_dynamics) and one compiled call (`estimator_step`) for the
-rest; ~70 us a step (105 with the plant's own inverse dynamics; 700 in numpy).
+true soil, no true state under `realistic`. Per step: one compiled call
+(`estimator_step.estimator_sample`: the observer's inverse-dynamics pass on the legs, the
+regressions, the state written in place); ~70 us a step with the pass and the rest as two calls
+and numpy between them (105 with the plant's own inverse dynamics; 700 in numpy).
 
 Ports: inputs `state` (nq + nv), `actuation` (na), `contact` (4); outputs `soil_estimate` (60,
 systems.soil.soil_estimate's layout; current at multiples of READ_PERIOD, 5 ms, held between) and `foot_forces` (12, N, world: the observer's forces).
@@ -29,7 +30,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.estimation.estimator_step import estimator_step
+from locosoil.systems.estimation.estimator_step import estimator_sample
 from locosoil.systems.estimation.foot_force_observer import FootForceObserver
 from locosoil.systems.estimation.soil_regression import (N_CANDIDATES, RegressionParams, initial_normal,
                                                          normal_estimate, regression_array)
@@ -76,7 +77,7 @@ class SoilEstimator(LeafSystem):
         self._h, self._params, self._traction = period, params, traction
         self._pack_every = max(1, int(round(READ_PERIOD / period)))
         # u's state feedback K x moved from the period's end to its mean state: + (K / 2) (x_prev - x)
-        self._half_feedback = None if feedback is None else 0.5 * np.asarray(feedback, float)
+        self._half_feedback = np.zeros((0, 0)) if feedback is None else 0.5 * np.asarray(feedback, float)
         # The ratios |f_t| / f_n of feet carrying less than this are left out of the friction:
         # the observer's error (~10 N) over a light load is no ratio (N).
         weight = plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81  # N
@@ -89,6 +90,9 @@ class SoilEstimator(LeafSystem):
         self._chain, self._qi, self._vi = SerialChainArrays(plant, legs or RobotLegs(plant))
         self._observer = FootForceObserver(plant, legs)
         self._S = _layout(self._nx)
+        self._at = np.array([self._S[k].start for k in ("x_prev", "theta", "R", "z", "J", "N", "Y", "misses",
+                                                        "friction", "forces")] + [len(TRACTION_FIELDS)], np.int64)
+        self._samples = np.zeros((N_FEET, 9))  # scratch of estimator_sample: leg_forces' [f, p_WF, v_WF]
         x0 = np.zeros(self._S["forces"].stop)
         x0[self._S["x_prev"]] = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
         theta, R, z, J, N = initial_normal(N_FEET, params.p0)
@@ -128,22 +132,18 @@ class SoilEstimator(LeafSystem):
         if xd[S["started"]][0] == 0.0:
             xd[S["x_prev"]], xd[S["started"]] = x, 1.0
             return
-        x_prev, u = xd[S["x_prev"]].copy(), np.array(self._actuation.Eval(context))
-        if self._half_feedback is not None:  # the state-feedback part of u, averaged over the period
-            u += self._half_feedback @ (x_prev - x)
-        shape = (N_FEET, N_CANDIDATES)
-        theta, R, z = xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2)), xd[S["z"]].reshape(shape + (2,))
-        J, N, Y, fr = xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["Y"]], xd[S["friction"]].reshape(N_FEET, -1)
-        samples = np.zeros((N_FEET, 9))
-        estimator_step(x, self._nq, self._chain, self._qi, self._vi, self._observer.residual(x_prev, x, u, self._h),
-                       np.array(self._contact.Eval(context)), self._grid, self._meta, self._normal_prm,
-                       self._traction_prm, self._loads, theta, R, z, J, N, Y, xd[S["misses"]], fr, samples)
+        o = self._observer
+        estimator_sample(xd, self._at, x, np.array(self._actuation.Eval(context)), self._half_feedback, self._h,
+                         self._nq, self._chain, self._qi, self._vi, o.inertia, o.joint_terms, o.gravity, o.B_legs,
+                         np.array(self._contact.Eval(context)), self._grid, self._meta, self._normal_prm,
+                         self._traction_prm, self._loads, N_CANDIDATES, self._samples)
         # The estimate is read at multiples of READ_PERIOD (the MPC's ticks, the logger): it is
         # packed by the update one period before each, which those reads see (a read at T sees
         # the update at T - h); the regressions themselves run every step.
         k = int(round(context.get_time() / self._h))
         if (k + 1) % self._pack_every == 0:
+            shape = (N_FEET, N_CANDIDATES)
+            theta, R = xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2))
+            J, N, Y, fr = xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["Y"]], xd[S["friction"]].reshape(N_FEET, -1)
             xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, self._params, Y),
                                            *traction_estimate(fr, self._traction), N)
-        xd[S["forces"]] = samples[:, 0:3].ravel()
-        xd[S["x_prev"]] = x
