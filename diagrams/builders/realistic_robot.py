@@ -86,6 +86,9 @@ class RealismPorts:
     # OutputPort: the joint torques the actuators deliver (the robot's joint torque sensing), or
     # None: the command is what the joints get
     applied_torque: object = None
+    # InputPort: the estimator's sensed ground forces on the feet (12, N, world; a walking loop
+    # connects its soil estimator's force observer), or None
+    foot_forces: object = None
 
 
 def AddRealism(builder, station, info, scenario, controller_plant, contact=None, camera: bool = True,
@@ -114,7 +117,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     nq, nv = true_plant.num_positions(), true_plant.num_velocities()
     state = station.GetOutputPort("state")
     measured, actuation = state, station.GetInputPort("actuation")
-    estimated = applied = None
+    estimated = applied = foot_forces = None
     targets, arm_target = [], None
     if r.on("encoders") or r.on("estimator"):
         enc_p = r.encoder if r.on("encoders") else EncoderParams(bits=0, noise=0.0, velocity_cutoff=None)
@@ -149,6 +152,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
                 builder.Connect(contact, ekf.GetInputPort("contact"))
             measured = state if r.shadow_estimator else ekf.GetOutputPort("estimated_state")
             estimated = ekf.GetOutputPort("estimated_state")
+            foot_forces = ekf.GetInputPort("foot_forces")
         else:
             measured = estimated = enc.GetOutputPort("measured_state")
     if r.on("actuators"):
@@ -168,7 +172,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
         builder.Connect(measured, servo.GetInputPort("state"))
         builder.Connect(cam.GetOutputPort("measured_offset"), servo.GetInputPort("measured_offset"))
         targets, arm_target = [servo.GetInputPort("target"), cam.GetInputPort("target")], servo.GetOutputPort("target")
-    return RealismPorts(measured, actuation, targets, arm_target, estimated, applied)
+    return RealismPorts(measured, actuation, targets, arm_target, estimated, applied, foot_forces)
 
 
 def MpcOutput(builder, scenario, mpc, port_name: str, time_step: float):

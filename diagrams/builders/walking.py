@@ -169,7 +169,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
                                  None if sensed else WholeBodyCommandGains.Of(plant, config.command, not pose).K,
                                  legs=RobotLegs(plant, radii))
     logged["soil_estimate"] = estimator.GetOutputPort("soil_estimate")
-    builder.Connect(estimator.GetOutputPort("foot_forces"), swing.GetInputPort("foot_forces"))  # the sensed forces
+    for port in (swing.GetInputPort("foot_forces"), real and real.foot_forces):  # the sensed forces: the swing
+        builder.Connect(estimator.GetOutputPort("foot_forces"), port) if port else None  # legs', the EKF's
     if config.adapt:  # the learnt soil feeds the leg MPC (else it is only reported)
         builder.Connect(estimator.GetOutputPort("soil_estimate"), leg.GetInputPort("soil_estimate"))
     builder.ExportInput(station.GetInputPort("applied_spatial_force"), "applied_spatial_force")

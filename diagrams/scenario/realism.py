@@ -147,7 +147,8 @@ def ValidateRealism(r: Realism) -> None:
               ("ekf.kinematic_noise", r.ekf.kinematic_noise, 1e-6, 0.1),
               ("ekf.foot_velocity_noise", r.ekf.foot_velocity_noise, 1e-6, 10),
               ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
-              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1),
+              ("ekf.ground_noise", r.ekf.ground_noise, 0, 1), ("ekf.touch_force", r.ekf.touch_force, 1, 1e4),
+              ("ekf.sink_gate", r.ekf.sink_gate, 1e-3, 100), ("ekf.shallow_depth", r.ekf.shallow_depth, 0, 1),
               ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10)]
     if r.map_noise is not None:
         checks.append(("map_noise", r.map_noise, 0, 0.2))

@@ -18,7 +18,8 @@ db_a, db_w].
 - the ground (`ground_noise`): each still foot's height is measured as the ground's under it
   (flat: z = 0; on a ground map, the map the robot sees, `terrain`) plus the feet's mean offset
   from it at the start (their sinkage), so the height does not drift with the soil's unobserved
-  sinkage and rebound;
+  sinkage and rebound; walking (the `foot_forces` input), each touchdown is measured on the map,
+  the offset only under feet that did not sink since, and the slip gate is per axis (EstimatorParams);
 - a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
   position is reset each update to where the kinematics put it, with `swing_reset` (m) of
   uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
@@ -30,12 +31,13 @@ trunk pose (input `state`, read only then, as a robot's odometry frame is define
 
 Ports: inputs `measured_acceleration`, `measured_angular_velocity` (3, IMU at the trunk's
 origin, trunk frame), `joint_positions`, `joint_velocities` (18, encoders), `contact` (4, 1 =
-stance; optional: all stance when not connected), `state` (the plant's, initialization only);
-output `estimated_state` ([q; v] in the plant's layout: the filter's trunk, the encoders'
+stance; optional: all stance when not connected), `foot_forces` (12, N, world: the force observer's;
+optional), `state` (the plant's, initialization only); output `estimated_state` ([q; v] in the plant's layout: the filter's trunk, the encoders'
 joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w] and P (27 x 27).
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.math import RotationMatrix
@@ -48,6 +50,7 @@ from locosoil.systems.sensing.terrain_view import gradient, height
 
 N_FEET = len(LEG_NAMES)
 NE = 27  # error-state size
+_DOWN_AT_START, _LIFTED, _AIRBORNE, _TOUCHED = 0.0, 1.0, 2.0, 3.0  # a foot's touchdown state (`foot_forces`)
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
 
@@ -75,6 +78,22 @@ class EstimatorParams:
     # unobservable, and on soil each stance adds its unobserved sinkage and rebound: measured
     # without it, the height estimate drifted 24-66 mm over a 5 m trot on gravel. 0: off.
     ground_noise: float = 0.005  # m
+    # With `foot_forces` (the force observer's), for feet on soil that sinks (dry sand: 60-100 mm
+    # a stance, at up to 0.3 m/s):
+    # - a landing foot is on the surface when its sensed normal force exceeds `touch_force` (N)
+    #   with the foot stopped along the normal (slower than `sink_gate`), the load held until the
+    #   swing legs flag the touchdown: its kinematic point then is measured on the map
+    #   (`ground_noise`). Measured on the realistic transition course: at 30 N, or at 100 N on a
+    #   foot still moving in, the swing's transients (30-300 N, 10-20 mm above the ground) stood
+    #   the trunk 10-30 mm low. The start's offset is measured only under feet down since the
+    #   start, or whose state sank less than `shallow_depth` (m) since their touch (on dry sand
+    #   the offset pulled the estimate up 60-100 mm; Table I's static sinkage is 1-3 mm);
+    # - the slip gate is per axis of the ground's frame: a foot whose tangential residual exceeds
+    #   `slip_gate` slides (not measured); one whose normal residual exceeds `sink_gate` (m/s)
+    #   sinks: its tangential rows are measured, its normal coordinate reset to the kinematics.
+    touch_force: float = 100.0  # N
+    shallow_depth: float = 0.005  # m
+    sink_gate: float = 0.05  # m/s (foot_velocity_noise: a foot sinking faster is no still point)
     initial_position_sigma: float = 0.005  # m per horizontal axis: the start is known to this (1 sigma)
     initial_tilt_sigma: float = 0.0035  # rad (0.2 deg) roll and pitch: an IMU-levelled start
     initial_yaw_sigma: float = 0.0087  # rad (0.5 deg)
@@ -123,6 +142,7 @@ class TrunkStateEstimator(LeafSystem):
         self._qj = self.DeclareVectorInputPort("joint_positions", nj)
         self._vj = self.DeclareVectorInputPort("joint_velocities", nj)
         self._contact = self.DeclareVectorInputPort("contact", N_FEET)
+        self._forces = self.DeclareVectorInputPort("foot_forces", 3 * N_FEET)
         self._truth = self.DeclareVectorInputPort("state", self._nq + self._nv)
         # A unit quaternion before the initialization event sets the state: an output evaluated
         # earlier (another system's initialization reading the controllers) is finite.
@@ -130,6 +150,9 @@ class TrunkStateEstimator(LeafSystem):
         # s: when each stance flag rose (-inf: down from the start; NaN: in swing)
         self._since = self.DeclareDiscreteState(np.full(N_FEET, -np.inf))
         self._ground = self.DeclareDiscreteState(1)  # m, the feet's mean height above the ground at the start
+        # per foot (with `foot_forces`): [state: 0 down since the start, 1 lifted, 2 unloaded in the air,
+        # 3 landed; a touch candidate (1/0); its residual map - z and its point's z (m)]
+        self._touch = self.DeclareDiscreteState(np.zeros(4 * N_FEET))
         self._P = self.DeclareDiscreteState(NE * NE)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
@@ -187,11 +210,10 @@ class TrunkStateEstimator(LeafSystem):
         under = [height(self._terrain, f[3 * i], f[3 * i + 1]) for i in range(N_FEET)]
         discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3] - np.array(under)))])
         discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
+        discrete_state.get_mutable_vector(self._touch).SetFromVector(np.zeros(4 * N_FEET))
 
     def _Stance(self, context) -> np.ndarray:
-        if not self._contact.HasValue(context):
-            return np.ones(N_FEET, bool)
-        return self._contact.Eval(context) > 0.5
+        return self._contact.Eval(context) > 0.5 if self._contact.HasValue(context) else np.ones(N_FEET, bool)
 
     def _Update(self, context, discrete_state):
         prm, h = self._p, self._h
@@ -235,37 +257,12 @@ class TrunkStateEstimator(LeafSystem):
             P[:, c] = 0.0
             P[c, c] = np.eye(3) * prm.swing_reset ** 2
         # ---- update: stance feet's positions in the trunk frame and zero velocities ----
-        for i in np.nonzero(stance)[0]:  # the slip gate
-            if np.linalg.norm(v + R @ (np.cross(w, s[i]) + Jqd[i])) > prm.slip_gate:
-                stance[i] = False
-        legs = np.nonzero(stance)[0]
-        if len(legs):
-            m = len(legs)
-            ng = m if prm.ground_noise > 0 else 0
-            H = np.zeros((6 * m + ng, NE))
-            r = np.zeros(6 * m + ng)
-            Rn = np.zeros(6 * m + ng)
-            offset = context.get_discrete_state(self._ground).value()[0]
-            for k, i in enumerate(legs[:ng]):  # f_z,i = the ground's height under it (+ the start's offset)
-                z, (gx, gy) = height(self._terrain, f[i, 0], f[i, 1]), gradient(self._terrain, f[i, 0], f[i, 1])
-                H[6 * m + k, 9 + 3 * i:12 + 3 * i] = [-gx, -gy, 1.0]
-                r[6 * m + k] = z + offset - f[i, 2]
-                Rn[6 * m + k] = prm.ground_noise ** 2
-            for k, i in enumerate(legs):
-                hi = R.T @ (f[i] - p)
-                rows = slice(3 * k, 3 * k + 3)
-                H[rows, 0:3] = -R.T
-                H[rows, 6:9] = skew(hi)
-                H[rows, 9 + 3 * i:12 + 3 * i] = R.T
-                r[rows] = s[i] - hi
-                Rn[rows] = prm.kinematic_noise ** 2
-                u = np.cross(w, s[i]) + Jqd[i]
-                rows = slice(3 * m + 3 * k, 3 * m + 3 * k + 3)
-                H[rows, 3:6] = np.eye(3)
-                H[rows, 6:9] = -R @ skew(u)
-                H[rows, 24:27] = R @ skew(s[i])
-                r[rows] = -(v + R @ u)
-                Rn[rows] = prm.foot_velocity_noise ** 2
+        if self._forces.HasValue(context):  # walking: the touchdowns, the gate per axis
+            H, r, Rn, f, P = self._WalkingRows(context, discrete_state, p, v, R, w, s, Jqd, f, P, flags, stance,
+                                               ~flags & ~np.isnan(prev))
+        else:
+            H, r, Rn = self._StandingRows(context, p, v, R, w, s, Jqd, f, stance)
+        if len(r):
             S = H @ P @ H.T + np.diag(Rn)
             K = np.linalg.solve(S, H @ P).T
             dx = K @ r
@@ -281,6 +278,113 @@ class TrunkStateEstimator(LeafSystem):
         xe = np.concatenate([p, v, quaternion_from_rotation(R), f.ravel(), ba, bw])
         discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
         discrete_state.get_mutable_vector(self._P).SetFromVector(P.ravel())
+
+    def _StandingRows(self, context, p, v, R, w, s, Jqd, f, stance):
+        """(H, r, noise variances) of the settled stance feet: positions in the trunk frame, zero
+        velocities (the slip gate on the whole residual) and heights at the start's offset."""
+        prm = self._p
+        for i in np.nonzero(stance)[0]:  # the slip gate
+            if np.linalg.norm(v + R @ (np.cross(w, s[i]) + Jqd[i])) > prm.slip_gate:
+                stance[i] = False
+        legs = np.nonzero(stance)[0]
+        m = len(legs)
+        ng = m if prm.ground_noise > 0 else 0
+        H = np.zeros((6 * m + ng, NE))
+        r = np.zeros(6 * m + ng)
+        Rn = np.zeros(6 * m + ng)
+        offset = context.get_discrete_state(self._ground).value()[0]
+        for k, i in enumerate(legs[:ng]):  # f_z,i = the ground's height under it (+ the start's offset)
+            z, (gx, gy) = height(self._terrain, f[i, 0], f[i, 1]), gradient(self._terrain, f[i, 0], f[i, 1])
+            H[6 * m + k, 9 + 3 * i:12 + 3 * i] = [-gx, -gy, 1.0]
+            r[6 * m + k] = z + offset - f[i, 2]
+            Rn[6 * m + k] = prm.ground_noise ** 2
+        for k, i in enumerate(legs):
+            kin, vel = self._FootBlocks(p, v, R, w, s, Jqd, f, i)
+            H[3 * k:3 * k + 3], r[3 * k:3 * k + 3] = kin
+            H[3 * m + 3 * k:3 * m + 3 * k + 3], r[3 * m + 3 * k:3 * m + 3 * k + 3] = vel
+            Rn[3 * k:3 * k + 3] = prm.kinematic_noise ** 2
+            Rn[3 * m + 3 * k:3 * m + 3 * k + 3] = prm.foot_velocity_noise ** 2
+        return H, r, Rn
+
+    @staticmethod
+    def _FootBlocks(p, v, R, w, s, Jqd, f, i) -> tuple:
+        """((H, r) of foot i's position in the trunk frame, (H, r) of its zero velocity, world)."""
+        hi, u = R.T @ (f[i] - p), np.cross(w, s[i]) + Jqd[i]
+        Hk, Hv = np.zeros((3, NE)), np.zeros((3, NE))
+        Hk[:, 0:3] = -R.T
+        Hk[:, 6:9] = skew(hi)
+        Hk[:, 9 + 3 * i:12 + 3 * i] = R.T
+        Hv[:, 3:6] = np.eye(3)
+        Hv[:, 6:9] = -R @ skew(u)
+        Hv[:, 24:27] = R @ skew(s[i])
+        return (Hk, s[i] - hi), (Hv, -(v + R @ u))
+
+    def _WalkingRows(self, context, discrete_state, p, v, R, w, s, Jqd, f, P, flags, stance, lifted):
+        """(H, r, noise variances, f, P) of a walking robot's feet (EstimatorParams' `touch_force`,
+        `sink_gate`): each touchdown's point on the map; each settled stance foot's position and
+        zero velocity in the ground's frame under it, the normal rows left out of a sinking foot
+        (its normal coordinate reset to the kinematics) and a sliding foot left out; the start's
+        height offset for the feet that have not lifted. `lifted`: the feet whose flag fell now."""
+        prm = self._p
+        state = context.get_discrete_state(self._touch).value().copy()
+        touch, cand, r_c, z_t = (state[k * N_FEET:(k + 1) * N_FEET] for k in range(4))
+        forces = self._forces.Eval(context).reshape(N_FEET, 3)
+        blocks = []  # (H rows, r, noise variance)
+        offset = context.get_discrete_state(self._ground).value()[0]
+        for i in range(N_FEET):
+            pf = p + R @ s[i]  # the foot's point by the kinematics
+            gx, gy = gradient(self._terrain, pf[0], pf[1])
+            g = np.array([-gx, -gy, 1.0])
+            n = g / math.sqrt(1.0 + gx * gx + gy * gy)
+            load, vf = float(n @ forces[i]), v + R @ (np.cross(w, s[i]) + Jqd[i])  # N; the foot's velocity, m/s
+            if lifted[i]:  # lift-off: a touch to come
+                touch[i], cand[i] = _LIFTED, 0.0
+            if touch[i] == _LIFTED and load < prm.touch_force:
+                touch[i] = _AIRBORNE
+            elif touch[i] == _AIRBORNE:
+                if load < prm.touch_force:
+                    cand[i] = 0.0  # a swing's transient, not the ground
+                elif cand[i] == 0.0 and abs(n @ vf) < prm.sink_gate:
+                    cand[i], r_c[i], z_t[i] = 1.0, height(self._terrain, pf[0], pf[1]) - pf[2], pf[2]  # loaded, stopped
+                if flags[i] and cand[i] == 1.0:  # landed (the swing legs' flag): the candidate was the surface
+                    touch[i] = _TOUCHED
+                    Hg = np.zeros((1, NE))
+                    Hg[0, 0:3] = g
+                    Hg[0, 6:9] = -g @ R @ skew(s[i])
+                    blocks.append((Hg, [r_c[i]], prm.ground_noise ** 2))
+                elif stance[i]:
+                    touch[i] = _TOUCHED  # settled with no load past touch_force: no touch measured
+            if not stance[i]:
+                continue
+            t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
+            T = np.array([t1, np.cross(n, t1), n])  # rows: the ground's frame under the foot (world)
+            e = T @ vf
+            if math.hypot(e[0], e[1]) > prm.slip_gate:
+                continue  # sliding
+            rows = 2 if abs(e[2]) > prm.sink_gate else 3
+            c = slice(9 + 3 * i, 12 + 3 * i)
+            if rows == 2:  # sinking: a still point in the tangent plane only
+                f[i] = f[i] + n * (n @ (pf - f[i]))
+                A = np.eye(3) - np.outer(n, n)
+                P[c, :] = A @ P[c, :]
+                P[:, c] = P[:, c] @ A.T
+                P[c, c] += np.outer(n, n) * prm.swing_reset ** 2
+            (Hk, rk), (Hv, rv) = self._FootBlocks(p, v, R, w, s, Jqd, f, i)
+            TB = (T @ R)[:rows]  # the trunk-frame residual's rows in the ground's frame
+            blocks.append((TB @ Hk, TB @ rk, prm.kinematic_noise ** 2))
+            blocks.append((T[:rows] @ Hv, T[:rows] @ rv, prm.foot_velocity_noise ** 2))
+            shallow = touch[i] == _TOUCHED and cand[i] == 1.0 and z_t[i] - f[i, 2] < prm.shallow_depth
+            if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and prm.ground_noise > 0:
+                Hg = np.zeros((1, NE))
+                Hg[0, c] = [-gx, -gy, 1.0]
+                blocks.append((Hg, [height(self._terrain, f[i, 0], f[i, 1]) + offset - f[i, 2]], prm.ground_noise ** 2))
+        discrete_state.get_mutable_vector(self._touch).SetFromVector(state)
+        if not blocks:
+            return np.zeros((0, NE)), np.zeros(0), np.zeros(0), f, P
+        H = np.vstack([b[0] for b in blocks])
+        r = np.concatenate([np.asarray(b[1], float) for b in blocks])
+        Rn = np.concatenate([np.full(len(b[1]), b[2]) for b in blocks])
+        return H, r, Rn, f, P
 
     def _Output(self, context, output):
         xe = context.get_discrete_state(self._x).value()
