@@ -333,8 +333,12 @@ def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_one_and_a_ha
     # deg (over 5 m: 0.38 / 0.90 %, tilt 1.25 / 0.99 deg), on a machine whose plant-only floor is
     # ~4x real time; on an ~11x one, before the soil's release fix, seed 0 drifted 2.0 % over 1.5 m
     # and fell at 3.5 m of a 5 m trot (the outcome moves with the last bits of the arithmetic).
-    # Bounds: 1.5 % of the distance (the issue's bar is 2 %), 0.1 mm of height (held by the
-    # ground measurement), tilt 5 deg (the walking targets' 3 deg is the ideal robot's).
+    # Bounds: 1.5 % of the distance (the issue's bar is 2 %), 0.5 mm of height at the end (held by
+    # the ground measurement: 0.022 / 0.055 mm while every still foot was measured at the start's
+    # offset; since the EKF also measures each touchdown's point on the map, taken at 100 N and
+    # 0.3-1 mm deep on sand, seed 1 ends 0.02-0.19 mm off over the last commits, the end value
+    # moving with the last bits, -1.9 to +0.3 mm within the run), tilt 5 deg (the walking
+    # targets' 3 deg is the ideal robot's).
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
 
     walk, total = WalkPlan("trot", 0.5, distance=1.5)
@@ -345,7 +349,7 @@ def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_one_and_a_ha
     e = xe[4:7] - x[4:7]  # the estimate's error; its start is the drawn start error
     drift = float(np.hypot(*(e[0:2, -1] - e[0:2, 0])))
     assert drift < 0.015 * r.distance_travelled and r.distance_travelled > 1.4
-    assert abs(e[2, -1] - e[2, 0]) < 1e-4
+    assert abs(e[2, -1] - e[2, 0]) < 5e-4
 
 
 @pytest.mark.slow

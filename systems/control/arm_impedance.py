@@ -27,13 +27,23 @@ State (discrete): the held torque.
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from locosoil.models.robots.robot import END_EFFECTOR, N_ARM_POSITION, arm_joint_indices
+from locosoil.models.robots.robot import END_EFFECTOR, N_ARM_POSITION, N_LEG_ACTUATORS, arm_joint_indices, floating_body
 from locosoil.systems.control.arm_motion_mpc import quaternion_rotation, rotation_vector
+from locosoil.systems.multibody import serial_arm
+from locosoil.systems.multibody.serial_arm import SerialArmChain, arm_kinematics
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers
+
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 
 @dataclasses.dataclass
@@ -62,6 +72,14 @@ class ArmImpedance(LeafSystem):
         self._n_arm = len(arm_v)
         self._vi = arm_v if pose else arm_v[:N_ARM_POSITION]  # the joints that place (and turn) the end effector
         self._rows = np.arange(len(self._vi))
+        # The end effector's kinematics, compiled (serial_arm; `TorqueFromPlant`, the plant's, is
+        # its reference): the arm's joints as a chain from the trunk, and scratch outputs.
+        names = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices()][N_LEG_ACTUATORS:]
+        self._arm = SerialArmChain(plant, floating_body(plant), names, self._frame)
+        self._R_WE, self._p_WE, self._V_WE = np.zeros((3, 3)), np.zeros(3), np.zeros(6)
+        self._J_arm = np.zeros((6, self._n_arm))
+        self._gains = np.array([self._p.kp, self._p.kd, self._p.kr, self._p.kw])
+        self._no_R, self._no_w = np.eye(3), np.zeros(3)  # a point target's unread orientation
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._target = self.DeclareVectorInputPort("target", 3)
         self._target_velocity = self.DeclareVectorInputPort("target_velocity", 3)
@@ -74,7 +92,17 @@ class ArmImpedance(LeafSystem):
 
     def Torque(self, x, p_WT, v_WT, R_WT=None, w_WT=None) -> np.ndarray:
         """The arm torque (6, N m) at plant state x for a target p_WT (m) moving at v_WT (m/s);
-        with `pose`, its orientation R_WT (3 x 3) turning at w_WT (rad/s)."""
+        with `pose`, its orientation R_WT (3 x 3) turning at w_WT (rad/s). The compiled chain's
+        kinematics; `TorqueFromPlant` is the same from the plant's."""
+        tau = np.zeros(self._n_arm)
+        impedance_torque(np.asarray(x, float), self._nq, *self._arm, np.asarray(p_WT, float), np.asarray(v_WT, float),
+                         self._no_R if R_WT is None else np.asarray(R_WT, float),
+                         self._no_w if w_WT is None else np.asarray(w_WT, float), self._gains, len(self._vi),
+                         self._pose, self._R_WE, self._p_WE, self._V_WE, self._J_arm, tau)
+        return tau
+
+    def TorqueFromPlant(self, x, p_WT, v_WT, R_WT=None, w_WT=None) -> np.ndarray:
+        """`Torque` from the plant's kinematics (the reference)."""
         plant, ctx, P = self._plant, self._ctx, self._p
         plant.SetPositionsAndVelocities(ctx, x)
         X_WE = self._frame.CalcPoseInWorld(ctx)
@@ -101,3 +129,49 @@ class ArmImpedance(LeafSystem):
         tau = self.Torque(self._state.Eval(context), self._target.Eval(context), self._target_velocity.Eval(context),
                           *pose)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+
+
+@njit(cache=True)
+def impedance_torque(x, nq, chain, qi, vi, p_WT, v_WT, R_WT, w_WT, gains, n_act, pose, R_WE, p_WE, V_WE, J, tau):
+    """tau[:n_act] (N m) = J^T F of the first n_act arm joints at plant state x (ArmImpedance's law;
+    gains [K_p, K_d, K_r, K_w]); R_WE, p_WE, V_WE, J: scratch (serial_arm.arm_kinematics)."""
+    arm_kinematics(x, nq, chain, qi, vi, R_WE, p_WE, V_WE, J)
+    F = np.zeros(6)
+    for r in range(3):
+        F[r] = gains[0] * (p_WT[r] - p_WE[r]) + gains[1] * (v_WT[r] - V_WE[r])
+    if pose:
+        E = np.empty((3, 3))  # R_WE R_WT^T, whose rotation vector e_R is the error
+        for r in range(3):
+            for c in range(3):
+                E[r, c] = R_WE[r, 0] * R_WT[c, 0] + R_WE[r, 1] * R_WT[c, 1] + R_WE[r, 2] * R_WT[c, 2]
+        # its quaternion (w >= 0), then e_R = 2 atan2(|v|, w) v / |v|
+        tr = E[0, 0] + E[1, 1] + E[2, 2]
+        if tr > 0.0:
+            w = 0.5 * math.sqrt(1.0 + tr)
+            v0, v1, v2 = (E[2, 1] - E[1, 2]) / (4 * w), (E[0, 2] - E[2, 0]) / (4 * w), (E[1, 0] - E[0, 1]) / (4 * w)
+        else:
+            k = 0 if E[0, 0] >= E[1, 1] and E[0, 0] >= E[2, 2] else (1 if E[1, 1] >= E[2, 2] else 2)
+            i, j = (k + 1) % 3, (k + 2) % 3
+            d = 0.5 * math.sqrt(max(1.0 + E[k, k] - E[i, i] - E[j, j], 0.0))
+            v = np.zeros(3)
+            v[k] = d
+            v[i] = (E[i, k] + E[k, i]) / (4 * d)
+            v[j] = (E[j, k] + E[k, j]) / (4 * d)
+            w = (E[j, i] - E[i, j]) / (4 * d)
+            if w < 0.0:
+                w, v = -w, -v
+            v0, v1, v2 = v[0], v[1], v[2]
+        s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        g = 2.0 * math.atan2(s, w) / s if s > 1e-15 else 2.0
+        e = (g * v0, g * v1, g * v2)
+        for r in range(3):
+            F[3 + r] = -gains[2] * e[r] + gains[3] * (w_WT[r] - V_WE[3 + r])
+    rows = 6 if pose else 3
+    for c in range(n_act):
+        acc = 0.0
+        for r in range(rows):
+            acc += J[r, c] * F[r]
+        tau[c] = acc
+
+
+FlushStaleCallers(impedance_torque, sources=[serial_arm.__file__])  # its cache holds serial_arm's kinematics

@@ -123,7 +123,7 @@ class SwingLegController(LeafSystem):
         P, U = self._fk[:, 3:6].tolist(), self._fk[:, 6:9].tolist()
         R_WB = rotation_from_quaternion(x[0:4])
         serial_leg_jacobians_world(x, self._fk_args[0], self._fk_args[1], R_WB, self._J)
-        p_hips = [x[4:7] + R_WB @ p_BH for p_BH in self._p_BH]
+        p_hips = x[4:7] + self._p_BH @ R_WB.T  # per foot p_WB + R_WB p_BH (one product)
         commands = {}  # the command at each touchdown time asked (both feet of a pair share one)
         v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])

@@ -15,6 +15,8 @@ rad/s, world: w_WB, zero when frozen or switched).
 State (frozen): the world point and orientation (discrete, set at initialization).
 """
 
+import math
+
 import numpy as np
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
@@ -66,8 +68,7 @@ class TrunkFrameTarget(LeafSystem):
             return
         x = self._state.Eval(context)
         r = self._Offset(x)  # R_WB p_BT
-        wx, wy, wz = (float(v) for v in x[self._nq:self._nq + 3])
-        v = x[self._nq + 3:self._nq + 6]
+        wx, wy, wz, *v = x[self._nq:self._nq + 6].tolist()
         output.SetFromVector([v[0] + wy * r[2] - wz * r[1], v[1] + wz * r[0] - wx * r[2],
                               v[2] + wx * r[1] - wy * r[0]])  # v_WB + w_WB x r
 
@@ -75,10 +76,14 @@ class TrunkFrameTarget(LeafSystem):
         return self._then is not None and context.get_time() >= self._then[0]
 
     def _Offset(self, x):
-        """R_WB p_BT (3 floats, m) at plant state x (plain floats: it runs twice a fast tick)."""
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_from_quaternion(x[0:4]).tolist()
+        """R_WB p_BT (3 floats, m) at plant state x: the quaternion's rotation of p_BT in plain floats,
+        r = p + w t + q_v x t with t = 2 q_v x p (it runs twice a fast tick; no matrix built)."""
+        w, a, b, c = x[0:4].tolist()
+        n = 1.0 / math.sqrt(w * w + a * a + b * b + c * c)
+        w, a, b, c = w * n, a * n, b * n, c * n
         p0, p1, p2 = self._p_BT_list
-        return [r00 * p0 + r01 * p1 + r02 * p2, r10 * p0 + r11 * p1 + r12 * p2, r20 * p0 + r21 * p1 + r22 * p2]
+        t0, t1, t2 = 2.0 * (b * p2 - c * p1), 2.0 * (c * p0 - a * p2), 2.0 * (a * p1 - b * p0)
+        return [p0 + w * t0 + b * t2 - c * t1, p1 + w * t1 + c * t0 - a * t2, p2 + w * t2 + a * t1 - b * t0]
 
     def _Orientation(self, context):
         """The quaternion wxyz of R_WB R_BT (or of the switched-to R_WT)."""

@@ -82,11 +82,11 @@ def _Pose(X):
     return np.array(X.rotation().matrix()), np.array(X.translation())
 
 
-def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float = 0.0) -> tuple:
-    """(chain row (CHAIN_WIDTH), q indices (3), v indices (3)) of the leg whose three revolute
-    `joints` (names, trunk outwards) lead from `floating_body` (a Body) to the point p_CF (m) of
-    `foot_body` (a Body), a foot of `radius` (m) centred there; welds on the way are folded in. ValueError when the path from the foot
-    to the floating body holds another joint that moves, or not these three."""
+def ChainPath(plant, floating_body, joints, body, what: str = "leg") -> tuple:
+    """(per joint [R (9), p (3), axis (3)] as one list, q indices, v indices, (R, p) of `body`'s
+    frame in the last joint's child-side frame) of the revolute `joints` (names, trunk outwards)
+    that lead from `floating_body` to `body` (Bodies); welds on the way are folded in. ValueError
+    when the path holds another joint that moves, or not these (`what`: the chain's name in it)."""
     from pydrake.multibody.tree import JointIndex
 
     if not (floating_body.is_floating_base_body() and floating_body.floating_positions_start() == 0
@@ -96,18 +96,18 @@ def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float 
     for j in range(plant.num_joints()):
         joint = plant.get_joint(JointIndex(j))
         by_child[joint.child_body().index()] = joint
-    path, body = [], foot_body
-    while body.index() != floating_body.index():
-        joint = by_child.get(body.index())
-        if joint is None or joint.parent_body().index() == body.index():
-            raise ValueError(f"{foot_body.name()} is not below {floating_body.name()} in the plant's tree")
+    path, at = [], body
+    while at.index() != floating_body.index():
+        joint = by_child.get(at.index())
+        if joint is None or joint.parent_body().index() == at.index():
+            raise ValueError(f"{body.name()} is not below {floating_body.name()} in the plant's tree")
         path.append(joint)
-        body = joint.parent_body()
+        at = joint.parent_body()
     path.reverse()
     moving = [j.name() for j in path if j.num_velocities() > 0]
     if moving != list(joints):
-        raise ValueError(f"the path from {floating_body.name()} to {foot_body.name()} moves at {moving}, "
-                         f"not at the leg's joints {list(joints)}")
+        raise ValueError(f"the path from {floating_body.name()} to {body.name()} moves at {moving}, "
+                         f"not at the {what}'s joints {list(joints)}")
     row, qi, vi = [], [], []
     pending = (np.eye(3), np.zeros(3))
     for joint in path:
@@ -117,14 +117,21 @@ def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float 
             pending = _Compose(_Compose(_Compose(pending, X_PF), _Pose(joint.X_FM())), X_MC)
             continue
         if joint.type_name() != "revolute":
-            raise ValueError(f"{joint.name()} is a {joint.type_name()} joint: a leg's joints are revolute")
+            raise ValueError(f"{joint.name()} is a {joint.type_name()} joint: a {what}'s joints are revolute")
         R, p = _Compose(pending, X_PF)
         axis = np.asarray(joint.revolute_axis(), float)
         row += [*R.ravel(), *p, *(axis / np.linalg.norm(axis))]
         qi.append(joint.position_start())
         vi.append(joint.velocity_start())
         pending = X_MC
-    R, p = pending
+    return row, qi, vi, pending
+
+
+def SerialLegChain(plant, floating_body, joints, foot_body, p_CF, radius: float = 0.0) -> tuple:
+    """(chain row (CHAIN_WIDTH), q indices (3), v indices (3)) of the leg whose three revolute
+    `joints` (names, trunk outwards) lead from `floating_body` (a Body) to the point p_CF (m) of
+    `foot_body` (a Body), a foot of `radius` (m) centred there (ChainPath)."""
+    row, qi, vi, (R, p) = ChainPath(plant, floating_body, joints, foot_body)
     row += list(p + R @ np.asarray(p_CF, float)) + [float(radius)]
     return np.array(row), qi, vi
 
