@@ -29,11 +29,11 @@ measurement), roll, pitch, velocity and the biases are.
 The world frame is the robot's start: at initialization the filter takes the plant's initial
 trunk pose (input `state`, read only then, as a robot's odometry frame is defined at boot).
 
-Ports: inputs `measured_acceleration`, `measured_angular_velocity` (3, IMU at the trunk's
-origin, trunk frame), `joint_positions`, `joint_velocities` (18, encoders), `contact` (4, 1 =
-stance; optional: all stance when not connected), `foot_forces` (12, N, world: the force observer's;
-optional), `state` (the plant's, initialization only); output `estimated_state` ([q; v] in the plant's layout: the filter's trunk, the encoders'
-joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w] and P (27 x 27).
+Ports: inputs `measured_acceleration`, `measured_angular_velocity` (3, IMU at the trunk's origin,
+trunk frame), `joint_positions`, `joint_velocities` (18, encoders), `contact` (4, 1 = stance;
+optional: all stance), `foot_forces` (12, N, world: the force observer's; optional), `state` (the
+plant's, initialization only); output `estimated_state` ([q; v] in the plant's layout: the filter's
+trunk, the encoders' joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w], P (27 x 27).
 """
 
 import dataclasses
@@ -323,8 +323,8 @@ class TrunkStateEstimator(LeafSystem):
         """(H, r, noise variances, f, P) of a walking robot's feet (EstimatorParams' `touch_force`,
         `sink_gate`): each touchdown's point on the map; each settled stance foot's position and
         zero velocity in the ground's frame under it, the normal rows left out of a sinking foot
-        (its normal coordinate reset to the kinematics) and a sliding foot left out; the start's
-        height offset for the feet that have not lifted. `lifted`: the feet whose flag fell now."""
+        (its normal coordinate reset to the kinematics), a sliding foot left out; the start's offset
+        under feet not lifted or sunk under `shallow_depth` since their touch. `lifted`: flags fell."""
         prm = self._p
         state = context.get_discrete_state(self._touch).value().copy()
         touch, cand, r_c, z_t = (state[k * N_FEET:(k + 1) * N_FEET] for k in range(4))
