@@ -51,12 +51,10 @@ class FootForceObserver:
         self._nq = plant.num_positions()
         legs = legs or RobotLegs(plant)
         self._chain, self._qi, self._vi = SerialChainArrays(plant, legs)
-        self._inertia, self._joint_terms = LegInertias(plant, legs)
-        self._gravity = np.array(plant.gravity_field().gravity_vector(), float)
-        self._B_legs = np.ascontiguousarray(self._B[self._vi.ravel()])  # the legs' rows of B (12 x na)
-        # what leg_residual takes (estimator_step.estimator_sample calls it compiled)
-        self.inertia, self.joint_terms, self.gravity, self.B_legs = (self._inertia, self._joint_terms, self._gravity,
-                                                                     self._B_legs)
+        # what leg_residual takes (public: estimator_step.estimator_sample calls it compiled)
+        self.inertia, self.joint_terms = LegInertias(plant, legs)
+        self.gravity = np.array(plant.gravity_field().gravity_vector(), float)
+        self.B_legs = np.ascontiguousarray(self._B[self._vi.ravel()])  # the legs' rows of B (12 x na)
 
     def _Midpoint(self, x_prev, x):
         mid = 0.5 * (x_prev + x)
@@ -68,8 +66,8 @@ class FootForceObserver:
         u, with M, C v and tau_g at the step's midpoint (its quaternion normalized), on the legs'
         rows (the observer's only ones; the other rows are 0)."""
         rhs = np.empty(len(x) - self._nq)
-        leg_residual(x_prev, x, u, h, self._nq, self._chain, self._qi, self._vi, self._inertia, self._joint_terms,
-                     self._gravity, self._B_legs, rhs)
+        leg_residual(x_prev, x, u, h, self._nq, self._chain, self._qi, self._vi, self.inertia, self.joint_terms,
+                     self.gravity, self.B_legs, rhs)
         return rhs
 
     def drake_residual(self, x_prev, x, u, h: float) -> np.ndarray:
