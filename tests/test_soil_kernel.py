@@ -14,7 +14,9 @@ from locosoil.systems.soil import soil_kernel
 from locosoil.systems.soil.contact_state import foot_force, foot_position, penetration
 from locosoil.systems.control.joint_pd_controller import StaticBalance
 
+# gravel eq. 4: the Newton passes and the cap inside the solve (its stiff damper slides landing feet)
 CASES = [("sand", "implicit", "{}"), ("loose_clay", "implicit", "{soil: {law: nonlinear, n: 1.3}}"),
+         ("gravel", "implicit", "{soil: {law: nonlinear, n: 1.3}}"),
          ("gravel", "explicit", "{time_step: 5.0e-5}"), ("concrete", "implicit", "{}")]
 
 
@@ -38,7 +40,7 @@ def _stations(terrain, scheme, text):
     return out, info
 
 
-@pytest.mark.parametrize("terrain, scheme, text", CASES, ids=[c[0] + "-" + c[1] for c in CASES])
+@pytest.mark.parametrize("terrain, scheme, text", CASES, ids=[c[0] + "-" + c[1] + ("-eq4" if "nonlinear" in c[2] else "") for c in CASES])
 def test_kernel_matches_the_reference_to_1e_12(terrain, scheme, text, rng):
     (kern, ref), info = _stations(terrain, scheme, text)
     plant = kern[0].GetSubsystemByName("plant")

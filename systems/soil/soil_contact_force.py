@@ -16,7 +16,10 @@ discrete plant will do (it is explicit in all non-contact forces). The one linea
 (I - h G W) f = F0 - G_u u + G u_free+ with G = h dF/dp + dF/du, is exact at static
 equilibrium (sinkage = load / K_N) and unconditionally stable for the linear law; feet whose
 normal force comes out negative are released and the rest re-solved; the friction cap is then
-applied. W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
+applied. Eq. 4 is not linear in d: its step takes Newton passes, each linearizing the law where
+the last one ended, until two agree to 1e-9 of the force, with the friction cap inside the solve
+for feet beyond their cone (soil_kernel.newton_row, cap_in_solve; a single pass missed the law by
+a median 2.3 % and up to 282 % on landing feet, tests/test_soil_newton.py). W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
 recomputed every `mobility_refresh_steps` steps (10: 5 ms), at initialization, and in any step
 in which a foot has entered or left the soil since, or whose solve releases a foot in the soil;
 that step is re-solved on the fresh terms (measured: on 5 ms-old terms a landing foot on sand was

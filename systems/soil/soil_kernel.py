@@ -69,6 +69,53 @@ def _normal(law, d, d_dot, loading):
     return spring + damping * d_dot, k, damping
 
 
+NEWTON_PASSES = 12  # eq. 4's Newton passes at most (measured: 2-5 to NEWTON_TOL on landing feet)
+NEWTON_TOL = 1e-9  # N per N of force (and 1e-9 N): two passes this close end the iteration
+
+
+@njit(cache=True)
+def _start_row(law, out, anchors, i, h, loading, F0, G, rhs):
+    """Foot i's rows of the implicit solve, the law linearized at the step's start (p, u):
+    F0, G = h dF/dp + dF/du and rhs = F0 - (dF/du) u."""
+    KH, BH = law[4], law[5]
+    gh = -h * KH - BH
+    px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
+    fz, k, b = _normal(law, -pz, -uz, loading)
+    fx = -KH * (px - anchors[3 * i]) - BH * ux
+    fy = -KH * (py - anchors[3 * i + 1]) - BH * uy
+    F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
+    G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
+    rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
+
+
+@njit(cache=True)
+def newton_row(law, out, anchors, i, h, loading, u_end, F0, G, rhs):
+    """Foot i's rows linearized where the last pass ended, (p + h u_e, u_e) with u_e = u_end[3i:3i+3]:
+    F(p+, u+) ~ F_e + G (u+ - u_e), so rhs = F_e - G u_e (the shear rows, linear, come out as
+    `_start_row`'s). A foot that the pass takes out of the soil has no force there."""
+    KH, BH = law[4], law[5]
+    gh = -h * KH - BH
+    uxe, uye, uze = u_end[3 * i], u_end[3 * i + 1], u_end[3 * i + 2]
+    d = -(out[i, 5] + h * uze)
+    fz, k, b = _normal(law, d, -uze, loading) if d > 0.0 else (0.0, 0.0, 0.0)
+    fx = -KH * (out[i, 3] + h * uxe - anchors[3 * i]) - BH * uxe
+    fy = -KH * (out[i, 4] + h * uye - anchors[3 * i + 1]) - BH * uye
+    gz = -h * k - b
+    F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
+    G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, gz
+    rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx - gh * uxe, fy - gh * uye, fz - gz * uze
+
+
+@njit(cache=True)
+def forces_converged(out, f_last):
+    """Whether this pass's forces (out[:, 0:3]) are within NEWTON_TOL of the last pass's (12)."""
+    for r in range(12):
+        f = out[r // 3, r % 3]
+        if abs(f - f_last[r]) > NEWTON_TOL * (1.0 + abs(f)):
+            return False
+    return True
+
+
 @njit(cache=True)
 def _solve(A, b):
     """x with A x = b by Gaussian elimination with partial pivoting (A, b copied); ok = False
@@ -102,6 +149,27 @@ def _solve(A, b):
 
 
 @njit(cache=True)
+def cap_in_solve(out, active, soil, laws, sliding, slide):
+    """Eq. 4's passes: each foot in contact whose shear came out beyond its cone, mu f_z, slides
+    from the next pass on (sliding, slide: see solve_sliding_forces), along this pass's shear.
+    Returns whether a foot was added. (Eq. 3's single pass caps after the solve, as before: its
+    goldens hold; on eq. 4's stiff damper the uncapped shear of a landing foot pulled its normal
+    force below zero through W and released it, to land 20-30 kN one step later.)"""
+    added = False
+    for i in range(4):
+        if active[i] and not sliding[i]:
+            fx, fy, fz = out[i, 0], out[i, 1], out[i, 2]
+            cap = laws[soil[i], 6] * max(fz, 0.0)
+            n2 = fx * fx + fy * fy
+            if n2 > cap * cap and n2 > 0.0:
+                r = laws[soil[i], 6] / n2**0.5
+                sliding[i] = True
+                slide[3 * i], slide[3 * i + 1] = fx * r, fy * r
+                added = True
+    return added
+
+
+@njit(cache=True)
 def soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta, h, implicit, mob, out, slipping,
               tau, anchors_out, entry_out, depth):
     """One evaluation of the soil force at state x (see the module docstring): fills out,
@@ -126,24 +194,29 @@ def soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta
         contact[i] = out[i, 5] < 0.0 and kh[i] > 0.0
         loading[i] = out[i, 8] < 0.0  # the start's branch: the damper acts while the foot goes in
     # The implicit step evaluates the damper's branch where the step ends: a foot that the solve
-    # stops (or reverses) is re-solved on the other branch, at most twice (the law is monotone in
-    # d_dot, so its end-of-step equation has one solution, on one branch or at the kink). On the
-    # start's branch, a lightly loaded foot on a stiff, damped soil chattered at the Nyquist rate.
-    for _ in range(3):
+    # stops (or reverses) is re-solved on the other branch (the law is monotone in d_dot, so its
+    # end-of-step equation has one solution, on one branch or at the kink). On the start's branch,
+    # a lightly loaded foot on a stiff, damped soil chattered at the Nyquist rate. Eq. 4 is not
+    # linear in d: its feet are then re-solved by Newton's method on f = F(p+, u+), each pass
+    # linearizing the law where the last one ended (`newton_row`).
+    nonlinear = False
+    for i in range(4):
+        if contact[i] and (laws[soil[i], 2] != 1.0 or laws[soil[i], 3] != 0.0):
+            nonlinear = True
+    f_last = np.zeros(12)
+    sliding = np.zeros(4, np.bool_)
+    slide = np.zeros(12)
+    passes = 3 + (NEWTON_PASSES if nonlinear else 0)
+    for it in range(passes):
         for i in range(4):
             out[i, 0] = out[i, 1] = out[i, 2] = 0.0
             if contact[i]:
                 law = laws[soil[i]]
-                KH, BH = law[4], law[5]
-                gh = -h * KH - BH
-                px, py, pz, ux, uy, uz = out[i, 3], out[i, 4], out[i, 5], out[i, 6], out[i, 7], out[i, 8]
-                fz, k, b = _normal(law, -pz, -uz, loading[i])
-                fx = -KH * (px - anchors[3 * i]) - BH * ux
-                fy = -KH * (py - anchors[3 * i + 1]) - BH * uy
-                F0[3 * i], F0[3 * i + 1], F0[3 * i + 2] = fx, fy, fz
-                G[3 * i], G[3 * i + 1], G[3 * i + 2] = gh, gh, -h * k - b
-                rhs[3 * i], rhs[3 * i + 1], rhs[3 * i + 2] = fx + BH * ux, fy + BH * uy, fz + b * uz
-        active = solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
+                if it == 0 or (law[2] == 1.0 and law[3] == 0.0):
+                    _start_row(law, out, anchors, i, h, loading[i], F0, G, rhs)
+                else:
+                    newton_row(law, out, anchors, i, h, loading[i], u_end, F0, G, rhs)
+        active = solve_sliding_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end, sliding, slide)
         if not implicit:
             break
         switched = False
@@ -151,14 +224,22 @@ def soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta
             if active[i] and abs(u_end[3 * i + 2]) > BRANCH_SPEED and (u_end[3 * i + 2] < 0.0) != loading[i]:
                 loading[i] = not loading[i]
                 switched = True
-        if not switched:
+        if nonlinear and cap_in_solve(out, active, soil, laws, sliding, slide):
+            switched = True  # a foot went onto the cone: solve again with it there
+        if not nonlinear:
+            if not switched:
+                break
+        elif it > 0 and not switched and forces_converged(out, f_last):
             break
+        else:
+            for r in range(12):
+                f_last[r] = out[r // 3, r % 3]
     for i in range(4):
         if active[i]:
             fx, fy, fz = out[i, 0], out[i, 1], max(out[i, 2], 0.0)
             cap = laws[soil[i], 6] * fz
             n2 = fx * fx + fy * fy
-            if n2 > cap * cap:
+            if n2 > cap * cap or sliding[i]:
                 s = cap / n2**0.5 if n2 > 0.0 else 0.0
                 fx, fy = fx * s, fy * s
                 slipping[i] = True
@@ -190,6 +271,15 @@ def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
     comes out negative and re-solving; the explicit one takes F0. Returns the feet still in
     contact (the friction cap is the caller's) and, implicit, fills u_end (12) with the feet's
     velocity at the end of the step, u_free+ + h W f. mob: SoilContactForce's flat mobility terms."""
+    return solve_sliding_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end, np.zeros(4, np.bool_),
+                                np.zeros(12))
+
+
+@njit(cache=True)
+def solve_sliding_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end, sliding, slide):
+    """`solve_contact_forces` with the friction cap inside the solve for the feet `sliding` (4):
+    their shear rows read f_t = slide[t] f_z (slide: mu times the slip's direction, per shear row
+    of the 12), so that the capped force is the one the end-of-step velocities are solved with."""
     na = act.shape[0]
     oW, oB, o0 = 1, 1 + 144, 1 + 144 + 12 * na  # offsets of W, J M^-1 B and r0 in mob
     active = contact.copy()
@@ -212,6 +302,12 @@ def solve_contact_forces(out, contact, F0, G, rhs, mob, act, h, implicit, u_end)
             bv = np.empty(m)
             for a in range(m):
                 ra = rows[a]
+                if sliding[ra // 3] and ra % 3 != 2:  # on the cone: f_t - slide f_z = 0
+                    bv[a] = 0.0
+                    for c in range(m):
+                        A[a, c] = 1.0 if a == c else 0.0
+                    A[a, a + 2 - ra % 3] = -slide[ra]
+                    continue
                 bv[a] = rhs[ra] + G[ra] * u_free[ra]
                 for c in range(m):
                     A[a, c] = (1.0 if a == c else 0.0) - h * G[ra] * mob[oW + 12 * ra + rows[c]]

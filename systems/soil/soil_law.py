@@ -75,11 +75,12 @@ def horizontal_force(law: SoilLaw, f_z: float, dx: float, dy: float, vx: float, 
     return cap_friction(law.mu * f_z, fx, fy)
 
 
-def cap_friction(cap: float, fx: float, fy: float):
-    """(f_x, f_y, slipping): the horizontal force scaled onto the friction circle of radius cap.
-    (Compares squares first, so it also runs on AutoDiffXd without a sqrt at zero.)"""
+def cap_friction(cap: float, fx: float, fy: float, always: bool = False):
+    """(f_x, f_y, slipping): the horizontal force scaled onto the friction circle of radius cap
+    (`always`: also from inside it, a foot the solve slid on the cone). (Compares squares first,
+    so it also runs on AutoDiffXd without a sqrt at zero.)"""
     n2 = fx * fx + fy * fy
-    if n2 <= cap * cap:
+    if n2 <= cap * cap and not always:
         return fx, fy, False
     s = cap / n2**0.5 if n2 > 0.0 else 0.0 * fx
     return fx * s, fy * s, True

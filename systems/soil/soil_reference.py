@@ -10,7 +10,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from scipy.linalg.lapack import dgesv, dposv
 
 from locosoil.systems.multibody.autodiff_linalg import solve_generic, value_of
-from locosoil.systems.soil.soil_kernel import BRANCH_SPEED
+from locosoil.systems.soil.soil_kernel import BRANCH_SPEED, NEWTON_PASSES, NEWTON_TOL
 from locosoil.systems.soil.soil_law import cap_friction, normal_force, normal_force_derivatives
 
 
@@ -118,20 +118,36 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
         W_all, JMinvB, r0 = mobility()
         # The feet's velocity at the end of the step without soil forces, flat over feet.
         u_free = (np.array(U, dtype=dtype).ravel() + h * (JMinvB.dot(actuation()) + r0)).tolist()
-    for _ in range(3):  # the damper's branch where the step ends (soil_kernel.soil_step says why)
-        # Per foot in contact: the explicit law F0, G = h dF/dp + dF/du and dF/du (diagonal), and
-        # the right side's F0 - G_u u, all flat over (foot, axis).
+    # Eq. 4 (not linear in d): Newton passes on f = F(p+, u+) with the friction cap inside the
+    # solve (soil_kernel.soil_step, newton_row, cap_in_solve).
+    nonlinear = law.nonlinear or law.n != 1.0
+    u_end = [0.0] * (3 * n)
+    sliding, slide = [False] * n, [0.0] * (3 * n)
+    f_last = [0.0] * (3 * n)
+    for it in range(3 + (NEWTON_PASSES if nonlinear else 0)):
+        # Per foot in contact: the law's value F0, G = h dF/dp + dF/du and the right side, all
+        # flat over (foot, axis): at the step's start (p, u) F0 - G_u u (G_u = -B); where the
+        # last pass ended (p + h u_e, u_e), F_e - G u_e.
         F0, G, rhs = [], [], []
         for i in contact:
             p, u = P[i], U[i]
-            d, d_dot = -p[2], -u[2]
-            k, b = normal_force_derivatives(law, d, d_dot, loading[i])
-            fx = -KH * (p[0] - anchors[3 * i]) - BH * u[0]
-            fy = -KH * (p[1] - anchors[3 * i + 1]) - BH * u[1]
-            fz = normal_force(law, d, d_dot, loading[i])
+            if it == 0 or not nonlinear:
+                d, d_dot, e = -p[2], -u[2], [0.0, 0.0, 0.0]
+            else:
+                e = u_end[3 * i:3 * i + 3]
+                d, d_dot = -(p[2] + h * e[2]), -e[2]
+            inside = value_of(d) > 0.0
+            k, b = normal_force_derivatives(law, d, d_dot, loading[i]) if inside else (0.0, 0.0)
+            fz = normal_force(law, d, d_dot, loading[i]) if inside else 0.0
+            fx = -KH * (p[0] + h * e[0] - anchors[3 * i]) - BH * (u[0] if it == 0 or not nonlinear else e[0])
+            fy = -KH * (p[1] + h * e[1] - anchors[3 * i + 1]) - BH * (u[1] if it == 0 or not nonlinear else e[1])
+            gz = -h * k - b
             F0 += (fx, fy, fz)
-            G += (gh, gh, -h * k - b)
-            rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])  # F0 - G_u u (G_u = -B)
+            G += (gh, gh, gz)
+            if it == 0 or not nonlinear:
+                rhs += (fx + BH * u[0], fy + BH * u[1], fz + b * u[2])
+            else:
+                rhs += (fx - gh * e[0], fy - gh * e[1], fz - gz * e[2])
         force = [[0.0, 0.0, 0.0] for _ in range(n)]
         if not implicit:
             active = contact
@@ -142,11 +158,17 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
         while active:
             idx = [contact.index(i) for i in active]
             g = [G[3 * j + k] for j in idx for k in range(3)]
-            b_vec = np.array([rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k]
-                              for j, i in zip(idx, active) for k in range(3)], dtype=dtype)
+            b_vec = [rhs[3 * j + k] + G[3 * j + k] * u_free[3 * i + k] for j, i in zip(idx, active) for k in range(3)]
             rows = [3 * i + k for i in active for k in range(3)]
             W = W_all if len(active) == n else W_all[np.ix_(rows, rows)]
-            A = np.eye(len(g)) - h * np.array(g, dtype=dtype)[:, None] * W
+            A = np.eye(len(g), dtype=dtype) - h * np.array(g, dtype=dtype)[:, None] * W
+            for a, r in enumerate(rows):
+                if sliding[r // 3] and r % 3 != 2:  # on the cone: f_t - slide f_z = 0
+                    A[a, :] = 0.0
+                    A[a, a] = 1.0
+                    A[a, a + 2 - r % 3] = -slide[r]
+                    b_vec[a] = 0.0
+            b_vec = np.array(b_vec, dtype=dtype)
             if floating:
                 lu, piv, f, info = dgesv(A, b_vec)  # LAPACK directly: ~3 us less than np.linalg
                 if info != 0:  # singular (cannot happen for W >= 0 and g < 0): the explicit law
@@ -158,26 +180,52 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
             if not released:
                 for j, i in enumerate(active):
                     force[i] = f[3 * j:3 * j + 3]
+                # The feet's end-of-step velocity, u_free+ + h W f.
+                u_end = [u_free[r] + h * sum(W_all[r, c] * fv for c, fv in zip(rows, f)) for r in range(3 * n)]
                 break
             active = [i for i in active if i not in released]
-        # The feet's end-of-step vertical velocity, u_free+ + h W f: a branch it contradicts flips.
-        flat = [v for i in active for v in force[i]]
-        rows = [3 * i + k for i in active for k in range(3)]
-        switched = False
+        switched = False  # a branch the end-of-step vertical velocity contradicts flips
         for i in active:
-            uz = u_free[3 * i + 2] + h * sum(W_all[3 * i + 2, r] * fv for r, fv in zip(rows, flat))
+            uz = u_end[3 * i + 2]
             if abs(value_of(uz)) > BRANCH_SPEED and (value_of(uz) < 0.0) != loading[i]:
                 loading[i] = not loading[i]
                 switched = True
-        if not switched:
+        if nonlinear and _cap_in_solve(force, active, mu, sliding, slide):
+            switched = True
+        if not nonlinear:
+            if not switched:
+                break
+        elif it > 0 and not switched and all(
+                abs(value_of(force[r // 3][r % 3]) - value_of(f_last[r])) <= NEWTON_TOL * (1.0 + abs(value_of(force[r // 3][r % 3])))
+                for r in range(3 * n)):
             break
+        else:
+            f_last = [force[r // 3][r % 3] for r in range(3 * n)]
     for i in active:
         fx, fy, fz = force[i]
         fz = max(fz, 0.0)
-        fx, fy, slip = cap_friction(mu * fz, fx, fy)
+        fx, fy, slip = cap_friction(mu * fz, fx, fy, always=sliding[i])
         force[i] = [fx, fy, fz]
         slipping[i] = slip
     for i in contact:  # released in the soil: no force, its anchor follows it (soil_kernel.soil_step)
         if i not in active:
             slipping[i] = True
     return force, slipping
+
+
+def _cap_in_solve(force, active, mu, sliding, slide) -> bool:
+    """soil_kernel.cap_in_solve on the reference's lists: feet beyond their cone slide from the
+    next pass on, along this pass's shear; whether one was added."""
+    added = False
+    for i in active:
+        if sliding[i]:
+            continue
+        fx, fy, fz = force[i]
+        cap = mu * max(value_of(fz), 0.0)
+        n2 = value_of(fx) ** 2 + value_of(fy) ** 2
+        if n2 > cap * cap and n2 > 0.0:
+            norm = (fx * fx + fy * fy) ** 0.5
+            sliding[i] = True
+            slide[3 * i], slide[3 * i + 1] = mu * fx / norm, mu * fy / norm
+            added = True
+    return added
