@@ -30,7 +30,7 @@ import numpy as np
 
 from locosoil.systems.soil.bekker_law import J_SLIP_FACTOR  # |j| / K beyond which the anchor follows the pad
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
-from locosoil.systems.soil import ground_frames
+from locosoil.systems.soil import ground_frames, soil_kernel
 from locosoil.systems.soil.ground_frames import FRAME_FIELDS, enter_frames, to_world
 from locosoil.systems.soil.soil_kernel import (njit, released_count,
                                          solve_contact_forces)
@@ -174,5 +174,5 @@ def bekker_step(x, nq, act, feet, prints, entry, chain, qi, vi, laws, rects, gri
     return released_count(contact, active)
 
 
-FlushStaleCallers(bekker_step, sources=[ground_frames.__file__])  # its cache holds serial_leg's and
-# ground_frames' kernels compiled in (see there)
+FlushStaleCallers(bekker_step, sources=[ground_frames.__file__, soil_kernel.__file__])  # its cache holds
+# serial_leg's, ground_frames' and soil_kernel's (solve_contact_forces) kernels compiled in (see there)

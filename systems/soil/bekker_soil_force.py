@@ -45,7 +45,8 @@ from locosoil.systems.soil.bekker_law import BekkerLaw
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.soil.ground_frames import FRAME_FIELDS, KernelGround, contact_frames, soil_index, touch_anchors
 from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays, serial_foot_kinematics
-from locosoil.systems.soil.soil_reference import SoilSolution, feet_mobility
+from locosoil.systems.multibody.tree_model import FeetMobility
+from locosoil.systems.soil.soil_reference import SoilSolution
 
 MOBILITY_REFRESH_STEPS = 10
 FOOTPRINT_CAPACITY = 512  # the ring's size: 64 trot cycles of 4 feet, twice over
@@ -85,6 +86,7 @@ class BekkerSoilForce(LeafSystem):
         self._laws = [law, *self._ground.patch_laws]
         self._ground_args = self._ground.arrays(law, BekkerLaw.as_vector)  # laws, rects, grid, meta
         self._B = plant.MakeActuationMatrix()
+        self._feet_mobility = FeetMobility(plant, self._feet)  # compiled, Drake's feet_mobility to 1e-12
         self._nq, self._nv, na = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
         n = len(self._feet)
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
@@ -158,7 +160,7 @@ class BekkerSoilForce(LeafSystem):
 
     def CalcMobility(self, x, loaded=(0.0, 0.0, 0.0, 0.0)):
         """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the pads loaded when computed (4)] at state x."""
-        return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), loaded]
+        return np.r_[self._feet_mobility(x), loaded]
 
     # ---- the step -------------------------------------------------------------------------------
     def _Solve(self, context, sol, feet=None, prints=None, mob=None, fresh=None, entry=None):

@@ -19,13 +19,18 @@ normal force comes out negative are released and the rest re-solved; the frictio
 applied. Eq. 4 is not linear in d: its step takes Newton passes, each linearizing the law where
 the last one ended, until two agree to 1e-9 of the force, with the friction cap inside the solve
 for feet beyond their cone (soil_kernel.newton_row, cap_in_solve; a single pass missed the law by
-a median 2.3 % and up to 282 % on landing feet, tests/test_soil_newton.py). W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms) are discrete state,
-recomputed every `mobility_refresh_steps` steps (10: 5 ms), at initialization, and in any step
-in which a foot has entered or left the soil since, or whose solve releases a foot in the soil;
-that step is re-solved on the fresh terms (measured: on 5 ms-old terms a landing foot on sand was
-released and sank 20 mm unloaded for 40 ms, then kicked out at 59 kN; a turn on gravel diverged).
-Otherwise they lag by at most 5 ms, which changes only how closely the force tracks the
-end-of-step law in motion (at rest they are exact). The station refuses an explicit step beyond
+a median 2.3 % and up to 282 % on landing feet, tests/test_soil_newton.py).
+
+W, J M^-1 B and J M^-1 (tau_g - C v) (the mobility terms; compiled from the plant's tree,
+systems/multibody/floating_tree.py: 18 us, against 140 us through Drake from Python) are discrete
+state, recomputed every `mobility_refresh_steps` steps (10: 5 ms), at initialization, and in any
+step in which a foot has entered or left the soil since, or whose solve releases a foot in the
+soil; that step is re-solved on the fresh terms (measured: on 5 ms-old terms a landing foot on
+sand was released and sank 20 mm unloaded for 40 ms, then kicked out at 59 kN; a turn on gravel
+diverged). Otherwise they lag by at most 5 ms, which changes only how closely the force tracks the
+end-of-step law in motion (at rest they are exact): on a trot on sand with eq. 4 the applied force
+is off the law at the step's end by 4.6-8.6 N rms (every step's terms: 2.6-3.7 N), enough to move
+a fit of the exponent by 0.03 on the front feet. The station refuses an explicit step beyond
 the bound (`explicit_step_bound`).
 
 Two evaluation paths, the same law:
@@ -66,6 +71,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from locosoil.models.robots.robot import LEG_NAMES, foot_frame_name
 from locosoil.models.errors import ParameterError
 from locosoil.systems.multibody.autodiff_linalg import value_of
+from locosoil.systems.multibody.tree_model import FeetMobility
 from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
 from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays, serial_foot_kinematics
@@ -160,6 +166,8 @@ def SoilContactForce_(T):
                 self._bodies = [leg[2].index() for leg in legs]
                 self._p_BF = [np.asarray(leg[3], float) for leg in legs]
             self._B = plant.MakeActuationMatrix()
+            if self._float:
+                self._feet_mobility = FeetMobility(plant, self._feet)
             self._nq, self._nv = plant.num_positions(), plant.num_velocities()
             self._na = plant.num_actuators()
             n = len(self._feet)
@@ -235,8 +243,8 @@ def SoilContactForce_(T):
             """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
             at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
             below = self._InSoil(x)
-            if self._float:
-                return np.r_[feet_mobility(self._plant, self._ctx, self._feet, self._B, x), below]
+            if self._float:  # compiled (systems/multibody/floating_tree.py), Drake's to 1e-12
+                return np.r_[self._feet_mobility(x), below]
             mob = feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
             return np.concatenate([mob, np.array([AutoDiffXd(b) for b in below], dtype=object)])
 
@@ -254,7 +262,7 @@ def SoilContactForce_(T):
 
         def _InSoil(self, x) -> list:
             """Per foot 1.0 where it is in the soil at plant state x (along the ground's normal), else 0.0."""
-            if not self._ground.mapped:
+            if not self._ground.mapped and not self._kernel:
                 return [1.0 if value_of(p[2]) < 0.0 else 0.0 for p in self._FootPoints(x)]
             chain, qi, vi, _, _, grid, meta = self._kernel_args
             out, depth = np.zeros((4, 9)), np.zeros((4, 2))
