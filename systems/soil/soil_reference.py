@@ -195,9 +195,7 @@ def reference_forces(law, h: float, implicit: bool, P, U, anchors, mobility, act
         if not nonlinear:
             if not switched:
                 break
-        elif it > 0 and not switched and all(
-                abs(value_of(force[r // 3][r % 3]) - value_of(f_last[r])) <= NEWTON_TOL * (1.0 + abs(value_of(force[r // 3][r % 3])))
-                for r in range(3 * n)):
+        elif it > 0 and not switched and _converged(force, f_last):
             break
         else:
             f_last = [force[r // 3][r % 3] for r in range(3 * n)]
@@ -229,3 +227,9 @@ def _cap_in_solve(force, active, mu, sliding, slide) -> bool:
             slide[3 * i], slide[3 * i + 1] = mu * fx / norm, mu * fy / norm
             added = True
     return added
+
+
+def _converged(force, f_last) -> bool:
+    """soil_kernel.forces_converged on the reference's lists (force per foot, f_last flat)."""
+    flat = [value_of(v) for f in force for v in f]
+    return all(abs(f - value_of(g)) <= NEWTON_TOL * (1.0 + abs(f)) for f, g in zip(flat, f_last))
