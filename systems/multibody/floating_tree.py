@@ -34,8 +34,8 @@ import numpy as np
 
 # Called by its own name (see systems/soil/soil_kernel.py: a dispatcher bound to another name is slower).
 from locosoil.systems.multibody import leg_dynamics
-from locosoil.systems.multibody.leg_dynamics import _matmul
-from locosoil.systems.multibody.serial_leg import FlushStaleCallers
+from locosoil.systems.multibody.leg_dynamics import _axis_rotation, _matmul
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers, trunk_rotation
 
 try:  # numba is the `fast` extra; without it the kernels are plain Python (slow, same results)
     from numba import njit
@@ -91,11 +91,7 @@ def _force_cross(V, f, out):
 def tree_state(x, nq, tree, parent, kind, qi, vi, R, p, V, S, inertia):
     """The tree at state x: per body R_WC (nb x 3 x 3), p_WC (nb x 3), V (nb x 6, about O), the
     inboard dof's s (nb x 6, 0 for a weld and the base) and I_O (nb x 6 x 6)."""
-    n = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
-    w, i_, j_, k_ = x[0] / n, x[1] / n, x[2] / n, x[3] / n
-    R[0, 0, 0], R[0, 0, 1], R[0, 0, 2] = 1 - 2 * (j_ * j_ + k_ * k_), 2 * (i_ * j_ - k_ * w), 2 * (i_ * k_ + j_ * w)
-    R[0, 1, 0], R[0, 1, 1], R[0, 1, 2] = 2 * (i_ * j_ + k_ * w), 1 - 2 * (i_ * i_ + k_ * k_), 2 * (j_ * k_ - i_ * w)
-    R[0, 2, 0], R[0, 2, 1], R[0, 2, 2] = 2 * (i_ * k_ - j_ * w), 2 * (j_ * k_ + i_ * w), 1 - 2 * (i_ * i_ + j_ * j_)
+    R[0] = trunk_rotation(x)
     for k in range(3):
         p[0, k] = x[4 + k]
         V[0, k] = x[nq + k]
@@ -115,13 +111,7 @@ def tree_state(x, nq, tree, parent, kind, qi, vi, R, p, V, S, inertia):
             V[c, k] = V[P, k]
             S[c, k] = 0.0
         if kind[c] == REVOLUTE:
-            a0, a1, a2 = tree[c, 24], tree[c, 25], tree[c, 26]
-            th = x[qi[c]]
-            sn, cs = math.sin(th), 1.0 - math.cos(th)
-            # Rodrigues: I + sin [a]x + (1 - cos) [a]x^2, [a]x^2 = a a^T - I (a unit)
-            Rot[0, 0], Rot[0, 1], Rot[0, 2] = 1.0 + cs * (a0 * a0 - 1.0), -sn * a2 + cs * a0 * a1, sn * a1 + cs * a0 * a2
-            Rot[1, 0], Rot[1, 1], Rot[1, 2] = sn * a2 + cs * a0 * a1, 1.0 + cs * (a1 * a1 - 1.0), -sn * a0 + cs * a1 * a2
-            Rot[2, 0], Rot[2, 1], Rot[2, 2] = -sn * a1 + cs * a0 * a2, sn * a0 + cs * a1 * a2, 1.0 + cs * (a2 * a2 - 1.0)
+            _axis_rotation(tree[c, 24:27], x[qi[c]], Rot)
             _matmul(R_WF, Rot, R_WM)
             _matvec(R_WF, tree[c, 24:27], a_W)
             for k in range(3):
@@ -348,4 +338,4 @@ def feet_mobility_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, po
 
 
 FlushStaleCallers(tree_state, mass_matrix_and_bias, feet_mobility_terms, sources=[leg_dynamics.__file__])  # their
-# cache holds leg_dynamics' _matmul
+# cache holds leg_dynamics' _matmul and _axis_rotation (and serial_leg's trunk_rotation)
