@@ -2,7 +2,7 @@
 inside the solve (systems/soil/soil_kernel.py: newton_row, cap_in_solve).
 
 The feet land at 0.1-1 m/s on gravel with eq. 4 (n = 1.3), whose damper lambda d^n d_dot is stiff
-(lambda from Table I's B_N at the static sinkage, 0.12 mm: 23 B_N at 1.4 mm), half of them with a
+(lambda from Table I's B_N at the static sinkage, 0.12 mm: 24 B_N at 1.4 mm), half of them with a
 shear velocity of up to 2 m/s. From the kernel's forces f and the step's mobility terms, the feet's
 end-of-step velocities u+ = u_free+ + h W f and points p+ = p + h u+ are rebuilt here, and the law
 is evaluated there by `soil_law` (not the kernel):
