@@ -358,18 +358,25 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
 @pytest.mark.slow
 def test_adaptation_keeps_a_trot_up_on_a_slippery_soil():
     """Sand with mu 0.3, below the leg MPC's fixed pyramid (0.6): with the fixed model the trot
-    misses the walking targets (measured: tilt 15.4 deg, speed 0.443 m/s of 0.5); learning mu from
-    the feet's slides (0.30) and taking 0.85 of it meets them (tilt 3.4 deg, 0.500 m/s). At mu
-    0.4, since the soil's release fix, neither falls (learnt: tilt 11.8 deg; fixed: speed -12 %);
-    at 0.35 the fixed model falls at 2.5 s and the learnt one holds."""
+    misses the walking targets (the walk matrix's: no fall, |speed error| <= 5 %, tilt <= 3 deg);
+    learning mu from the feet's slides (0.30) and taking 0.85 of it meets them. Measured at
+    6ce6722: fixed tilt 6.05 deg, speed -8.9 %; learnt 2.61 deg, +0.3 %. Whether the fixed model
+    also falls moves with the last bits of the arithmetic (it fell at 2.25 s at 54130cf, and
+    holds at 6ce6722, whose compiled rotations differ by 1e-16), so the test asks what the targets
+    ask. At mu 0.4, since the soil's release fix, neither falls (learnt: tilt 11.8 deg; fixed:
+    speed -12 %); at 0.35 the fixed model falls at 2.5 s and the learnt one holds."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+    from locosoil.diagrams.experiments.walk_matrix import TARGET_SPEED_ERROR, TARGET_TILT_DEG
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
+
+    def meets(r):
+        return r.success and abs(r.speed_error) <= TARGET_SPEED_ERROR and r.trunk_tilt_max_deg <= TARGET_TILT_DEG
 
     walk, _ = WalkPlan("trot", 0.5, duration=2.5)
     scenario = Scenario(terrain="sand", soil=SoilOverrides(friction=0.3), duration=2.5)
     learnt, _ = RunWalk(scenario, walk)
     scenario.controller.adapt = False
     fixed, _ = RunWalk(scenario, walk)
-    assert learnt.success and not fixed.success, (learnt.failure, fixed.failure)
+    assert meets(learnt) and not meets(fixed), [(r.failure, r.speed_error, r.trunk_tilt_max_deg) for r in (learnt, fixed)]
     mus = [learnt.soil_estimate["soil_estimate"][leg]["mu"] for leg in learnt.soil_estimate["soil_estimate"]]
     assert np.all(np.abs(np.array(mus) - 0.3) <= 0.1), mus
