@@ -54,7 +54,7 @@ def test_the_compiled_tree_matches_drake_to_1e_12(robot, rng):
         np.testing.assert_allclose(M, M_d, rtol=0, atol=1e-12 * np.abs(M_d).max())
         np.testing.assert_allclose(bias, bias_d, rtol=0, atol=1e-12 * np.abs(bias_d).max())
         J = np.empty((3 * len(rows), nv))
-        ft.points_jacobian(nv, parent, kind, vi, p, S, rows, points, R, J)
+        ft.points_jacobian(parent, kind, vi, p, S, rows, points, R, J)
         J_d = feet_jacobian(plant, ctx, soil._feet)
         np.testing.assert_allclose(J, J_d, rtol=0, atol=1e-12 * np.abs(J_d).max())
         out = np.empty(1 + 144 + 12 * B.shape[1] + 12)

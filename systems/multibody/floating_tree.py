@@ -256,8 +256,8 @@ def mass_matrix_and_bias(x, nq, nv, tree, parent, kind, qi, vi, gravity, M, bias
 
 
 @njit(cache=True)
-def points_jacobian(nv, parent, kind, vi, p, S, rows, points, R, J):
-    """J (3 n x nv): the translational Jacobians w.r.t. v (world) of points (n x 3, in their bodies'
+def points_jacobian(parent, kind, vi, p, S, rows, points, R, J):
+    """J (3 n x nv, its shape given): the translational Jacobians w.r.t. v (world) of points (n x 3, in their bodies'
     frames) on bodies `rows`, from tree_state's R, p, S."""
     J[:, :] = 0.0
     t, P = np.empty(3), np.empty(3)
@@ -321,7 +321,7 @@ def feet_mobility_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, po
     mass_matrix_and_bias(x, nq, nv, tree, parent, kind, qi, vi, gravity, M, bias, R, p, V, S, inertia)
     m, na = 3 * rows.shape[0], B.shape[1]
     J = np.empty((m, nv))
-    points_jacobian(nv, parent, kind, vi, p, S, rows, points, R, J)
+    points_jacobian(parent, kind, vi, p, S, rows, points, R, J)
     rhs = np.empty((nv, m + na + 1))
     rhs[:, 0:m] = J.T
     rhs[:, m:m + na] = B

@@ -75,7 +75,6 @@ class BekkerSoilForce(LeafSystem):
             raise ParameterError(f"time_step = {time_step!r} is out of range: allowed a finite value > 0 (s)")
         self._plant, self._law, self._h = plant, law, float(time_step)
         self._implicit = scheme == "implicit"
-        self._ctx = plant.CreateDefaultContext()
         if legs is None:  # the paper robot's foot frames (their origins)
             frames = [plant.GetFrameByName(foot_frame_name(leg)) for leg in LEG_NAMES]
             self._feet = [(f.body().body_frame(), f.GetFixedPoseInBodyFrame().translation()) for f in frames]
@@ -85,7 +84,6 @@ class BekkerSoilForce(LeafSystem):
         self._ground = ground if ground is not None else KernelGround()
         self._laws = [law, *self._ground.patch_laws]
         self._ground_args = self._ground.arrays(law, BekkerLaw.as_vector)  # laws, rects, grid, meta
-        self._B = plant.MakeActuationMatrix()
         self._feet_mobility = FeetMobility(plant, self._feet)  # compiled, Drake's feet_mobility to 1e-12
         self._nq, self._nv, na = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
         n = len(self._feet)
