@@ -265,6 +265,37 @@ def test_a_trot_leaves_footprints_where_it_stepped():
     assert r.sinkage_max < 0.08
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("soil", ["dry_sand", "clayey_soil"])
+def test_the_pace_holds_5_m_on_dry_sand_and_clayey_soil(soil, monkeypatch):
+    """Issue 25's pace: 0.3 m/s for 5 m, the soil learnt, then a stop and a settle. Its roll held on
+    one side's pair takes |f_y| / f_z ~ 0.41 with the feet under the hips, more than either soil's
+    traction (0.35 at dry sand's shear modulus, 0.27-0.31 on clayey soil); the pace's stance at
+    half the width (gait_schedule.STANCE_WIDTH), its 30x rate weight and its 0.25 pyramid
+    (walk_gains.GAIT_LEG_MPC) hold it: measured at this commit 5.000 m, tilt 2.96 and 3.11 deg,
+    trunk height rms 16.2 and 12.3 mm. Without the three (the feet under the hips, eq. 11's rate
+    weight, the 0.6 pyramid) it falls within 3 s on both (at 1.5 and 1.75 s)."""
+    import dataclasses
+
+    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+    from locosoil.systems.locomotion import walk_gains
+
+    walk, duration = WalkPlan("pace", 0.3, distance=5.0)
+    r, logs = RunWalk(Scenario(terrain=soil, duration=duration), walk)
+    assert not r.fell and r.distance_travelled > 4.9 and r.trunk_tilt_max_deg < 5.0, (r.failure, r.trunk_tilt_max_deg)
+    # the stance feet land drawn in from the hips' 0.30 m to around half of it (Raibert's
+    # capture-point term moves them by centimetres: on dry sand the front feet's medians read
+    # 0.126 m, the rear ones' 0.194-0.198 m)
+    t, cs, y = logs["times"], np.asarray(logs["contact_state"]), np.asarray(logs["state"])[5]
+    walking = (t > 2.0) & (t < duration - 2.0)
+    offsets = [np.abs(cs[8 * i + 6] - y)[walking & (np.asarray(logs["contact"])[i] > 0.5)] for i in range(4)]
+    assert all(0.08 < np.median(o) < 0.22 for o in offsets), [np.median(o) for o in offsets]
+    wide = dataclasses.replace(walk, gait=dataclasses.replace(walk.gait, stance_width=1.0))
+    monkeypatch.setitem(walk_gains.GAIT_LEG_MPC, "pace", {"r_rate_factor": 1.0, "friction_cap": 1.0})
+    r, _ = RunWalk(Scenario(terrain=soil, duration=3.0), wide)
+    assert r.fell, r.trunk_tilt_max_deg
+
+
 @pytest.mark.parametrize("text, message", [
     ("{soil: {K_N: 5.0}}", "soil.K_N does not apply to a bekker soil: allowed model, n, k_c"),
     ("{soil: {phi: 95}}", "soil.phi = 95.0 is out of range: allowed a finite value in [0, 90) (deg)"),

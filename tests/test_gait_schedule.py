@@ -195,3 +195,14 @@ def test_a_stance_foot_sensed_pressing_stays_in_stance_wherever_it_looks():
     np.testing.assert_array_equal(pressing, [0, 1, 1, 0])
     light = _swing_controller(0.05, 0.0, 0.8, sensed_fz=[300.0, 40.0, 40.0, 300.0])
     np.testing.assert_array_equal(light, [0, 0, 0, 0])
+
+
+def test_the_stance_width_is_the_gaits_and_bad_widths_are_refused():
+    # The pace draws its feet in to half the hips' width (STANCE_WIDTH); the others keep it; a width
+    # of zero (the feet on the centre line) or beyond 1.5 is refused naming the field and the range.
+    assert GaitSchedule(GaitParams(gait="pace")).stance_width == 0.5
+    assert GaitSchedule(GaitParams(gait="trot")).stance_width == 1.0
+    assert GaitSchedule(GaitParams(gait="pace", stance_width=0.8)).stance_width == 0.8
+    for bad in (0.0, -0.5, 2.0):
+        with pytest.raises(ValueError, match="stance_width = .*: allowed 0 < stance_width <= 1.5"):
+            GaitSchedule(GaitParams(gait="pace", stance_width=bad))

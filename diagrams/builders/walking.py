@@ -36,17 +36,8 @@ from locosoil.systems.control.linear_mpc import MpcHorizon
 from locosoil.systems.locomotion.step_trigger import StepTrigger, StepTriggerParams
 from locosoil.systems.locomotion.swing_leg_controller import SwingLegController, SwingParams
 from locosoil.systems.locomotion.trunk_frame_target import TrunkFrameTarget
+from locosoil.systems.locomotion.walk_gains import CONTROL_HORIZON, GaitLegParams
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, WalkingLegMpc
-
-
-# Moves of the walking leg MPC per gait, its prediction being the paper's 10 x 0.02 s = 0.2 s (a
-# trot's or pace's whole stance). Trot and pace put the contact schedule in every move (10): with
-# the paper's 3 the pace fell on sand. The statically stable walk keeps the paper's 3, its slow
-# stance changes fitting the 3 moves. (Before the soil's damper branch was taken at the end of the
-# step, the walk fell on sand after 6 s with 10 moves and after 9 s with 3; since, measured over
-# 5 m at 0.15 m/s on sand, both hold: 5.000 m travelled, no fall. The walk matrix and the walking
-# goldens run the walk with 3.)
-CONTROL_HORIZON = {"trot": 10, "pace": 10, "walk": 3, "stand": 3}
 
 
 @dataclasses.dataclass
@@ -80,8 +71,8 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     ref_depth = model_soil.static_sinkage(mass * GRAVITY / 4)
     h = config.leg.horizon
     nc = walk.control_horizon or CONTROL_HORIZON[walk.gait.gait]
-    leg_params = dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
-                                     f_max=walk.f_max)
+    leg_params = GaitLegParams(dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
+                                                   f_max=walk.f_max), walk.gait.gait)
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain,
                                           radii))
     leg.set_name("leg_force_mpc")

@@ -10,6 +10,8 @@ the duty factor):
 | walk  | 0.80 | 0.75 | 0.50 | 0.00 | 0.75 | 0.25 | one foot at a time, lateral sequence (RL, FL, RR, FR): 3 down |
 | stand |   -  | 1.00 | 0.00 | 0.00 | 0.00 | 0.00 | all four |
 
+The pace's stance feet land at half the hips' width (STANCE_WIDTH, below).
+
 Transitions are part of the schedule: every foot is in stance before `start_time`; the gait's
 clock starts there (each foot first lifts at its own offset); after `stop_time` a foot that is in
 swing finishes its step and every foot then stays in stance. The two times may come from the
@@ -37,6 +39,12 @@ GAIT_TABLE = {
     "stand": (1.00, 1.00, {leg: 0.0 for leg in LEG_NAMES}),
 }
 GAITS = tuple(GAIT_TABLE)
+# The stance feet's lateral offsets from the trunk's centre line, as a share of the nominal
+# stance's (the hips'), per gait; 1 where a gait is not named. A pace holds its roll on one side's
+# pair, whose ground force must pass near the centre of mass: with the feet under the hips (0.30 m
+# out at 0.735 m) that takes |f_y| / f_z ~ 0.41, more than dry sand (0.35 at its shear modulus) or
+# clayey soil (0.27-0.31) gives, and the pace fell on both; at half the width it takes ~0.2.
+STANCE_WIDTH = {"pace": 0.5}
 
 
 @dataclasses.dataclass
@@ -51,6 +59,7 @@ class GaitParams:
     swing_height: float = 0.08  # m, the bump above the lift-off-to-touchdown line
     touchdown_depth: float = 0.0  # m, planned touchdown below the surface (expected sinkage)
     max_step: float = 0.25  # m, footholds within this of the hip's ground projection
+    stance_width: float = None  # share of the nominal stance's lateral offsets; None: STANCE_WIDTH's
 
 
 class GaitSchedule:
@@ -66,6 +75,10 @@ class GaitSchedule:
         self.offsets = dict(offsets)
         if not (0.0 < self.duty <= 1.0 and self.period > 0.0):
             raise ValueError(f"duty = {self.duty!r}, period = {self.period!r}: allowed 0 < duty <= 1, period > 0")
+        width = params.stance_width if params.stance_width is not None else STANCE_WIDTH.get(params.gait, 1.0)
+        if not 0.0 < width <= 1.5:
+            raise ValueError(f"stance_width = {width!r}: allowed 0 < stance_width <= 1.5")
+        self.stance_width = float(width)
 
     def with_clock(self, start_time: float, stop_time: float) -> "GaitSchedule":
         """The same gait with its clock started and stopped at other times (a StepTrigger's

@@ -97,8 +97,9 @@ class SwingLegController(LeafSystem):
         self._fk_args = SerialChainArrays(plant, RobotLegs(plant, foot_radii))
         self._fk = np.zeros((N_FEET, 9))
         self._J = np.zeros((N_FEET, 3, 3))  # scratch: the legs' world Jacobians (serial_leg_jacobians_world)
-        # m, the feet's nominal points in the trunk's frame (the paper robot's hips)
-        feet = NominalFeet(plant) if stance is None else np.asarray(stance, float)
+        # m, the feet's nominal points in the trunk's frame (the paper robot's hips), drawn in to
+        # the gait's stance width (a pace's half)
+        feet = (NominalFeet(plant) if stance is None else np.asarray(stance, float)) * [1.0, schedule.stance_width]
         self._p_BH = np.c_[feet, self._fk_args[0][:, FIRST_ORIGIN][:, 2]]
         self._nq = plant.num_positions()
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())

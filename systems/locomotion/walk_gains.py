@@ -44,3 +44,35 @@ def ScaledStepTrigger(trigger, stand_height: float, paper_stand_height: float):
     k = math.sqrt(stand_height / paper_stand_height)
     return dataclasses.replace(trigger, trunk_height=stand_height, trigger_distance=trigger.trigger_distance * k,
                                settle_distance=trigger.settle_distance * k)
+
+
+# Moves of the walking leg MPC per gait, its prediction being the paper's 10 x 0.02 s = 0.2 s (a
+# trot's or pace's whole stance). Trot and pace put the contact schedule in every move (10): with
+# the paper's 3 the pace fell on sand. The statically stable walk keeps the paper's 3, its slow
+# stance changes fitting the 3 moves. (Before the soil's damper branch was taken at the end of the
+# step, the walk fell on sand after 6 s with 10 moves and after 9 s with 3; since, measured over
+# 5 m at 0.15 m/s on sand, both hold: 5.000 m travelled, no fall. The walk matrix and the walking
+# goldens run the walk with 3.)
+CONTROL_HORIZON = {"trot": 10, "pace": 10, "walk": 3, "stand": 3}
+
+
+# What a gait asks of the leg MPC beyond the walk's params: the input-rate weight's factor and
+# the friction pyramid's cap. The pace (measured on dry sand and clayey soil, 0.3 m/s for 5 m):
+# with its stance drawn in (gait_schedule.STANCE_WIDTH) it still fell at 1.25-1.75 s with eq. 11's
+# rate weight, whose first moves swing hundreds of newtons from one tick to the next on a plastic
+# soil (a stiff unloading under a soft loading curve); 30x holds dry sand (3 % more trunk height
+# rms on Table I sand). A pyramid above the soil's traction let the first stance's feet skid
+# 0.15-0.44 m on clayey soil (0.27-0.31) before any foot had slid for the estimate to see it: the
+# pace's half-width stance asks ~0.2, so it starts, and stays, at 0.25 at most.
+GAIT_LEG_MPC = {"pace": {"r_rate_factor": 30.0, "friction_cap": 0.25}}
+
+
+def GaitLegParams(leg, gait: str):
+    """The leg MPC's params (systems.control LegForceMpcParams) for `gait` by GAIT_LEG_MPC: the
+    rate weight times the gait's factor (on whatever a robot's gain rule made it), the pyramid's
+    coefficient no more than its cap; other gaits as given."""
+    need = GAIT_LEG_MPC.get(gait)
+    if need is None:
+        return leg
+    return dataclasses.replace(leg, r_rate=leg.r_rate * need["r_rate_factor"],
+                               friction=min(leg.friction, need["friction_cap"]))
