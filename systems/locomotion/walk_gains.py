@@ -58,12 +58,13 @@ CONTROL_HORIZON = {"trot": 10, "pace": 10, "walk": 3, "stand": 3}
 
 # What a gait asks of the leg MPC beyond the walk's params: the input-rate weight's factor and
 # the friction pyramid's cap. The pace (measured on dry sand and clayey soil, 0.3 m/s for 5 m):
-# with its stance drawn in (gait_schedule.STANCE_WIDTH) it still fell at 1.25-1.75 s with eq. 11's
-# rate weight, whose first moves swing hundreds of newtons from one tick to the next on a plastic
-# soil (a stiff unloading under a soft loading curve); 30x holds dry sand (3 % more trunk height
-# rms on Table I sand). A pyramid above the soil's traction let the first stance's feet skid
-# 0.15-0.44 m on clayey soil (0.27-0.31) before any foot had slid for the estimate to see it: the
-# pace's half-width stance asks ~0.2, so it starts, and stays, at 0.25 at most.
+# with its stance drawn in (gait_schedule.STANCE_WIDTH) alone it fell on dry sand at 1.75 s with
+# eq. 11's rate weight, whose first moves swing hundreds of newtons from one tick to the next on
+# a plastic soil (a stiff unloading under a soft loading curve); 30x holds it (on Table I sand
+# the pace's trunk height rms goes from 3.0 to 4.6 mm). A pyramid above the soil's traction let
+# the first stances' feet skid 0.15-0.44 m on clayey soil (0.27-0.31) before any foot had slid
+# for the estimate to see it (0.6: fell at 1.25 s; 0.3: at 8.75 s): the pace's half-width stance
+# asks ~0.2, so its pyramid starts, and stays, at 0.25 at most.
 GAIT_LEG_MPC = {"pace": {"r_rate_factor": 30.0, "friction_cap": 0.25}}
 
 
