@@ -274,7 +274,7 @@ def test_the_pace_holds_5_m_on_dry_sand_and_clayey_soil(soil, monkeypatch):
     half the width (gait_schedule.STANCE_WIDTH), its 30x rate weight and its 0.25 pyramid
     (walk_gains.GAIT_LEG_MPC) hold it: measured at this commit 5.000 m, tilt 2.96 and 3.11 deg,
     trunk height rms 16.2 and 12.3 mm. Without the three (the feet under the hips, eq. 11's rate
-    weight, the 0.6 pyramid) it falls within 3 s on both (at 1.5 and 1.75 s)."""
+    weight, the 0.6 pyramid) it falls within 3 s on both (at 2.75 and 1.75 s before this change)."""
     import dataclasses
 
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
