@@ -13,11 +13,11 @@ PERIOD = 0.002  # s, the estimator's update
 X_GROUP, P_GROUP = 0, 4  # the discrete state's groups: [p, v, quaternion, f, b_a, b_w], P
 
 
-def _estimator(forces: bool):
+def _estimator(forces: bool, **params):
     plant = MakeControllerPlant()
     x = np.concatenate([plant.GetPositions(plant.CreateDefaultContext()), np.zeros(NV)])
     est = TrunkStateEstimator(plant, EstimatorParams(initial_position_sigma=0.0, initial_tilt_sigma=0.0,
-                                                     initial_yaw_sigma=0.0), period=PERIOD)
+                                                     initial_yaw_sigma=0.0, **params), period=PERIOD)
     ctx = est.CreateDefaultContext()
     est.GetInputPort("state").FixValue(ctx, x)
     est.GetInputPort("measured_acceleration").FixValue(ctx, [0.0, 0.0, 9.81])  # still: gravity only
@@ -96,3 +96,20 @@ def test_a_sinking_foot_measures_the_velocity_in_the_tangent_plane_only():
     sim.AdvanceTo(0.2 + 10 * PERIOD)
     v = ctx.get_discrete_state(X_GROUP).value()[3:6]
     assert abs(v[0] - 0.03) < 1e-3 and abs(v[2] + 0.2) < 0.01 * 0.2
+
+
+def test_a_velocity_error_above_the_old_gate_is_still_corrected():
+    """Four still stance feet under a filter whose forward velocity is 0.12 m/s wrong (the legs
+    still): the residual is the filter's own error, not a slide; under the 0.15 m/s slip gate the
+    feet measure it away (to under half in 10 updates, 20 ms: measured 0.39 of it, 0.91 an update,
+    as a sinking foot's tangential rows do above). Under the old 0.1 m/s gate it stays
+    (within 1 mm/s), which is how the realistic transition course's dry sand locked every foot out
+    and drifted 4.0-5.3 % of 8 m (seeds 1, 2)."""
+    assert EstimatorParams().slip_gate == 0.15
+    for gate, corrected in ((0.15, True), (0.1, False)):
+        est, ctx, sim, _ = _estimator(forces=True, slip_gate=gate)
+        sim.AdvanceTo(0.2)  # past stance_settle
+        _set(ctx, v=[0.12, 0.0, 0.0])
+        sim.AdvanceTo(0.2 + 10 * PERIOD)
+        v_x = ctx.get_discrete_state(X_GROUP).value()[3]
+        assert (abs(v_x) < 0.5 * 0.12) if corrected else (abs(v_x - 0.12) < 1e-3), (gate, v_x)

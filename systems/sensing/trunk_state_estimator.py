@@ -67,16 +67,16 @@ class EstimatorParams:
     kinematic_noise: float = 0.002  # m, s_i from the encoders and the model's link lengths
     foot_velocity_noise: float = 0.05  # m/s, a stance foot's speed on soil (sinking, slipping)
     swing_reset: float = 0.01  # m
-    # A foot counts as a still point only `stance_settle` s after its stance flag rose (measured
-    # on sand: a trot's landing foot still moves at 0.3 m/s for 30-60 ms after the swing
-    # controller flags it down), and only while its velocity residual stays under `slip_gate`
-    # (m/s; a foot beyond it is slipping or lifting: it is not measured that update).
+    # A foot counts as a still point only `stance_settle` s after its stance flag rose (on sand a
+    # trot's landing foot still moves at 0.3 m/s for 30-60 ms after it is flagged down), and only
+    # while its velocity residual stays under `slip_gate` (m/s; beyond, it slips or lifts: not
+    # measured). The residual holds the filter's own velocity error: at 0.1 m/s, once that passed
+    # 0.1 on the transition course's dry sand every foot was locked out (drift 4.0-5.3 % of 8 m).
     stance_settle: float = 0.05  # s
-    slip_gate: float = 0.1  # m/s
-    # Flat ground: each still foot's height is also measured as the ground's at the start (the
-    # feet's mean height at initialization), with `ground_noise` (m). Height is otherwise
-    # unobservable, and on soil each stance adds its unobserved sinkage and rebound: measured
-    # without it, the height estimate drifted 24-66 mm over a 5 m trot on gravel. 0: off.
+    slip_gate: float = 0.15  # m/s
+    # Flat ground: each still foot's height is also measured as the ground's at the start (the feet's
+    # mean height at initialization), with `ground_noise` (m). Height is otherwise unobservable, and
+    # on soil each stance adds its sinkage and rebound: without it, 24-66 mm over 5 m on gravel. 0: off.
     ground_noise: float = 0.005  # m
     # With `foot_forces` (the force observer's), for feet on soil that sinks (dry sand: 60-100 mm
     # a stance, at up to 0.3 m/s):
