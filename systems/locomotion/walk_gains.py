@@ -9,6 +9,8 @@ each is 1 for the paper robot, whose walk is its own settings, not scaled):
 - the capture point's height is the robot's standing height; push recovery's trigger and settle
   offsets of the capture point by sqrt(h / h_paper), so that they stand for the same trunk
   velocities (0.11 and 0.04 m/s) on any robot.
+And what each gait asks of the leg MPC on any robot: its moves (CONTROL_HORIZON) and, for the
+pace, a heavier rate weight and a capped friction pyramid (GAIT_LEG_MPC, GaitLegParams).
 """
 
 import dataclasses
