@@ -22,6 +22,23 @@ def test_zoh_of_a_double_integrator_is_closed_form():
     np.testing.assert_allclose(B, [[T * T / 2], [T]], atol=1e-15)
 
 
+@pytest.mark.parametrize("soil", ["stiff, quasi-static", "soft, slow", "one foot at the 10 us floor"])
+def test_the_leg_models_closed_form_is_the_matrix_exponential_of_its_continuous_model(soil):
+    """LegModel's closed-form hold equals expm of LegModelContinuous's block to rounding (1e-12 of
+    each matrix's largest entry): a soil time constant from 10 us (the floor) to 1 s."""
+    from locosoil.systems.control.leg_model import LegModel, LegModelContinuous
+
+    K, Bs = {"stiff, quasi-static": ([1e6] * 4, [1e2] * 4), "soft, slow": ([1e4] * 4, [1e4] * 4),
+             "one foot at the 10 us floor": ([2e5, 3e4, 5e5, 2e5], [1e-3, 3e3, 1e1, 2e2])}[soil]
+    Psi = np.random.default_rng(3).normal(size=(6, 12))
+    A_c, B_c, Bw_c = LegModelContinuous(Psi, K, Bs)
+    Ad, Bd = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), T)
+    for closed, ref in zip(LegModel(Psi, K, Bs, T), (Ad, Bd[:, :12], Bd[:, 12:])):
+        np.testing.assert_allclose(closed, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    # and it is not the identity's hold: the soil's lag decays (a broken decay would pass above only by accident)
+    assert LegModel(Psi, K, Bs, T)[0][12, 12] < 1.0
+
+
 def test_zero_error_gives_zero_correction():
     mpc, _, _ = _double_integrator()
     sol = mpc.Solve(np.zeros(2), np.zeros(2), u_prev=np.zeros(1))

@@ -96,7 +96,8 @@ class ProgramQpReader:
             else:
                 A[rows, i] = e.GetDenseA()
             lo[rows], hi[rows] = e.lower_bound(), e.upper_bound()
-        return DenseQp(0.5 * (H + H.T), g, lb, ub, A, lo, hi)
+        # Drake keeps each QuadraticCost's Q symmetric ((Q + Q') / 2 of what it was given): their sum is
+        return DenseQp(H, g, lb, ub, A, lo, hi)
 
 
 @dataclasses.dataclass

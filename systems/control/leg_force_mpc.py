@@ -41,7 +41,6 @@ trunk pose it holds (p_ref, q_ref: measured at its first tick), and the model in
 
 
 import dataclasses
-import math
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -50,7 +49,7 @@ from pydrake.math import RotationMatrix
 from locosoil.models.robots.robot import LEG_NAMES, effort_limits, foot_frame_name, leg_velocity_indices
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.condensed_model import zoh_discretize
+from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid  # noqa: F401 (NX: the model's size)
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.sensing.terrain_view import gradient as ground_gradient
@@ -58,8 +57,6 @@ from locosoil.systems.sensing.terrain_view import height as ground_height
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, FromEstimate, foot_rows
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 
-N_FEET = len(LEG_NAMES)
-NX = 12 + N_FEET
 
 
 @dataclasses.dataclass
@@ -86,37 +83,6 @@ class LegForceMpcParams:
     # QP less its fixed variables, by an active-set solver; the `fast` extra, else osqp), "osqp"
     # or "clarabel" (through Drake; the reference path, tests/test_dense_qp.py).
     solver: str = "daqp"
-
-
-def LegModel(Psi, K, Bs, T: float):
-    """(A, B, B_w) of the leg MPC's model, ZOH at period T (s): the trunk driven by the foot
-    forces through Psi (6 x 12), the feet's sinkage through the soil B_i d_dot + K_i d = f_z,i;
-    B_w takes the base's drift and disturbance accelerations (6)."""
-    nu = 3 * N_FEET
-    A_c = np.zeros((NX, NX))
-    A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
-    A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
-    B_c = np.zeros((NX, nu))
-    B_c[6:12] = Psi
-    Bw_c = np.zeros((NX, 6))
-    Bw_c[6:12] = np.eye(6)
-    for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
-        tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
-        A_c[12 + i, 12 + i] = -1.0 / tau_soil
-        B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
-    Ad, Bd_all = zoh_discretize(A_c, np.hstack([B_c, Bw_c]), T)
-    return Ad, Bd_all[:, :nu], Bd_all[:, nu:]
-
-
-def friction_pyramid(mu: float, grad=(0.0, 0.0)) -> np.ndarray:
-    """The pyramid's rows (4 x 3) on a foot's world force f, rows @ f <= 0: |t_a . f| <= mu n . f
-    in the frame of the ground under it (normal n, tangents t_1 in the x-z plane and t_2 = n x t_1)
-    from the ground's gradient (dz/dx, dz/dy); on flat ground [+-1, 0, -mu], [0, +-1, -mu]."""
-    gx, gy = float(grad[0]), float(grad[1])
-    n = np.array([-gx, -gy, 1.0]) / math.sqrt(gx * gx + gy * gy + 1.0)
-    t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
-    t2 = np.cross(n, t1)
-    return np.array([t1 - mu * n, -t1 - mu * n, t2 - mu * n, -t2 - mu * n])
 
 
 def trunk_pose(x, nq):

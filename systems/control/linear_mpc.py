@@ -119,8 +119,8 @@ class LinearMpc:
         n = N * ny
         self._y_lo = np.tile(self.y_min, N) if self.y_min is not None else np.full(n, -np.inf)
         self._y_hi = np.tile(self.y_max, N) if self.y_max is not None else np.full(n, np.inf)
-        self._has_output = self.y_min is not None or self.y_max is not None
         self._output_rows = np.nonzero(np.isfinite(self._y_lo) | np.isfinite(self._y_hi))[0]
+        self._has_output = len(self._output_rows) > 0  # an output with a finite bound somewhere
         # Scratch: the program (built at the first solver call) and the model loaded into it.
         self._prog = self._loaded = None
         self._reader = self._reader_prog = None  # daqp: the scratch program's QP reader
@@ -136,29 +136,23 @@ class LinearMpc:
         A, B, C = (np.asarray(M, float) for M in (A, B, C))
         D = np.zeros((self.ny, self.nu)) if D is None else np.asarray(D, float)
         N, Nc, nx, nu, ny = self.N, self.Nc, self.nx, self.nu, self.ny
-        # x[k] = Ak x0 + sum_j Bk_j U_j + Wk w, k = 1..N; move index of step k: min(k, Nc-1).
-        Phi = np.zeros((N * ny, nx))
-        Gam = np.zeros((N * ny, Nc * nu))
-        Wmat = np.zeros((N * ny, nx))
-        eye = np.eye(nx)
-        Ax = eye
-        Sx = np.zeros((nx, Nc * nu))  # d x[k] / d U
-        Sw = np.zeros((nx, nx))  # d x[k] / d w
-        full_state = C.shape == (nx, nx) and np.array_equal(C, eye)  # y = x (both MPCs): no C products
-        for k in range(N):
-            move = min(k, Nc - 1)
-            Sx = A @ Sx
-            Sx[:, move * nu:(move + 1) * nu] += B
-            Sw = A @ Sw + eye
-            Ax = A @ Ax
-            rows = slice(k * ny, (k + 1) * ny)
-            if full_state:
-                Phi[rows], Gam[rows], Wmat[rows] = Ax, Sx, Sw
-            else:
-                Phi[rows], Gam[rows], Wmat[rows] = C @ Ax, C @ Sx, C @ Sw
-            nxt = min(k + 1, Nc - 1)  # y[k+1] = C x[k+1] + D u[k+1]
-            if D.any():
-                Gam[rows, nxt * nu:(nxt + 1) * nu] += D
+        # x[k+1] = A^(k+1) x0 + sum_{i<=k} A^(k-i) (B u[min(i, Nc-1)] + w), k = 0..N-1: from the powers
+        # A^m and A^m B, Gam's block (k, j) is A^(k-j) B for a move j < Nc-1 (0 above the diagonal)
+        # and sum_{m<=k-Nc+1} A^m B for the last move (it repeats to the horizon's end).
+        Ap = np.empty((N + 1, nx, nx))
+        Ap[0] = np.eye(nx)
+        for m in range(N):
+            Ap[m + 1] = A @ Ap[m]
+        AmB = np.concatenate([np.zeros((1, nx, nu)), Ap[:N] @ B])  # [0, B, A B, ...]
+        G4 = AmB[np.maximum(np.arange(N)[:, None] - np.arange(Nc)[None, :] + 1, 0)]  # (N, Nc, nx, nu)
+        G4[:, Nc - 1] = np.concatenate([np.zeros((Nc - 1, nx, nu)), np.cumsum(AmB[1:], axis=0)[:N - Nc + 1]])
+        P4, W4 = Ap[1:], np.cumsum(Ap[:N], axis=0)
+        if not (C.shape == (nx, nx) and np.array_equal(C, np.eye(nx))):  # y = x (both MPCs): no C products
+            G4, P4, W4 = C @ G4, C @ P4, C @ W4
+        if D.any():  # y[k+1] = C x[k+1] + D u[k+1]
+            G4[np.arange(N), np.minimum(np.arange(N) + 1, Nc - 1)] += D
+        Phi, W = P4.reshape(N * ny, nx), W4.reshape(N * ny, nx)
+        Gam = G4.transpose(0, 2, 1, 3).reshape(N * ny, Nc * nu)
         # Qbar = blkdiag(Q, ..., Q): Gam' Qbar is Gam' scaled by Q's diagonal (or by Q per block),
         # never the dense (N ny)^2 product.
         if self._Q_diag is not None:
@@ -173,7 +167,7 @@ class LinearMpc:
         low = False
         return CondensedModel(
             A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_sealed(Phi), Gam=_sealed(Gam),
-            W=_sealed(Wmat), H=_sealed(H), H_factor=(_sealed(c), low), GamTQ=_sealed(np.ascontiguousarray(GamTQ)),
+            W=_sealed(W), H=_sealed(H), H_factor=(_sealed(c), low), GamTQ=_sealed(np.ascontiguousarray(GamTQ)),
             DdTR=self._DdTR, Rubar=self._Rubar)
 
     def SetModel(self, A, B, C, D=None):
@@ -238,9 +232,9 @@ class LinearMpc:
             self._general = [prog.AddLinearConstraint(np.zeros((r, nu)), np.full(r, -np.inf), np.zeros(r),
                                                       U[j * nu:(j + 1) * nu]) for j in range(self.Nc)]
         self._output = None
-        if self._has_output:
-            n = self.N * self.ny
-            self._output = prog.AddLinearConstraint(Gam, np.full(n, -np.inf), np.full(n, np.inf), U)
+        if self._has_output:  # only the bounded outputs' rows (an unbounded row is no constraint)
+            n = len(self._output_rows)
+            self._output = prog.AddLinearConstraint(Gam[self._output_rows], np.full(n, -np.inf), np.full(n, np.inf), U)
         self._prog, self._U, self._loaded = prog, U, None
         if self._solver_name == "daqp":
             self._reader, self._reader_prog = ProgramQpReader(prog), prog
@@ -250,11 +244,11 @@ class LinearMpc:
         (G_u, g_u) loaded (each only when it differs from what is loaded)."""
         if self._prog is None:
             self.Prepare(model.H, model.Gam)
-        if self._loaded is not model:
-            self._cost.evaluator().UpdateCoefficients(model.H, np.zeros(self.Nc * self.nu), 0.0, True)
+        if self._loaded is not model:  # (the cost's Hessian: SolveWith sets it with the linear term)
             if self._output is not None:
-                n = self.N * self.ny
-                self._output.evaluator().UpdateCoefficients(model.Gam, np.full(n, -np.inf), np.full(n, np.inf))
+                n = len(self._output_rows)
+                self._output.evaluator().UpdateCoefficients(model.Gam[self._output_rows], np.full(n, -np.inf),
+                                                            np.full(n, np.inf))
             self._loaded = model
         if self._general is not None:  # per-solve data (the leg MPC's torque rows change every tick)
             lo = np.full(len(g_u), -np.inf)
@@ -351,8 +345,8 @@ class LinearMpc:
                 self._box.evaluator().set_bounds(lb, ub)
                 self._cost.evaluator().UpdateCoefficients(model.H, g, 0.0, True)  # H > 0 (Condense factors it)
                 if self._output is not None:
-                    self._output.evaluator().UpdateLowerBound(lo)
-                    self._output.evaluator().UpdateUpperBound(hi)
+                    self._output.evaluator().UpdateLowerBound(lo[self._output_rows])
+                    self._output.evaluator().UpdateUpperBound(hi[self._output_rows])
                 guess = None if plan is None else np.vstack([plan[1:], plan[-1:]]).ravel()
                 ok, U_opt, cost, iterations = self._SolveProgram(prog, guess)
                 method = self._solver_name if ok else None

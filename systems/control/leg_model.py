@@ -1,0 +1,75 @@
+"""The leg MPC's model (LegForceMpc's module docstring): the trunk's dynamics under the foot forces
+with each foot's soil as a first-order lag, held at zero order over the controller period, and
+each foot's friction pyramid on the ground under it. Pure functions of numpy arrays.
+
+State x (NX = 16): trunk position error (m), orientation error (rad), angular and linear velocity
+(world), each foot's sinkage (m); input u (12): the foot forces (N, world).
+"""
+
+import math
+
+import numpy as np
+
+from locosoil.models.robots.robot import LEG_NAMES
+
+N_FEET = len(LEG_NAMES)
+NX = 12 + N_FEET
+
+
+def LegModel(Psi, K, Bs, T: float):
+    """(A, B, B_w) of the leg MPC's model, ZOH at period T (s): the trunk driven by the foot
+    forces through Psi (6 x 12), the feet's sinkage through the soil B_i d_dot + K_i d = f_z,i;
+    B_w takes the base's drift and disturbance accelerations (6).
+
+    In closed form (the exact zero-order hold; `LegModelContinuous` gives the continuous model
+    whose matrix exponential it equals, tests/test_linear_mpc.py): the trunk is a double
+    integrator, p += T v + T^2/2 a, v += T a (and theta, w alike); each foot's sinkage a first-order
+    lag, d += (1 - e^(-T/tau)) (f_z / K - d) with tau = B / K. The exponential of the 28 x 28 block
+    cost 65-300 us a linearization (its squarings grow with the soil's stiffness), this ~10."""
+    Psi = np.asarray(Psi, float)
+    h2 = 0.5 * T * T
+    A = np.eye(NX)
+    A[0:3, 9:12] = T * np.eye(3)  # p += T v
+    A[3:6, 6:9] = T * np.eye(3)  # theta += T w
+    B = np.zeros((NX, 3 * N_FEET))
+    B[0:3], B[3:6] = h2 * Psi[3:6], h2 * Psi[0:3]
+    B[6:12] = T * Psi
+    Bw = np.zeros((NX, 6))
+    Bw[0:3, 3:6] = h2 * np.eye(3)
+    Bw[3:6, 0:3] = h2 * np.eye(3)
+    Bw[6:12] = T * np.eye(6)
+    for i in range(N_FEET):
+        tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
+        decay = math.exp(-T / tau_soil)
+        A[12 + i, 12 + i] = decay
+        B[12 + i, 3 * i + 2] = (1.0 - decay) / K[i]
+    return A, B, Bw
+
+
+def LegModelContinuous(Psi, K, Bs):
+    """(A_c, B_c, Bw_c): the continuous model LegModel holds at zero order (its reference: the
+    matrix exponential of these, condensed_model.zoh_discretize, equals LegModel)."""
+    nu = 3 * N_FEET
+    A_c = np.zeros((NX, NX))
+    A_c[0:3, 9:12] = np.eye(3)  # p_dot = v
+    A_c[3:6, 6:9] = np.eye(3)  # theta_dot = w
+    B_c = np.zeros((NX, nu))
+    B_c[6:12] = Psi
+    Bw_c = np.zeros((NX, 6))
+    Bw_c[6:12] = np.eye(6)
+    for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
+        tau_soil = max(Bs[i] / K[i], 1e-5)
+        A_c[12 + i, 12 + i] = -1.0 / tau_soil
+        B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
+    return A_c, B_c, Bw_c
+
+
+def friction_pyramid(mu: float, grad=(0.0, 0.0)) -> np.ndarray:
+    """The pyramid's rows (4 x 3) on a foot's world force f, rows @ f <= 0: |t_a . f| <= mu n . f
+    in the frame of the ground under it (normal n, tangents t_1 in the x-z plane and t_2 = n x t_1)
+    from the ground's gradient (dz/dx, dz/dy); on flat ground [+-1, 0, -mu], [0, +-1, -mu]."""
+    gx, gy = float(grad[0]), float(grad[1])
+    n = np.array([-gx, -gy, 1.0]) / math.sqrt(gx * gx + gy * gy + 1.0)
+    t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
+    t2 = np.cross(n, t1)
+    return np.array([t1 - mu * n, -t1 - mu * n, t2 - mu * n, -t2 - mu * n])
