@@ -40,7 +40,6 @@ def test_the_qp_read_from_a_program_is_its_costs_and_constraints():
     assert qp.violation(r.x) < 1e-8
 
 
-
 def test_an_asymmetric_hessian_given_to_the_program_is_read_back_as_its_symmetric_part():
     """The reader leaves H as the program holds it: Drake keeps (Q + Q') / 2 of a QuadraticCost's
     Q (the cost x' Q x is the same), and two costs on overlapping variables add up."""
@@ -50,6 +49,7 @@ def test_an_asymmetric_hessian_given_to_the_program_is_read_back_as_its_symmetri
     prog.AddQuadraticCost(np.array([[1.0, 2.0], [0.0, 1.0]]), np.zeros(2), x[[1, 2]], is_convex=True)
     qp = DenseQp.FromProgram(prog)
     np.testing.assert_array_equal(qp.H, [[2.0, 1.0, 0.0], [1.0, 5.0, 1.0], [0.0, 1.0, 1.0]])
+
 
 def test_a_program_with_a_cost_that_is_not_a_qps_is_refused():
     prog = MathematicalProgram()

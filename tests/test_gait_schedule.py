@@ -104,7 +104,7 @@ def test_unknown_gait_is_refused():
 def test_swing_feet_carry_no_force_over_the_mpc_horizon():
     """The leg MPC's QP with per-move input bounds from the contact plan: a foot planned in swing
     at a move has its force bounded to zero there, and the solution respects it at every move."""
-    from locosoil.systems.control.leg_force_mpc import NX, LegModel
+    from locosoil.systems.control.leg_model import NX, LegModel
     from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 
     # A rigid trunk (75 kg, inertia diag(2, 5, 6) kg m^2) on feet at (+-0.3, +-0.2, -0.7) m from

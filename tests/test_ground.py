@@ -317,7 +317,7 @@ def test_the_leg_mpcs_friction_pyramid_is_in_the_grounds_frame():
     force at mu in the local frame lies on the boundary. On a 10 deg slope the world pyramid accepts
     f_x = 0.6 f_z uphill, a local ratio of 0.86 against mu 0.8: before, the feet slid 29-35 mm a
     stance trotting up it (the next test; 2.7 mm since)."""
-    from locosoil.systems.control.leg_force_mpc import friction_pyramid
+    from locosoil.systems.control.leg_model import friction_pyramid
 
     mu = 0.8
     assert np.array_equal(friction_pyramid(mu), [[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu]])

@@ -19,7 +19,7 @@ from locosoil.diagrams.builders.linearization import LinearizeStation, StandingE
 from locosoil.diagrams.scenario.schema import Scenario
 from locosoil.models.robots.robot import LEG_NAMES, RobotGeometry
 from locosoil.models.soils.terrains import SOFT_TERRAINS, terrain
-from locosoil.systems.control.leg_force_mpc import NX, LegModel
+from locosoil.systems.control.leg_model import NX, LegModel
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 

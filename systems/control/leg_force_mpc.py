@@ -49,7 +49,7 @@ from pydrake.math import RotationMatrix
 from locosoil.models.robots.robot import LEG_NAMES, effort_limits, foot_frame_name, leg_velocity_indices
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid  # noqa: F401 (NX: the model's size)
+from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.sensing.terrain_view import gradient as ground_gradient

@@ -16,6 +16,11 @@ N_FEET = len(LEG_NAMES)
 NX = 12 + N_FEET
 
 
+def soil_time_constant(K: float, B: float) -> float:
+    """tau = B / K (s) of a foot's soil lag, at least 10 us (below it the soil is quasi-static)."""
+    return max(B / K, 1e-5)
+
+
 def LegModel(Psi, K, Bs, T: float):
     """(A, B, B_w) of the leg MPC's model, ZOH at period T (s): the trunk driven by the foot
     forces through Psi (6 x 12), the feet's sinkage through the soil B_i d_dot + K_i d = f_z,i;
@@ -24,7 +29,7 @@ def LegModel(Psi, K, Bs, T: float):
     In closed form (the exact zero-order hold; `LegModelContinuous` gives the continuous model
     whose matrix exponential it equals, tests/test_linear_mpc.py): the trunk is a double
     integrator, p += T v + T^2/2 a, v += T a (and theta, w alike); each foot's sinkage a first-order
-    lag, d += (1 - e^(-T/tau)) (f_z / K - d) with tau = B / K. The exponential of the 28 x 28 block
+    lag, d += (1 - e^(-T/tau)) (f_z / K - d) with tau = B / K. The exponential of the 34 x 34 block
     cost 65-300 us a linearization (its squarings grow with the soil's stiffness), this ~10."""
     Psi = np.asarray(Psi, float)
     h2 = 0.5 * T * T
@@ -39,8 +44,7 @@ def LegModel(Psi, K, Bs, T: float):
     Bw[3:6, 0:3] = h2 * np.eye(3)
     Bw[6:12] = T * np.eye(6)
     for i in range(N_FEET):
-        tau_soil = max(Bs[i] / K[i], 1e-5)  # s; below 10 us the soil is quasi-static
-        decay = math.exp(-T / tau_soil)
+        decay = math.exp(-T / soil_time_constant(K[i], Bs[i]))
         A[12 + i, 12 + i] = decay
         B[12 + i, 3 * i + 2] = (1.0 - decay) / K[i]
     return A, B, Bw
@@ -58,7 +62,7 @@ def LegModelContinuous(Psi, K, Bs):
     Bw_c = np.zeros((NX, 6))
     Bw_c[6:12] = np.eye(6)
     for i in range(N_FEET):  # soil: B_i d_dot = f_z - K_i d
-        tau_soil = max(Bs[i] / K[i], 1e-5)
+        tau_soil = soil_time_constant(K[i], Bs[i])
         A_c[12 + i, 12 + i] = -1.0 / tau_soil
         B_c[12 + i, 3 * i + 2] = 1.0 / (K[i] * tau_soil)
     return A_c, B_c, Bw_c

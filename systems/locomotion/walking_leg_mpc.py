@@ -34,7 +34,8 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix, RollPitchYaw
 
 from locosoil.systems.locomotion.gait_schedule import GaitSchedule
-from locosoil.systems.control.leg_force_mpc import N_FEET, NX, LegForceMpc
+from locosoil.systems.control.leg_force_mpc import LegForceMpc
+from locosoil.systems.control.leg_model import N_FEET, NX
 from locosoil.systems.locomotion.step_trigger import clocked_schedule, recovering
 from locosoil.systems.multibody.serial_leg import NominalFeet
 from locosoil.systems.sensing.terrain_view import support_plane
