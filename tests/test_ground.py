@@ -312,15 +312,24 @@ def test_a_foothold_is_kept_off_an_edge_on_the_side_it_took():
 
 
 def test_the_leg_mpcs_friction_pyramid_is_in_the_grounds_frame():
-    """On flat ground the rows are the world pyramid's ([+-1, 0, -mu], [0, +-1, -mu]) exactly; on
-    any slope they are those rows rotated into the ground's frame [t_1 t_2 n] (to 1e-15), so a
-    force at mu in the local frame lies on the boundary. On a 10 deg slope the world pyramid accepts
-    f_x = 0.6 f_z uphill, a local ratio of 0.86 against mu 0.8: before, the feet slid 29-35 mm a
-    stance trotting up it (the next test; 2.7 mm since)."""
+    """On flat ground the rows are the world pyramid's ([+-1, +-1, -mu]) exactly; on any slope they
+    are those rows rotated into the ground's frame [t_1 t_2 n] (to 1e-15), so a force at mu along a
+    local tangent lies on the boundary. The pyramid lies inside Coulomb's cone: every force it
+    admits has |f_t| <= mu f_n, and it reaches the cone along both tangents. On a 10 deg slope the
+    world pyramid accepts f_x = 0.6 f_z uphill, a local ratio of 0.86 against mu 0.8: before, the
+    feet slid 29-35 mm a stance trotting up it (the next test; 2.7 mm since)."""
     from locosoil.systems.control.leg_model import friction_pyramid
 
     mu = 0.8
-    assert np.array_equal(friction_pyramid(mu), [[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu]])
+    assert np.array_equal(friction_pyramid(mu), [[1, 1, -mu], [1, -1, -mu], [-1, 1, -mu], [-1, -1, -mu]])
+    rng = np.random.default_rng(3)
+    for _ in range(2000):  # inside the cone: the admitted tangential force's norm is at most mu f_n
+        f = np.array([*rng.uniform(-1.0, 1.0, 2), 1.0])
+        if np.all(friction_pyramid(mu) @ f <= 0.0):
+            assert math.hypot(f[0], f[1]) <= mu * f[2] + 1e-15
+    for t in ([mu, 0.0, 1.0], [0.0, -mu, 1.0]):  # on the cone along each tangent
+        assert (friction_pyramid(mu) @ t).max() == pytest.approx(0.0, abs=1e-15)
+    assert (friction_pyramid(mu) @ [mu / 2 ** 0.5, mu / 2 ** 0.5, 1.0]).max() > 0.0  # the cone's diagonal: outside
     for grad in ((math.tan(math.radians(10.0)), 0.0), (0.1, -0.25)):
         rows = friction_pyramid(mu, grad)
         n = np.array([-grad[0], -grad[1], 1.0]) / np.linalg.norm([grad[0], grad[1], 1.0])

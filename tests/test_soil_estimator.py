@@ -338,7 +338,13 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
     """After three stances of each foot (and at the end): K_N within 10 %, damping within 30 %,
     the law eq. 3; mu within 0.1 of 0.8 where a foot slid at its limit in the last three stances
     (at its touchdowns), else a correct lower bound (at most 0.8). Measured: K within 1 %, damping
-    within 11 %, mu within 0.01; at least half of the rows are values."""
+    within 11 %. The leg MPC's pyramid (0.6 along each axis, inscribed in Coulomb's cone) never
+    asks a foot for sand's 0.8, so no foot slides at its limit and every row is a bound: before,
+    the pyramid circumscribed the cone (0.85 along its diagonals) and half the rows were values
+    within 0.01; with the inscribed pyramid, a slide of millimetres at a ratio near the largest
+    (0.57) was read as the limit (0.23 off), and a value now asks for a slide past `usable_slip`
+    (1 cm) from the touchdown point (traction_fit). The values' error is asked where the feet slide:
+    test_adaptation_keeps_a_trot_up_on_a_slippery_soil (mu 0.3)."""
     from locosoil.analysis.outcome.soil_estimate_metrics import SoilTruth, at_stance_end, estimate_error
 
     result, logs, _, _ = sand_trot
@@ -349,9 +355,9 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
                        for i in range(4)]:
         e = estimate_error(row, truth)
         assert abs(e["K_N_rel"]) <= 0.1 and abs(e["damping_rel"]) <= 0.3 and e["law_right"], e
-        assert e["mu_bound_correct"] if e["mu_is_bound"] else e["mu_abs"] <= 0.1, e
+        assert e["mu_bound_correct"] if e["mu_is_bound"] else e["mu_abs"] <= 0.1, repr(e)
         values += not e["mu_is_bound"]
-    assert values >= 4
+    assert values == 0
     assert set(result.soil_estimate["soil_estimate"]) == {"front_left", "front_right", "rear_left", "rear_right"}
 
 
@@ -359,12 +365,13 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
 def test_adaptation_keeps_a_trot_up_on_a_slippery_soil():
     """Sand with mu 0.3, below the leg MPC's fixed pyramid (0.6): with the fixed model the trot
     misses the walking targets (the walk matrix's: no fall, |speed error| <= 5 %, tilt <= 3 deg);
-    learning mu from the feet's slides (0.30) and taking 0.85 of it meets them. Measured at
-    6ce6722: fixed tilt 6.05 deg, speed -8.9 %; learnt 2.61 deg, +0.3 %. Whether the fixed model
-    also falls moves with the last bits of the arithmetic (it fell at 2.25 s at 54130cf, and
-    holds at 6ce6722, whose compiled rotations differ by 1e-16), so the test asks what the targets
-    ask. At mu 0.4, since the soil's release fix, neither falls (learnt: tilt 11.8 deg; fixed:
-    speed -12 %); at 0.35 the fixed model falls at 2.5 s and the learnt one holds."""
+    learning mu from the feet's slides (0.30) and taking 0.85 of it meets them. Measured with the
+    pyramid inscribed in the cone: fixed falls at 2.0 s; learnt tilt 0.67 deg, +0.5 % (with the
+    square that circumscribed it, at aca6667: fixed tilted 14.2 deg; learnt 1.95 deg, +0.3 %).
+    Whether the fixed model also falls moves with the last bits of the arithmetic (it fell at
+    2.25 s at 54130cf, and held at 6ce6722, whose compiled rotations differ by 1e-16), so the test
+    asks what the targets ask. At mu 0.4 the learnt trot holds (0.89 deg, +0.3 %), and the fixed
+    one too (1.67 deg); with the square both fell at 2.25 s."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
     from locosoil.diagrams.experiments.walk_matrix import TARGET_SPEED_ERROR, TARGET_TILT_DEG
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides

@@ -16,8 +16,8 @@ model is the trunk's dynamics with the robot-soil interaction:
 - offset-free: d_hat (6, rad/s^2 and m/s^2 on the base) is a disturbance estimated every tick from the
   velocity innovation and carried in the model's affine term, so a constant model error (the arm's
   reaction, the legs' own dynamics, soil mismatch) leaves no steady-state offset;
-- constraints: f_z >= f_min (unilateral), friction pyramid |f_x|, |f_y| <= mu f_z (on a ground map
-  in the frame of the ground under the foot, |t_a . f| <= mu n . f: `friction_pyramid`), leg torque
+- constraints: f_z >= f_min (unilateral), friction pyramid |f_x| + |f_y| <= mu f_z, inscribed in
+  Coulomb's cone (on a ground map in the frame of the ground under the foot: `friction_pyramid`), leg torque
   limits through J^T (|-J_i^T f_i - tau_g,i| <= tau_max), sinkage d_i <= max(max_sinkage, d_i now)
   (a foot that a plastic soil holds deeper than the bound may not be pushed deeper, but a bound
   below its depth left no feasible plan: measured, 60-95 mm in dry sand under a learnt soft law,
@@ -141,9 +141,7 @@ class LegForceMpc(MpcController):
         self._n_general = N_FEET * (4 + 6)
         self._G_static = np.zeros((self._n_general, 3 * N_FEET))  # the friction pyramids' rows
         for i in range(N_FEET):
-            for r, (a, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
-                self._G_static[10 * i + r, 3 * i + a] = sign
-                self._G_static[10 * i + r, 3 * i + 2] = -params.friction
+            self._G_static[10 * i:10 * i + 4, 3 * i:3 * i + 3] = friction_pyramid(params.friction)
         self._mpc = LinearMpc(
             NX, 3 * N_FEET, NX, params.horizon, Q=Q, R=params.r_rate, Ru=params.r_reference,
             u_min=u_min, u_max=u_max, y_max=y_max,
@@ -305,7 +303,8 @@ class LegForceMpc(MpcController):
         if u_prev is None:
             u_prev = u_ref
         # Constraints per move: friction pyramid and torque limits through J^T.
-        # Per foot 10 rows: the friction pyramid (4, at the foot's friction) and -tau_max <= -J^T f - tau_g <=
+        # Per foot 10 rows: the friction pyramid (4, at the foot's friction: only its n column on flat
+        # ground) and -tau_max <= -J^T f - tau_g <=
         # tau_max (6); the rows are rebuilt every tick.
         G = self._G_static.copy()
         for i in range(N_FEET):  # each foot's pyramid at its soil's friction, on a map in the ground's frame

@@ -11,7 +11,10 @@ c = 0, tan(phi) = mu and K_j ~ 0, a spring-damper soil's anchor). Per foot:
 - each sample counts when it and the two before it carry at least the least load; its ratio and
   speed are the least of the three (a spike of the force observer at a touchdown is neither a
   ratio nor a slide);
-- per stance, the largest ratio of all its samples and of its sliding ones; over this stance and
+- per stance, the largest ratio of all its samples and of its samples sliding past `usable_slip`
+  from the touchdown point (a slide of millimetres, a landing's skid or a shear spring's travel, is
+  no limit: on sand, mu 0.8, under a pyramid that asks at most 0.6, feet slid millimetres at 0.57
+  and read as the limit); over this stance and
   the last STANCES_KEPT, a slide at a ratio within `consistency` of the largest is Coulomb's
   (the foot slid at its limit) and makes the estimate a value; otherwise (no slide, or a foot that
   moved at a ratio well below what it held elsewhere: a put-down settling, a soft shear spring's
@@ -132,8 +135,8 @@ def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm):
         s[_I_USE] = max(s[_I_USE], r_f)
     if v_f > slip_speed and j > usable_slip:
         s[_I_FAR] = 1.0
+        s[_I_SLID] = max(s[_I_SLID], r_f)  # the largest ratio sliding past the slip
     if v_f > slip_speed:
-        s[_I_SLID] = max(s[_I_SLID], r_f)  # the largest sliding ratio
         s[_I_STT] += f_t * f_t
         s[_I_COUNT] += 1.0
         for k in range(_NK):
