@@ -277,8 +277,8 @@ def test_the_pace_holds_5_m_on_dry_sand_and_clayey_soil(soil, monkeypatch):
     one side's pair takes |f_y| / f_z ~ 0.41 with the feet under the hips, more than either soil's
     traction (0.35 at dry sand's shear modulus, 0.27-0.31 on clayey soil); the pace's stance at
     half the width (gait_schedule.STANCE_WIDTH), its 30x rate weight and its 0.25 pyramid
-    (walk_gains.GAIT_LEG_MPC) hold it: measured 5.000 m, tilt 2.76 and 1.90 deg, trunk height rms
-    14.7 and 9.5 mm (2.96 and 3.11 deg, 16.2 and 12.3 mm with the pyramid circumscribing the cone).
+    (walk_gains.GAIT_LEG_MPC) hold it: measured 5.000 m, tilt 3.12 and 1.79 deg, trunk height rms
+    14.6 and 9.5 mm (2.96 and 3.11 deg, 16.2 and 12.3 mm with the pyramid circumscribing the cone).
     Without the three (the feet under the hips, eq. 11's rate weight, the 0.6 pyramid) it falls on
     both: on clayey soil at 2.0 s, on dry sand at 6.5 s, past the walk matrix's 3 deg from 3 s on
     (5.1 deg; with the square pyramid it fell at 2.75 and 1.75 s)."""

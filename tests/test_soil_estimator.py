@@ -366,11 +366,11 @@ def test_adaptation_keeps_a_trot_up_on_a_slippery_soil():
     """Sand with mu 0.3, below the leg MPC's fixed pyramid (0.6): with the fixed model the trot
     misses the walking targets (the walk matrix's: no fall, |speed error| <= 5 %, tilt <= 3 deg);
     learning mu from the feet's slides (0.30) and taking 0.85 of it meets them. Measured with the
-    pyramid inscribed in the cone: fixed falls at 2.0 s; learnt tilt 0.67 deg, +0.5 % (with the
+    pyramid inscribed in the cone: fixed falls at 2.0 s; learnt tilt 0.93 deg, +0.4 % (with the
     square that circumscribed it, at aca6667: fixed tilted 14.2 deg; learnt 1.95 deg, +0.3 %).
     Whether the fixed model also falls moves with the last bits of the arithmetic (it fell at
     2.25 s at 54130cf, and held at 6ce6722, whose compiled rotations differ by 1e-16), so the test
-    asks what the targets ask. At mu 0.4 the learnt trot holds (0.89 deg, +0.3 %), and the fixed
+    asks what the targets ask. At mu 0.4 the learnt trot holds (0.65 deg, +0.8 %), and the fixed
     one too (1.67 deg); with the square both fell at 2.25 s."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
     from locosoil.diagrams.experiments.walk_matrix import TARGET_SPEED_ERROR, TARGET_TILT_DEG
