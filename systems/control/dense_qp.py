@@ -96,7 +96,8 @@ class ProgramQpReader:
             else:
                 A[rows, i] = e.GetDenseA()
             lo[rows], hi[rows] = e.lower_bound(), e.upper_bound()
-        # Drake keeps each QuadraticCost's Q symmetric ((Q + Q') / 2 of what it was given), so their sum is
+        # Drake keeps each QuadraticCost's Q symmetric ((Q + Q') / 2 of what it was given), so their
+        # sum is symmetric as read: H is taken as it is.
         return DenseQp(H, g, lb, ub, A, lo, hi)
 
 

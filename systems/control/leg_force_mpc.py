@@ -58,7 +58,6 @@ from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, FromEstimate, foo
 from locosoil.systems.soil.soil_law import SoilLaw, normal_force_derivatives
 
 
-
 @dataclasses.dataclass
 class LegForceMpcParams:
     """Weights and limits; the same for every terrain."""

@@ -77,7 +77,7 @@ def friction_pyramid(mu: float, grad=(0.0, 0.0)) -> np.ndarray:
     tangents (where a trot pushes and a pace holds its roll) and 0.71 of it on the diagonals. The
     square |t_a . f| <= mu n . f circumscribes the cone: along a diagonal it asks sqrt(2) mu, and a
     foot that the soil holds to mu slides. On dry sand (usable traction measured 0.57, the pyramid
-    0.85 of it, 0.48) the trot at 0.3-0.5 m/s fell at 2.5-6.5 s with the square; a rear foot pushing
+    0.85 of it, 0.48) the trot at 0.3-0.5 m/s fell at 2.5-6.25 s with the square; a rear foot pushing
     0.44 and 0.33 of its load along x and y (0.55 in all) slid 0.3 m in one stance.
     """
     gx, gy = float(grad[0]), float(grad[1])
