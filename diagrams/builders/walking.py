@@ -36,7 +36,7 @@ from locosoil.systems.control.linear_mpc import MpcHorizon
 from locosoil.systems.locomotion.step_trigger import StepTrigger, StepTriggerParams
 from locosoil.systems.locomotion.swing_leg_controller import SwingLegController, SwingParams
 from locosoil.systems.locomotion.trunk_frame_target import TrunkFrameTarget
-from locosoil.systems.locomotion.walk_gains import CONTROL_HORIZON, GaitLegParams
+from locosoil.systems.locomotion.walk_gains import CONTROL_HORIZON, GaitLegParams, GaitModelsNextStance, WalkingArmParams
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, WalkingLegMpc
 
 
@@ -74,11 +74,14 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     leg_params = GaitLegParams(dataclasses.replace(config.leg, horizon=MpcHorizon(h.period, h.prediction, nc),
                                                    f_max=walk.f_max), walk.gait.gait)
     leg = builder.AddSystem(WalkingLegMpc(plant, leg_params, model_soil, ref_depth, schedule, walk.command, terrain,
-                                          radii))
+                                          radii, next_stance=GaitModelsNextStance(walk.gait.gait)))
     leg.set_name("leg_force_mpc")
     pose = scenario.target_rpy is not None  # the gripper's whole pose (ArmMotionMpc's `pose`)
     damping = WholeBodyCommandGains.Of(plant, config.command, wrist_pd=False).ArmDamping(plant) if pose else None
-    arm = builder.AddSystem(ArmMotionMpc(plant, config.arm, pose=pose, joint_damping=damping))
+    # The arm holding its target while the base walks takes walking's observer (walk_gains); a fetch's
+    # reach, after the stop, is the standing reach's task and keeps the reach's.
+    arm_params = WalkingArmParams(config.arm) if walk.reach is None else config.arm
+    arm = builder.AddSystem(ArmMotionMpc(plant, arm_params, pose=pose, joint_damping=damping))
     arm.set_name("arm_motion_mpc")
     # Where the nominal robot stands (a spec's stance); the paper robot stands on its hips, NominalFeet's.
     stance = StandingFeet(plant) if robot is not None else None

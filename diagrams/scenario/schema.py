@@ -279,6 +279,7 @@ def ValidateController(c: ControllerConfig, path: str = "controller") -> None:
     _check_range(f"{path}.arm.f_max", arm.f_max, 0.0, 1e4, "N", lo_open=True)
     _check_range(f"{path}.arm.observer_gain", arm.observer_gain, 0.0, 1.0, "(fraction per tick)")
     _check_range(f"{path}.arm.relinearize_angle", arm.relinearize_angle, 0.0, 3.2, "rad")
+    _check_range(f"{path}.arm.relinearize_mobility", arm.relinearize_mobility, 0.0, 1e3, "(a fraction >= 0)")
     _check_range(f"{path}.arm.approach_time", arm.approach_time, 0.0, 60.0, "s")
     _check_range(f"{path}.arm.replan_distance", arm.replan_distance, 0.0, 10.0, "m")
     for name, p in (("leg", leg), ("arm", arm)):

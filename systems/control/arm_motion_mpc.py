@@ -16,7 +16,14 @@ Every T = 0.02 s:
   the trunk frame, is tracked along the current path);
 - constraints: |F| <= f_max per axis;
 - re-linearization rule: Lambda (hence B) is rebuilt when any arm joint moved more than
-  `relinearize_angle` since the last linearization;
+  `relinearize_angle` since the last linearization, or when the task's mobility Lambda^-1 moved
+  by more than `relinearize_mobility` relative to the one in use (the largest |e - 1| over the
+  eigenvalues e of L0^-1/2 Lambda^-1 L0^-1/2, L0 the model's Lambda^-1: near a singularity
+  its small eigenvalue changes many times faster than the joints move). Walking 0.3 m with its
+  gripper's pose held in world, the Go2 + Z1's Z1 passes its wrist's singularity (joint5 near 0:
+  J's least singular value 0.033 to 0.0006 and back over 0.05 rad of the joints): with the
+  angle alone the model went stale there, the observer's rotational a_hat jumped to 77 rad/s^2,
+  the MPC's force hit its bound, and the gripper went 12.8 mm off (2.9 mm with the rule);
 - torques by eq. 12: tau_arm = Jbar^T F_e.
 
 The gripper's whole pose (`pose=True`, issue 22): the task is 6-D (the OSF's spatial task, its
@@ -61,6 +68,7 @@ class ArmMotionMpcParams:
     f_max: float = 60.0  # N per axis
     observer_gain: float = 0.3  # fraction of the innovation taken each tick
     relinearize_angle: float = 0.05  # rad
+    relinearize_mobility: float = 0.1  # the task's Lambda^-1 moved by this fraction (see the docstring)
     approach_time: float = 1.5  # s, minimum-jerk reference from the start to the target
     replan_distance: float = 0.05  # m: a target that jumps further between ticks starts a new approach
     solver: str = "osqp"
@@ -171,10 +179,19 @@ class ArmMotionMpc(MpcController):
         C_d = None
         if self._pose and self._damping is not None:  # the joints' damping in task space
             C_d = J @ osf.Minv @ self._damping @ np.linalg.pinv(J, rcond=1e-6)
-        A, B, Bw = ArmDoubleIntegrator(np.linalg.inv(Lambda), self._T, C_d)
+        Lambda_inv = np.linalg.inv(Lambda)
+        A, B, Bw = ArmDoubleIntegrator(Lambda_inv, self._T, C_d)
         q_arm = np.array(q_arm)
         q_arm.setflags(write=False)
-        return MpcModel(self._mpc.Condense(A, B, np.eye(2 * self._k)), np.array(Bw), q_arm)
+        w, V = np.linalg.eigh(0.5 * (Lambda_inv + Lambda_inv.T))
+        root = (V / np.sqrt(np.maximum(w, 1e-300))) @ V.T  # L0^-1/2
+        return MpcModel(self._mpc.Condense(A, B, np.eye(2 * self._k)), np.array(Bw), q_arm, (root,))
+
+    def _MobilityMoved(self, model, Lambda) -> bool:
+        """Whether the task's Lambda^-1 moved by more than relinearize_mobility from the model's."""
+        root = model.terms[0]
+        e = np.linalg.eigvalsh(root @ np.linalg.inv(Lambda) @ root)
+        return float(np.max(np.abs(e - 1.0))) > self._params.relinearize_mobility
 
     def _Tick(self, context):
         P, S = self._params, self._slices
@@ -189,7 +206,8 @@ class ArmMotionMpc(MpcController):
         q_arm = x[self._arm_q]
         model = memory.model
         linearizations = xd[S["status"]][2]
-        if model is None or np.max(np.abs(q_arm - model.point)) > P.relinearize_angle:
+        if (model is None or np.max(np.abs(q_arm - model.point)) > P.relinearize_angle
+                or self._MobilityMoved(model, task.Lambda)):
             model = self._Linearize(task.Lambda, q_arm, osf, task.J)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw

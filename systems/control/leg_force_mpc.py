@@ -197,6 +197,10 @@ class LegForceMpc(MpcController):
         """Per-move input bounds (Nc x 12 each) or (None, None): the constructor's on every move."""
         return None, None
 
+    def _ModelResponse(self, context, osf, tasks, stance, Psi):
+        """Psi of the prediction model (6 x 12): the stance feet's response now (standing: all)."""
+        return Psi
+
     def _Reference(self, context, xd, started):
         """(p_ref, R_ref, r): the trunk pose the state's errors are taken from (held: the pose
         measured at the first tick, kept in xd) and the output reference over the horizon (zero)."""
@@ -254,6 +258,7 @@ class LegForceMpc(MpcController):
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks, stance)
+        Psi_model = self._ModelResponse(context, osf, tasks, stance, Psi)
         laws, mu = self._FootSoils(context)
         r, d, K, Bs, J_leg, xy = [], [], [], [], [], []
         for i, name in enumerate(self._feet):
@@ -277,7 +282,7 @@ class LegForceMpc(MpcController):
                 or np.max(np.abs(lin[12:15] - model.point[12:15])) > P.relinearize_angle
                 or np.any(lin[15:19] != model.point[15:19])  # a foot lifted or touched down
                 or np.max(np.abs(lin[19:] - model.point[19:])) > np.log1p(P.relinearize_soil)):
-            model = self._Linearize(Psi, K, Bs, lin)
+            model = self._Linearize(Psi_model, K, Bs, lin)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
         # State.

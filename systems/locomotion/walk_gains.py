@@ -10,7 +10,8 @@ each is 1 for the paper robot, whose walk is its own settings, not scaled):
   offsets of the capture point by sqrt(h / h_paper), so that they stand for the same trunk
   velocities (0.11 and 0.04 m/s) on any robot.
 And what each gait asks of the leg MPC on any robot: its moves (CONTROL_HORIZON) and, for the
-pace, a heavier rate weight and a capped friction pyramid (GAIT_LEG_MPC, GaitLegParams).
+pace, a heavier rate weight and a capped friction pyramid (GAIT_LEG_MPC, GaitLegParams); and what
+walking asks of the arm MPC (WALKING_ARM_MPC, WalkingArmParams).
 """
 
 import dataclasses
@@ -67,7 +68,20 @@ CONTROL_HORIZON = {"trot": 10, "pace": 10, "walk": 3, "stand": 3}
 # the first stances' feet skid 0.15-0.44 m on clayey soil (0.27-0.31) before any foot had slid
 # for the estimate to see it (0.6: fell at 1.25 s; 0.3: at 8.75 s): the pace's half-width stance
 # asks ~0.2, so its pyramid starts, and stays, at 0.25 at most.
-GAIT_LEG_MPC = {"pace": {"r_rate_factor": 30.0, "friction_cap": 0.25}}
+#
+# The pace also keeps the swing feet out of the model's trunk response (`next_stance`: False;
+# walking_leg_mpc._ModelResponse): with the next pair's columns in the model, its first stances on
+# dry sand tilted 5.8 deg against 3.1 (height rms 5.6 against 14.7 mm; its rate factor 10 or 100,
+# a pyramid of 0.2 or 0.3: 5.1-5.9 deg), B1 + Z1's pace on sand 2.45 against 2.21 deg and Go2 + Z1's
+# 2.41 against 3.30 deg (3 m each): no gain that holds on every soil and robot, where the trot's is
+# one (its hop gone; the clayey trot at 0.5 m/s, which fell at 3.75 s, holds).
+GAIT_LEG_MPC = {"pace": {"r_rate_factor": 30.0, "friction_cap": 0.25, "next_stance": False}}
+
+
+def GaitModelsNextStance(gait: str) -> bool:
+    """Whether the walking MPC's model gives a swing foot the response of its next stance
+    (WalkingLegMpc's `next_stance`, by GAIT_LEG_MPC; True where a gait does not say)."""
+    return bool(GAIT_LEG_MPC.get(gait, {}).get("next_stance", True))
 
 
 def GaitLegParams(leg, gait: str):
@@ -79,3 +93,21 @@ def GaitLegParams(leg, gait: str):
         return leg
     return dataclasses.replace(leg, r_rate=leg.r_rate * need["r_rate_factor"],
                                friction=min(leg.friction, need["friction_cap"]))
+
+
+# What walking asks of the arm MPC on any robot, while it holds its target (a hold or a carry; a
+# fetch's reach after its stop keeps the reach's): its disturbance observer at a third of the reach's
+# gain. Walking, the arm's disturbance is the trunk's motion under it, and the base that the arm
+# pushes against is itself moving: at the reach's 0.3 of the innovation a tick, the Go2 + Z1 holding
+# its gripper in world (the 4.7 kg arm a fifth of the robot) rocked in roll at 6.5 Hz, 5.5 deg peak
+# to peak, from 1.75 s of its 0.3 m walk to the end (gripper 8.9 mm off); at 0.1 it holds 3.3 mm and
+# 1.1 deg, at 0.15 6.9 mm, 0.2 6.5 mm (measured on sand with the walking MPC's full-horizon model,
+# walking_leg_mpc._ModelResponse). The paper robot's hold 2.1 mm (2.1 at 0.3) and carry 2.3 mm,
+# B1 + Z1's 2.7 and 2.0 mm (2.5 and 3.1 at 0.3).
+WALKING_ARM_MPC = {"observer_gain_factor": 1.0 / 3.0}
+
+
+def WalkingArmParams(arm):
+    """The arm MPC's params (systems.control ArmMotionMpcParams) in the walking loop by
+    WALKING_ARM_MPC: the observer's gain times its factor, on whatever the scenario set."""
+    return dataclasses.replace(arm, observer_gain=arm.observer_gain * WALKING_ARM_MPC["observer_gain_factor"])

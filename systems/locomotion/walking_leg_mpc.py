@@ -5,6 +5,12 @@ On top of LegForceMpc (same model, observer, constraints, torques by eq. 12):
 - the stance set comes from the `contact` input (the swing controller's touchdown detection):
   the trunk's response Psi is that of the feet the soil holds now, and the model is re-linearized
   whenever a foot lifts off or touches down;
+- a foot in swing now that the schedule puts in stance later in the horizon has, in the
+  prediction model, its columns of Psi under the contact set of its first planned stance move
+  (`_ModelResponse`; `next_stance`, on but for the pace: walk_gains.GAIT_LEG_MPC). With them
+  zero, as a swing foot's response is now, the MPC predicted a flight where the next pair lands,
+  and pushed the current pair to its force bound ahead of it: the Go2 + Z1's trot at 0.22 m/s
+  hopped 39 mm with 40-50 ms of flight a step (height rms 16.4 mm; 2.2 mm with them);
 - per move k of the horizon, a foot planned in swing at t + (k + 1/2) T carries no force (its
   input bounds are zero); move 0 uses the measured stance;
 - the trunk's reference moves with the command: p_ref and the heading advance every tick by the
@@ -114,12 +120,14 @@ def reference_path(command: WalkCommand, start: float, period: float, t_end: flo
 
 
 class WalkingLegMpc(LegForceMpc):
-    """Args: as LegForceMpc, plus the GaitSchedule and the WalkCommand."""
+    """Args: as LegForceMpc, plus the GaitSchedule and the WalkCommand; `next_stance` False keeps a
+    swing foot's columns of Psi zero over the whole horizon (walk_gains.GaitModelsNextStance)."""
 
     def __init__(self, plant, params, soil, reference_depth: float, schedule: GaitSchedule, command: WalkCommand,
-                 terrain=None, foot_radii=None):
+                 terrain=None, foot_radii=None, next_stance: bool = True):
         super().__init__(plant, params, soil, reference_depth, terrain, foot_radii)
         self._schedule, self._command = schedule, command
+        self._next_stance = bool(next_stance)
         self._hips = list(NominalFeet(plant))  # m, the feet's nominal points (the paper robot's hips)
         self._contact_port = self.DeclareVectorInputPort("contact", N_FEET)
         self._clock = self.DeclareVectorInputPort("gait_clock", 2)
@@ -128,6 +136,23 @@ class WalkingLegMpc(LegForceMpc):
 
     def _Stance(self, context) -> np.ndarray:
         return self._contact_port.Eval(context) > 0.5
+
+    def _ModelResponse(self, context, osf, tasks, stance, Psi):
+        if stance.all() or not self._next_stance:
+            return Psi
+        t, T = context.get_time(), self._T
+        plan = clocked_schedule(self._schedule, self._clock, context).contact_plan(t + 0.5 * T, T, self._mpc.N)
+        out, by_set = Psi.copy(), {}
+        for i in np.flatnonzero(~stance):
+            later = np.flatnonzero(plan[1:, i])  # move 0 is the measured stance
+            if later.size == 0:
+                continue  # in swing over the whole horizon: no force, no column
+            held = plan[later[0] + 1].copy()
+            key = tuple(held)
+            if key not in by_set:
+                by_set[key] = self.TrunkResponse(osf, tasks, held)[0]
+            out[:, 3 * i:3 * i + 3] = by_set[key][:, 3 * i:3 * i + 3]
+        return out
 
     def _MoveBounds(self, context, stance):
         t, T = context.get_time(), self._T
