@@ -6,7 +6,7 @@ hardware between the plant and the controllers."""
 import pytest
 
 # The systems that may read the truth: the robot's sensors and hardware, and the loggers (analysis).
-SENSORS = {"joint_encoders", "accelerometer", "gyroscope", "imu_noise", "gripper_camera", "actuators"}
+SENSORS = {"joint_encoders", "accelerometer", "gyroscope", "imu_noise", "gripper_camera", "actuators", "terrain_range"}
 # One input reads the truth once: the EKF's `state`, at initialization only, to draw its start
 # pose around the truth (systems.sensing.trunk_state_estimator: 5 mm, 0.2 / 0.5 deg).
 INITIALIZATION_ONLY = {("state_estimator", "state")}

@@ -109,6 +109,7 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
     from locosoil.systems.sensing.gripper_camera import GripperCamera, latency_frames
     from locosoil.systems.sensing.imu_noise import ImuNoise
     from locosoil.systems.sensing.joint_encoders import JointEncoders
+    from locosoil.systems.sensing.terrain_range import TerrainRangeSensor
     from locosoil.systems.sensing.trunk_state_estimator import TrunkStateEstimator
     from locosoil.systems.sensing.visual_servo_target import VisualServoTarget
 
@@ -148,8 +149,12 @@ def AddRealism(builder, station, info, scenario, controller_plant, contact=None,
             for name in ("joint_positions", "joint_velocities"):
                 builder.Connect(enc.GetOutputPort(name), ekf.GetInputPort(name))
             builder.Connect(state, ekf.GetInputPort("state"))
-            if contact is not None:
+            if contact is not None:  # walking: the stance flags, and the trunk's range to the ground
                 builder.Connect(contact, ekf.GetInputPort("contact"))
+                rng = builder.AddNamedSystem("terrain_range", TerrainRangeSensor(
+                    nq, nv, info.ground.height_map if info.ground is not None else None, r.range_sensor, seed))
+                builder.Connect(state, rng.GetInputPort("state"))
+                builder.Connect(rng.GetOutputPort("trunk_height_above_ground"), ekf.GetInputPort("trunk_height_above_ground"))
             measured = state if r.shadow_estimator else ekf.GetOutputPort("estimated_state")
             estimated = ekf.GetOutputPort("estimated_state")
             foot_forces = ekf.GetInputPort("foot_forces")

@@ -78,9 +78,9 @@ def MakeWalkingLoop(scenario: Scenario, walk: WalkSettings):
     leg.set_name("leg_force_mpc")
     pose = scenario.target_rpy is not None  # the gripper's whole pose (ArmMotionMpc's `pose`)
     damping = WholeBodyCommandGains.Of(plant, config.command, wrist_pd=False).ArmDamping(plant) if pose else None
-    # The arm holding its target while the base walks takes walking's observer (walk_gains); a fetch's
-    # reach, after the stop, is the standing reach's task and keeps the reach's.
-    arm_params = WalkingArmParams(config.arm) if walk.reach is None else config.arm
+    # The arm holding its gripper in world while the base walks takes walking's observer (walk_gains);
+    # in the trunk frame (a carry, any walk) and in a fetch's reach it keeps the reach's.
+    arm_params = WalkingArmParams(config.arm) if walk.hold == "world" and walk.reach is None else config.arm
     arm = builder.AddSystem(ArmMotionMpc(plant, arm_params, pose=pose, joint_damping=damping))
     arm.set_name("arm_motion_mpc")
     # Where the nominal robot stands (a spec's stance); the paper robot stands on its hips, NominalFeet's.

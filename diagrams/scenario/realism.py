@@ -15,7 +15,9 @@ one at a time this way). The factors and their sources:
   on the trunk (systems.sensing.imu_noise), and the kinematic-inertial EKF of the trunk
   (systems.sensing.trunk_state_estimator) in place of the true trunk state, started from a pose
   drawn around the truth (5 mm in x and y, 0.2 deg roll and pitch, 0.5 deg yaw; 1 sigma) at the
-  height of its feet on the ground it sees;
+  height of its feet on the ground it sees; walking, a downward range sensor measures the trunk's
+  height above the ground at 50 Hz with 5 mm of noise (a depth camera's ground returns at ~0.7 m;
+  `range_sensor`, systems.sensing.terrain_range), which the EKF reads against the map it sees;
 - `actuators`: 1.5 ms command-to-torque delay, a 100 Hz torque loop, 0.5 N m Coulomb and
   0.05 N m s/rad viscous joint friction (systems.sensing.actuator_model; quadruped actuators of the
   MIT mini-cheetah / ANYdrive class);
@@ -48,6 +50,7 @@ from locosoil.systems.sensing.actuator_model import ActuatorParams
 from locosoil.systems.sensing.gripper_camera import CameraParams
 from locosoil.systems.sensing.imu_noise import ImuParams
 from locosoil.systems.sensing.joint_encoders import EncoderParams
+from locosoil.systems.sensing.terrain_range import RangeParams
 from locosoil.systems.sensing.trunk_state_estimator import EstimatorParams
 
 PRESETS = ("ideal", "realistic")
@@ -78,6 +81,8 @@ class Realism:
     encoder: EncoderParams = dataclasses.field(default_factory=EncoderParams)
     imu: ImuParams = dataclasses.field(default_factory=ImuParams)
     ekf: EstimatorParams = dataclasses.field(default_factory=EstimatorParams)
+    # With the estimator, walking: the trunk's height above the ground from a downward range sensor
+    range_sensor: RangeParams = dataclasses.field(default_factory=RangeParams)
     actuator: ActuatorParams = dataclasses.field(
         default_factory=lambda: ActuatorParams(delay=0.0015, bandwidth=100.0, coulomb=0.5, viscous=0.05))
     model: ModelErrorParams = dataclasses.field(default_factory=ModelErrorParams)
@@ -149,7 +154,9 @@ def ValidateRealism(r: Realism) -> None:
               ("ekf.stance_settle", r.ekf.stance_settle, 0, 1), ("ekf.slip_gate", r.ekf.slip_gate, 1e-3, 100),
               ("ekf.ground_noise", r.ekf.ground_noise, 0, 1), ("ekf.touch_force", r.ekf.touch_force, 1, 1e4),
               ("ekf.sink_gate", r.ekf.sink_gate, 1e-3, 100), ("ekf.shallow_depth", r.ekf.shallow_depth, 0, 1),
-              ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10)]
+              ("actuator.stribeck_speed", r.actuator.stribeck_speed, 1e-6, 10),
+              ("range_sensor.noise", r.range_sensor.noise, 0, 1), ("range_sensor.period", r.range_sensor.period, 1e-3, 10),
+              ("ekf.range_noise", r.ekf.range_noise, 1e-6, 1)]
     if r.map_noise is not None:
         checks.append(("map_noise", r.map_noise, 0, 0.2))
     for field, v, lo, hi in checks:

@@ -95,15 +95,16 @@ def GaitLegParams(leg, gait: str):
                                friction=min(leg.friction, need["friction_cap"]))
 
 
-# What walking asks of the arm MPC on any robot, while it holds its target (a hold or a carry; a
-# fetch's reach after its stop keeps the reach's): its disturbance observer at a third of the reach's
-# gain. Walking, the arm's disturbance is the trunk's motion under it, and the base that the arm
+# What walking asks of the arm MPC on any robot while it holds its gripper in world (a hold; in the
+# trunk frame, a carry or any walk, and in a fetch's reach after its stop it keeps the reach's): its
+# disturbance observer at a third of the reach's gain. Walking, the arm's disturbance is the trunk's motion under it, and the base that the arm
 # pushes against is itself moving: at the reach's 0.3 of the innovation a tick, the Go2 + Z1 holding
 # its gripper in world (the 4.7 kg arm a fifth of the robot) rocked in roll at 6.5 Hz, 5.5 deg peak
 # to peak, from 1.75 s of its 0.3 m walk to the end (gripper 8.9 mm off); at 0.1 it holds 3.3 mm and
 # 1.1 deg, at 0.15 6.9 mm, 0.2 6.5 mm (measured on sand with the walking MPC's full-horizon model,
-# walking_leg_mpc._ModelResponse). The paper robot's hold 2.1 mm (2.1 at 0.3) and carry 2.3 mm,
-# B1 + Z1's 2.7 and 2.0 mm (2.5 and 3.1 at 0.3).
+# walking_leg_mpc._ModelResponse). The paper robot's hold 2.1 mm (2.1 at 0.3), B1 + Z1's 2.0 mm
+# (2.5). In the trunk frame it is not taken: the Go2 + Z1's pace on sand (the arm carried) tilted
+# 3.30 deg with it against 2.90 without.
 WALKING_ARM_MPC = {"observer_gain_factor": 1.0 / 3.0}
 
 

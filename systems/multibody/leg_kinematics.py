@@ -6,6 +6,7 @@ SoilContactForce; checked against Drake's kinematics to 1e-12 in tests/test_soil
 import math
 
 import numpy as np
+from pydrake.math import RotationMatrix
 
 from locosoil.models.robots.robot import foot_frame_name, leg_joint_name
 
@@ -90,3 +91,22 @@ def rotation_from_quaternion(q) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def skew(u) -> np.ndarray:
+    """[u]x: skew(u) @ v = u x v."""
+    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+
+
+def exp_so3(phi) -> np.ndarray:
+    """Rodrigues: the rotation matrix of the rotation vector phi (rad)."""
+    a = float(np.linalg.norm(phi))
+    K = skew(phi)
+    if a < 1e-9:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * K @ K
+
+
+def quaternion_from_rotation(R) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of the rotation matrix R (Drake's)."""
+    return RotationMatrix(R).ToQuaternion().wxyz()

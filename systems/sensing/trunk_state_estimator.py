@@ -23,7 +23,9 @@ db_a, db_w].
 - a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
   position is reset each update to where the kinematics put it, with `swing_reset` (m) of
   uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
-  residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping).
+  residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping);
+- the trunk's height above the ground (`trunk_height_above_ground`, a TerrainRangeSensor's, when
+  connected): each new sample against p_z - h(p_x, p_y) on the map it sees (`range_noise`).
 Horizontal position and yaw are not observable (they drift); height (with the ground
 measurement), roll, pitch, velocity and the biases are.
 The world frame is the robot's start: at initialization the filter takes the plant's initial
@@ -31,8 +33,8 @@ trunk pose (input `state`, read only then, as a robot's odometry frame is define
 
 Ports: inputs `measured_acceleration`, `measured_angular_velocity` (3, IMU at the trunk's origin,
 trunk frame), `joint_positions`, `joint_velocities` (18, encoders), `contact` (4, 1 = stance;
-optional: all stance), `foot_forces` (12, N, world: the force observer's; optional), `state` (the
-plant's, initialization only); output `estimated_state` ([q; v] in the plant's layout: the filter's
+optional: all stance), `foot_forces` (12, N, world: the force observer's; optional),
+`trunk_height_above_ground` (2, optional), `state` (the plant's, initialization only); output `estimated_state` ([q; v] in the plant's layout: the filter's
 trunk, the encoders' joints). State (discrete): [p, v, quaternion, f (12), b_a, b_w], P (27 x 27).
 """
 
@@ -44,7 +46,8 @@ from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics, rotation_from_quaternion
+from locosoil.systems.multibody.leg_kinematics import (LegChain, exp_so3, foot_kinematics, quaternion_from_rotation,
+                                                     rotation_from_quaternion, skew)
 from locosoil.systems.multibody.serial_leg import SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.sensing.terrain_view import gradient, height
 
@@ -94,29 +97,14 @@ class EstimatorParams:
     touch_force: float = 100.0  # N
     shallow_depth: float = 0.005  # m
     sink_gate: float = 0.05  # m/s (foot_velocity_noise: a foot sinking faster is no still point)
+    # With `trunk_height_above_ground` (a TerrainRangeSensor's): each sample measures the trunk's
+    # height above the map it sees, with `range_noise` (m: the sensor's 5 mm and the map's error).
+    range_noise: float = 0.012  # m
     initial_position_sigma: float = 0.005  # m per horizontal axis: the start is known to this (1 sigma)
     initial_tilt_sigma: float = 0.0035  # rad (0.2 deg) roll and pitch: an IMU-levelled start
     initial_yaw_sigma: float = 0.0087  # rad (0.5 deg)
     initial_accel_bias_sigma: float = 0.05  # m/s^2, the bias's prior
     initial_gyro_bias_sigma: float = 0.005  # rad/s
-
-
-def skew(u) -> np.ndarray:
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-
-
-def exp_so3(phi) -> np.ndarray:
-    """Rodrigues: the rotation matrix of the rotation vector phi (rad)."""
-    a = float(np.linalg.norm(phi))
-    K = skew(phi)
-    if a < 1e-9:
-        return np.eye(3) + K
-    return np.eye(3) + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * K @ K
-
-
-def quaternion_from_rotation(R) -> np.ndarray:
-    """The unit quaternion (w, x, y, z) of the rotation matrix R (Drake's)."""
-    return RotationMatrix(R).ToQuaternion().wxyz()
 
 
 class TrunkStateEstimator(LeafSystem):
@@ -144,6 +132,7 @@ class TrunkStateEstimator(LeafSystem):
         self._contact = self.DeclareVectorInputPort("contact", N_FEET)
         self._forces = self.DeclareVectorInputPort("foot_forces", 3 * N_FEET)
         self._truth = self.DeclareVectorInputPort("state", self._nq + self._nv)
+        self._range = self.DeclareVectorInputPort("trunk_height_above_ground", 2)
         # A unit quaternion before the initialization event sets the state: an output evaluated
         # earlier (another system's initialization reading the controllers) is finite.
         self._x = self.DeclareDiscreteState(np.r_[np.zeros(6), 1.0, np.zeros(21)])
@@ -154,6 +143,7 @@ class TrunkStateEstimator(LeafSystem):
         # 3 landed; a touch candidate (1/0); its residual map - z and its point's z (m)]
         self._touch = self.DeclareDiscreteState(np.zeros(4 * N_FEET))
         self._P = self.DeclareDiscreteState(NE * NE)
+        self._range_t = self.DeclareDiscreteState([-np.inf])  # s, the last range sample taken
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
         p, h = self._p, self._h
@@ -211,6 +201,7 @@ class TrunkStateEstimator(LeafSystem):
         discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3] - np.array(under)))])
         discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
         discrete_state.get_mutable_vector(self._touch).SetFromVector(np.zeros(4 * N_FEET))
+        discrete_state.get_mutable_vector(self._range_t).SetFromVector([-np.inf])
 
     def _Stance(self, context) -> np.ndarray:
         return self._contact.Eval(context) > 0.5 if self._contact.HasValue(context) else np.ones(N_FEET, bool)
@@ -262,6 +253,14 @@ class TrunkStateEstimator(LeafSystem):
                                                ~flags & ~np.isnan(prev))
         else:
             H, r, Rn = self._StandingRows(context, p, v, R, w, s, Jqd, f, stance)
+        y = self._range.Eval(context) if self._range.HasValue(context) else (np.nan, np.nan)
+        if y[1] > context.get_discrete_state(self._range_t).value()[0]:  # a new range sample
+            discrete_state.get_mutable_vector(self._range_t).SetFromVector([y[1]])
+            Hh = np.zeros((1, NE))
+            gx, gy = gradient(self._terrain, p[0], p[1])
+            Hh[0, 0:3] = [-gx, -gy, 1.0]
+            H, r = np.vstack([H.reshape(-1, NE), Hh]), np.append(r, y[0] - p[2] + height(self._terrain, p[0], p[1]))
+            Rn = np.append(Rn, prm.range_noise ** 2)
         if len(r):
             S = H @ P @ H.T + np.diag(Rn)
             K = np.linalg.solve(S, H @ P).T
@@ -374,7 +373,7 @@ class TrunkStateEstimator(LeafSystem):
             blocks.append((TB @ Hk, TB @ rk, prm.kinematic_noise ** 2))
             blocks.append((T[:rows] @ Hv, T[:rows] @ rv, prm.foot_velocity_noise ** 2))
             shallow = touch[i] == _TOUCHED and cand[i] == 1.0 and z_t[i] - f[i, 2] < prm.shallow_depth
-            if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and prm.ground_noise > 0:
+            if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and prm.ground_noise > 0 and not self._range.HasValue(context):
                 Hg = np.zeros((1, NE))
                 Hg[0, c] = [-gx, -gy, 1.0]
                 blocks.append((Hg, [height(self._terrain, f[i, 0], f[i, 1]) + offset - f[i, 2]], prm.ground_noise ** 2))
