@@ -258,7 +258,6 @@ class LegForceMpc(MpcController):
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks, stance)
-        Psi_model = self._ModelResponse(context, osf, tasks, stance, Psi)
         laws, mu = self._FootSoils(context)
         r, d, K, Bs, J_leg, xy = [], [], [], [], [], []
         for i, name in enumerate(self._feet):
@@ -282,7 +281,7 @@ class LegForceMpc(MpcController):
                 or np.max(np.abs(lin[12:15] - model.point[12:15])) > P.relinearize_angle
                 or np.any(lin[15:19] != model.point[15:19])  # a foot lifted or touched down
                 or np.max(np.abs(lin[19:] - model.point[19:])) > np.log1p(P.relinearize_soil)):
-            model = self._Linearize(Psi_model, K, Bs, lin)
+            model = self._Linearize(self._ModelResponse(context, osf, tasks, stance, Psi), K, Bs, lin)
             linearizations += 1
         A, B, Bw = model.condensed.A, model.condensed.B, model.Bw
         # State.
