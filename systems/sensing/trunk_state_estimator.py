@@ -322,14 +322,15 @@ class TrunkStateEstimator(LeafSystem):
         """(H, r, noise variances, f, P) of a walking robot's feet (EstimatorParams' `touch_force`,
         `sink_gate`): each touchdown's point on the map; each settled stance foot's position and
         zero velocity in the ground's frame under it, the normal rows left out of a sinking foot
-        (its normal coordinate reset to the kinematics), a sliding foot left out; the start's offset
-        under feet not lifted or sunk under `shallow_depth` since their touch. `lifted`: flags fell."""
+        (its normal coordinate reset to the kinematics), a sliding foot left out; with no range input,
+        the start's offset under feet not lifted or sunk under `shallow_depth`. `lifted`: flags fell."""
         prm = self._p
         state = context.get_discrete_state(self._touch).value().copy()
         touch, cand, r_c, z_t = (state[k * N_FEET:(k + 1) * N_FEET] for k in range(4))
         forces = self._forces.Eval(context).reshape(N_FEET, 3)
         blocks = []  # (H rows, r, noise variance)
         offset = context.get_discrete_state(self._ground).value()[0]
+        offset_rows = prm.ground_noise > 0 and not self._range.HasValue(context)
         for i in range(N_FEET):
             pf = p + R @ s[i]  # the foot's point by the kinematics
             gx, gy = gradient(self._terrain, pf[0], pf[1])
@@ -373,7 +374,7 @@ class TrunkStateEstimator(LeafSystem):
             blocks.append((TB @ Hk, TB @ rk, prm.kinematic_noise ** 2))
             blocks.append((T[:rows] @ Hv, T[:rows] @ rv, prm.foot_velocity_noise ** 2))
             shallow = touch[i] == _TOUCHED and cand[i] == 1.0 and z_t[i] - f[i, 2] < prm.shallow_depth
-            if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and prm.ground_noise > 0 and not self._range.HasValue(context):
+            if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and offset_rows:
                 Hg = np.zeros((1, NE))
                 Hg[0, c] = [-gx, -gy, 1.0]
                 blocks.append((Hg, [height(self._terrain, f[i, 0], f[i, 1]) + offset - f[i, 2]], prm.ground_noise ** 2))
