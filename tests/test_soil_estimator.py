@@ -165,6 +165,31 @@ def test_a_slide_below_the_held_ratio_is_no_measurement():
     assert mu[0] == pytest.approx(0.5) and bound[0]
 
 
+def test_a_foot_flagged_down_above_the_ground_is_no_slide():
+    """A foot flagged in stance while still 8 mm above the ground it sees, moving 15 mm at
+    0.3 m/s with its observer reading 300 N at ratio 0.5 (the swing's reach and its own inertia,
+    not the ground), then landing and holding ratios up to 0.5: the touchdown point is where it
+    entered the ground and the airborne samples are no ratios, so 0.5 stays a lower bound. The same
+    samples all in the ground are a slide of 15 mm past `usable_slip` at 0.5: a value (measured on
+    a trot on sand before the rule: a rear foot's mu read 0.53 against sand's 0.8)."""
+    p = TractionParams()
+
+    def run(airborne_in_ground):
+        s = initial_traction(1)
+        for k in range(16):  # in the air: 1 mm a sample
+            s = update_traction(s, [True], [True], [300.0], [150.0], [0.3], np.array([[1e-3 * k, 0.0]]), p,
+                                in_ground=[airborne_in_ground])
+        for _ in range(20):  # landed at 15 mm, holding
+            s = update_traction(s, [True], [True], [300.0], [150.0], [0.0], np.array([[0.015, 0.0]]), p,
+                                in_ground=[True])
+        return traction_estimate(update_traction(s, [False], [False], [0.0], [0.0], [0.0], np.zeros((1, 2)), p), p)
+
+    mu, bound = run(False)[:2]
+    assert mu[0] == pytest.approx(0.5) and bound[0]
+    mu, bound = run(True)[:2]
+    assert mu[0] == pytest.approx(0.5) and not bound[0]
+
+
 def test_a_softer_soil_is_seen_within_three_stances():
     """mu 0.8 for five stances, then 0.4: the estimate is 0.4 from the third stance on the new soil
     (the current one and STANCES_KEPT = 2 kept)."""
@@ -343,8 +368,8 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
     the pyramid circumscribed the cone (0.85 along its diagonals) and half the rows were values
     within 0.01; with the inscribed pyramid, a slide of millimetres at a ratio near the largest
     (0.57) was read as the limit (0.23 off), and a value now asks for a slide past `usable_slip`
-    (1 cm) from the touchdown point (traction_fit). The values' error is asked where the feet slide:
-    test_adaptation_keeps_a_trot_up_on_a_slippery_soil (mu 0.12)."""
+    (1 cm) from the touchdown point (traction_fit), the point where the foot entered the ground.
+    The values' error is asked where the feet slide: test_soil_adaptation.py (mu 0.12 and 0.15)."""
     from locosoil.analysis.outcome.soil_estimate_metrics import SoilTruth, at_stance_end, estimate_error
 
     result, logs, _, _ = sand_trot
@@ -359,35 +384,3 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
         values += not e["mu_is_bound"]
     assert values == 0
     assert set(result.soil_estimate["soil_estimate"]) == {"front_left", "front_right", "rear_left", "rear_right"}
-
-
-@pytest.mark.slow
-def test_adaptation_keeps_a_trot_up_on_a_slippery_soil():
-    """Sand with mu 0.12, a fifth of the leg MPC's fixed pyramid (0.6): with the fixed model the
-    trot misses the walking targets (the walk matrix's: no fall, |speed error| <= 5 %, tilt <= 3
-    deg); learning mu from the feet's slides (0.12) and taking 0.85 of it meets them. Measured with
-    the walking MPC's next-stance model (walking_leg_mpc._ModelResponse): fixed falls at 1.25 s;
-    learnt tilt 2.67 deg, +0.6 %, every foot's mu 0.120-0.121. Not monotonic in mu: at 0.15 the
-    learnt trot tilts 10.2 deg (the fixed one falls at 1.75 s), at 0.18 0.77 deg (fixed 0.90), at
-    0.2 and 0.3 both meet the targets; the pyramid's switch from the prior's 0.6 to 0.85 mu when a
-    foot's first value arrives is what the learnt trot's tilt moves with. Before the next-stance
-    model this case was mu 0.3, where the fixed model fell at 2.0 s and the learnt one tilted 0.93
-    deg (with the square pyramid, at aca6667: fixed 14.2 deg, learnt 1.95). Whether the fixed
-    model falls, or only misses, moves with the last bits of the arithmetic (it fell at 2.25 s at
-    54130cf, held at 6ce6722, whose compiled rotations differ by 1e-16), so the test asks what the
-    targets ask."""
-    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
-    from locosoil.diagrams.experiments.walk_matrix import TARGET_SPEED_ERROR, TARGET_TILT_DEG
-    from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
-
-    def meets(r):
-        return r.success and abs(r.speed_error) <= TARGET_SPEED_ERROR and r.trunk_tilt_max_deg <= TARGET_TILT_DEG
-
-    walk, _ = WalkPlan("trot", 0.5, duration=2.5)
-    scenario = Scenario(terrain="sand", soil=SoilOverrides(friction=0.12), duration=2.5)
-    learnt, _ = RunWalk(scenario, walk)
-    scenario.controller.adapt = False
-    fixed, _ = RunWalk(scenario, walk)
-    assert meets(learnt) and not meets(fixed), [(r.failure, r.speed_error, r.trunk_tilt_max_deg) for r in (learnt, fixed)]
-    mus = [learnt.soil_estimate["soil_estimate"][leg]["mu"] for leg in learnt.soil_estimate["soil_estimate"]]
-    assert np.all(np.abs(np.array(mus) - 0.12) <= 0.1), mus

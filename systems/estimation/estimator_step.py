@@ -10,7 +10,7 @@ the estimator's state (views of its Context's discrete state):
 - a foot in stance, pressing (f_n > min_force), below the ground and not sliding, is a sample of
   the normal law: the change detector (`soil_regression.foot_reset`), the forces' scale and the
   bank's step (`soil_regression.foot_update`); every foot's sample goes to its traction
-  (`traction_fit.foot_traction`).
+  (`traction_fit.foot_traction`), with whether the foot is in the ground (d > 0).
 """
 
 import math
@@ -67,7 +67,8 @@ def estimator_step(x, nq, chain, qi, vi, rhs, stance, grid, meta, normal_prm, tr
         if active:
             Y[i] = lam_j * Y[i] + f_n * f_n
             foot_update(theta, R, z, J, N, i, d, d_dot, f_n, normal_prm)
-        foot_traction(friction[i], in_stance, f_n > loads[0], f_n > loads[1], f_n, f_t, v_t, px, py, traction_prm)
+        foot_traction(friction[i], in_stance, f_n > loads[0], f_n > loads[1], f_n, f_t, v_t, px, py, traction_prm,
+                      d > 0.0)
 
 
 

@@ -8,9 +8,14 @@ shear needs displacement to develop reaches that limit only after sliding: Janos
 |f_t| = (A c + f_n tan(phi)) (1 - exp(-j / K_j)) at a shear displacement j from the touchdown
 point (a Bekker soil's K_j is centimetres and its cohesion A c tens of newtons; Coulomb's law is
 c = 0, tan(phi) = mu and K_j ~ 0, a spring-damper soil's anchor). Per foot:
-- each sample counts when it and the two before it carry at least the least load; its ratio and
-  speed are the least of the three (a spike of the force observer at a touchdown is neither a
-  ratio nor a slide);
+- each sample counts when it and the two before it carry at least the least load with the foot
+  in the ground the robot sees (sinkage d > 0); its ratio and speed are the least of the three (a
+  spike of the force observer at a touchdown is neither a ratio nor a slide). A foot above the
+  ground carries nothing whatever its observer reads: flagged down 5-9 mm up on a trot on sand,
+  the swing's reach and the leg's inertia read as 300 N and its last 13-16 mm of travel as a
+  slide (mu 0.53 against 0.8); kicked up at 2.8 m/s on a slippery sand, as a ratio of 0.68 at
+  mu 0.12. The touchdown point, the shear displacement's origin, is where the foot first enters
+  the ground in its stance;
 - per stance, the largest ratio of all its samples and of its samples sliding past `usable_slip`
   from the touchdown point (a slide of millimetres, a landing's skid or a shear spring's travel, is
   no limit: on sand, mu 0.8, under a pyramid that asks at most 0.6, feet slid millimetres at 0.57
@@ -77,19 +82,22 @@ def initial_traction(n_feet: int):
     return np.zeros((n_feet, len(FIELDS)))
 
 
-def update_traction(state, stance, loaded, f_n, f_t, speed, p_xy, params: TractionParams, heavy=None):
+def update_traction(state, stance, loaded, f_n, f_t, speed, p_xy, params: TractionParams, heavy=None,
+                    in_ground=None):
     """One sample per foot: `stance` (F bools), `loaded` (F bools: above the least load), the
     normal and tangential force f_n, f_t (N), tangential `speed` (m/s) and the foot's point p_xy
     (F x 2, m); `heavy` (F bools, default `loaded`): the samples whose ratio counts for the usable
     traction (a stance's full load: at a light one a cohesive soil's ratio A c / f_n + tan(phi)
-    is larger than the load it must carry allows). Returns the new state (`foot_traction` per foot)."""
+    is larger than the load it must carry allows); `in_ground` (F bools, default all): the foot
+    is at or below the ground the robot sees. Returns the new state (`foot_traction` per foot)."""
     heavy = loaded if heavy is None else heavy
+    in_ground = np.ones(len(stance), bool) if in_ground is None else in_ground
     s = np.array(state, float)
     prm = traction_array(params)
     p_xy = np.asarray(p_xy, float)
     for f in range(s.shape[0]):
         foot_traction(s[f], bool(stance[f]), bool(loaded[f]), bool(heavy[f]), float(f_n[f]), float(f_t[f]),
-                      float(speed[f]), p_xy[f, 0], p_xy[f, 1], prm)
+                      float(speed[f]), p_xy[f, 0], p_xy[f, 1], prm, bool(in_ground[f]))
     return s
 
 
@@ -103,7 +111,7 @@ _SUM0 = len(_SCALARS)  # the shear sums' first column; sum m of K_j k at _SUM0 +
 
 
 @njit(cache=True)
-def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm):
+def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm, in_ground=True):
     """One foot's sample (update_traction's, in place on its row s; prm: traction_array)."""
     slip_speed, stance_forgetting, usable_slip = prm[0], prm[1], prm[2]
     if not stance:
@@ -119,9 +127,10 @@ def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm):
         s[_I_MAX], s[_I_SLID], s[_I_USE], s[_I_FAR], s[_I_IN] = 0.0, 0.0, 0.0, 0.0, 0.0
         s[_I_R1], s[_I_R2], s[_I_V1], s[_I_V2] = -1.0, -1.0, -1.0, -1.0
         return
-    if s[_I_IN] < 0.5:  # touchdown: the shear displacement's origin
+    if s[_I_IN] < 0.75:  # flagged down, not yet in the ground: the shear displacement's origin
         s[_I_P0X], s[_I_P0Y] = px, py
-    s[_I_IN] = 1.0
+        s[_I_IN] = 1.0 if in_ground else 0.5
+    loaded = loaded and in_ground  # a foot above the ground carries nothing, whatever its observer reads
     r = f_t / f_n if loaded else -1.0
     v = speed if loaded else -1.0
     r_f = min(r, s[_I_R1], s[_I_R2])
