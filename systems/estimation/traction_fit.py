@@ -115,7 +115,8 @@ def foot_traction(s, stance, loaded, heavy, f_n, f_t, speed, px, py, prm, in_gro
     """One foot's sample (update_traction's, in place on its row s; prm: traction_array)."""
     slip_speed, stance_forgetting, usable_slip = prm[0], prm[1], prm[2]
     if not stance:
-        if s[_I_IN] > 0.5:  # the stance just ended: keep its figures
+        # in_stance: 0 in swing, 0.5 flagged down but not yet in the ground, 1 in it
+        if s[_I_IN] > 0.5:  # the stance just ended: keep its figures (one that never met the ground is none)
             for m in range(4):
                 for k in range(STANCES_KEPT - 1, 0, -1):
                     s[_KEPT[m, k]] = s[_KEPT[m, k - 1]]
