@@ -15,7 +15,8 @@ def test_adaptation_keeps_a_trot_up_on_a_slippery_soil(mu, speed):
     Faster, the learnt trot is on an edge: at 0.5 m/s it tilts 17.7 deg at mu 0.12 and 9.5 deg at
     0.15 (no fall; the fixed one falls), and at 0.4 m/s and mu 0.12 it falls at one version of the
     estimator and meets at another (1.38 deg) whose estimates are the same values arriving 5 ms
-    apart: the walk's end, braking from the commanded speed on a pyramid of 0.1, is what tilts it.
+    apart: at 0.5 m/s and mu 0.12 the trunk overshoots the command (0.72 m/s at 1.7 s) and on a
+    pyramid of 0.1 the MPC cannot brake it back; it pitches 14 deg at 2.3 s.
     At mu 0.18-0.3 and 0.5 m/s both models meet the targets. Before the estimator's in-ground rule
     (traction_fit) this test ran mu 0.12 at 0.5 m/s, which the learnt trot met (2.67 deg) by that
     5 ms."""
