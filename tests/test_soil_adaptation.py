@@ -14,11 +14,10 @@ def test_adaptation_keeps_a_trot_up_on_a_slippery_soil(mu, speed):
     the walk matrix's targets (no fall, |speed error| <= 5 %, tilt <= 3 deg). Measured: fixed falls
     (tilt 109 and 43 deg); learnt tilt 0.99 and 1.25 deg, every foot's mu within 0.002.
     Faster, the learnt trot is on an edge: at 0.5 m/s it tilts 17.7 deg at mu 0.12 and 9.5 deg at
-    0.15 (no fall; the fixed one falls), and at 0.4 m/s and mu 0.12 it falls at one version of the
-    estimator and meets at another (1.38 deg) whose estimates are the same values arriving 5 ms
-    apart: at 0.5 m/s and mu 0.12 the trunk overshoots the command (0.72 m/s at 1.7 s) and on a
-    pyramid of 0.1 the MPC cannot brake it back; it pitches 14 deg at 2.3 s.
-    At mu 0.18-0.3 and 0.5 m/s both models meet the targets. Before the estimator's in-ground rule
+    0.15 (no fall; the fixed one falls); at 0.4 m/s and mu 0.12 it falls with this estimator and
+    met the targets (1.38 deg) with the one before, whose estimates are the same values arriving
+    5 ms apart. At 0.5 m/s and mu 0.12 the trunk overshoots the command (0.72 m/s at 1.7 s), the
+    MPC cannot brake it back on a pyramid of 0.1, and it pitches 14 deg at 2.3 s. At mu 0.18-0.3 and 0.5 m/s both models meet the targets. Before the estimator's in-ground rule
     (traction_fit) this test ran mu 0.12 at 0.5 m/s, which the learnt trot met (2.67 deg) by that
     5 ms."""
     from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
