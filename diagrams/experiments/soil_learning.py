@@ -4,7 +4,9 @@ against the truth, and what the leg MPC gains by using it. Parts:
 - `soils`: a 3 s trot at 0.5 m/s (the gait from 0.5 s: five stances per foot) on each Table I soft
   soil with eq. 3, on each with eq. 4 (n = 1.3), on two soils held to no one (loose clay's
   stiffnesses / 10 and gravel's x 10, dampers by the square root) and on a slippery sand (mu 0.4,
-  below the leg MPC's fixed pyramid). Per case, the worst foot's error of each parameter after
+  below the leg MPC's fixed pyramid). The stiffer soil runs twice: at the paper's 0.5 ms plant
+  step, which does not resolve it, and at the step that resolves it as that step resolves gravel
+  (`ResolvingStep`). Per case, the worst foot's error of each parameter after
   its third stance and after its last (the walk's end, before the settle: analysis/outcome/
   soil_estimate_metrics.py), against the
   issue's bounds: K_N 10 %, damping 30 %, n 0.1, mu 0.1 where a foot slid (else a correct bound).
@@ -38,9 +40,23 @@ class SoilCase:
     name: str
     terrain: str
     soil: dict  # SoilOverrides fields
+    time_step: float = None  # s, the plant's step; None: the scenario's default (the paper's 0.5 ms)
+
+
+def ResolvingStep(K_N: float, K_ref: float, h_ref: float) -> float:
+    """The largest h_ref / k (k = 1, 2, ...) at which a foot on the spring K_N (N/m) is resolved as
+    well as on K_ref at h_ref: omega_n h at most K_ref's (omega_n = sqrt(K / m), the same foot
+    mass m, so h <= h_ref sqrt(K_ref / K_N)). Gravel (the stiffest Table I soft soil) at the
+    paper's 0.5 ms has omega_n h = 2.5 with the paper robot's lightest foot (0.93 kg); its x 10
+    soil needs 0.125 ms (omega_n h 2.0; 7.9 at 0.5 ms: its period of 0.40 ms is under the step,
+    and the step's force departs from the soil's law by 49-237 N rms, against a damper term of
+    10-62 N)."""
+    k = max(1, math.ceil(math.sqrt(K_N / K_ref) - 1e-9))
+    return h_ref / k
 
 
 def SoilCases() -> list:
+    from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP
     from locosoil.models.soils.terrains import SOFT_TERRAINS, terrain
 
     cases = [SoilCase(t, t, {}) for t in SOFT_TERRAINS]
@@ -49,6 +65,9 @@ def SoilCases() -> list:
         p = terrain(base)
         cases.append(SoilCase(name, base, {"K_N": p.K_N * scale, "K_H": p.K_H * scale, "B_N": p.B_N * math.sqrt(scale),
                                            "B_H": p.B_H * math.sqrt(scale)}))
+    stiffer = cases[-1]
+    h = ResolvingStep(stiffer.soil["K_N"], terrain("gravel").K_N, PAPER_TIME_STEP)
+    cases.append(dataclasses.replace(stiffer, name=f"stiffer_at_{h * 1e3:g}_ms", time_step=h))
     cases.append(SoilCase("slippery_sand", "sand", {"friction": 0.4}))
     return cases
 
@@ -77,7 +96,7 @@ def RunSoilCase(case: SoilCase) -> dict:
     from locosoil.diagrams.scenario.schema import Scenario, SoilOverrides
 
     walk, total = WalkPlan("trot", TROT_SPEED, duration=TROT_TIME, start_time=GAIT_START)
-    s = Scenario(terrain=case.terrain, soil=SoilOverrides(**case.soil), duration=total)
+    s = Scenario(terrain=case.terrain, soil=SoilOverrides(**case.soil), duration=total, time_step=case.time_step)
     r, logs = RunWalk(s, walk)
     truth = logs["soil_truths"][0]
     rows = at_stance_end(logs["times"], logs["contact"], logs["soil_estimate"], 3, GAIT_START)
@@ -86,7 +105,8 @@ def RunSoilCase(case: SoilCase) -> dict:
     end = [estimate_error(est[i, :, stance_ends(logs["contact"][i])[-1]], truth) for i in range(4)
            if len(stance_ends(logs["contact"][i]))]
     w3, we = _worst(third), _worst(end)
-    return {"case": case.name, "terrain": case.terrain, "soil": case.soil, "truth": dataclasses.asdict(truth),
+    return {"case": case.name, "terrain": case.terrain, "soil": case.soil, "time_step": r.sim_step,
+            "truth": dataclasses.asdict(truth),
             "fell": r.fell, "failure": r.failure, "after_three_stances": w3, "at_end": we,
             "meets_targets": bool(not r.fell and len(third) == 4 and _meets(w3) and _meets(we)),
             "soil_estimate": r.soil_estimate["soil_estimate"], **Provenance()}

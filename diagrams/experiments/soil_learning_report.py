@@ -15,13 +15,14 @@ def _num(x, fmt="{:.3f}") -> str:
 
 
 def SoilTable(rows) -> list:
-    lines = ["| soil | fell | K_N (3rd stance / end) | damping | n | mu | bounds (correct) | meets |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| soil | plant step (ms) | fell | K_N (3rd stance / end) | damping | n | mu | bounds (correct) | meets |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "after_three_stances" not in r:
             continue
         a, e = r["after_three_stances"], r["at_end"]
-        lines.append(f"| {r['case']} | {r['fell']} | {_pct(a['K_N_rel'])} / {_pct(e['K_N_rel'])} | "
+        step = "-" if r.get("time_step") is None else f"{1e3 * r['time_step']:g}"
+        lines.append(f"| {r['case']} | {step} | {r['fell']} | {_pct(a['K_N_rel'])} / {_pct(e['K_N_rel'])} | "
                      f"{_pct(a['damping_rel'])} / {_pct(e['damping_rel'])} | {_num(a['n_abs'], '{:.3f}')} / "
                      f"{_num(e['n_abs'], '{:.3f}')} | {_num(a['mu_abs'], '{:.3f}')} / {_num(e['mu_abs'], '{:.3f}')} | "
                      f"{a['mu_bounds']}+{e['mu_bounds']} ({a['mu_bounds_correct'] and e['mu_bounds_correct']}) | "
