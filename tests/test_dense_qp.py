@@ -112,3 +112,37 @@ def test_daqp_agrees_with_osqp_and_clarabel_on_a_contact_schedule(seed):
     assert sols["daqp"].method == "daqp" and sols["daqp"].iterations > 0
     fixed = lo == hi
     assert np.all(sols["daqp"].plan[fixed] == 0.0)  # the fixed forces are exactly zero
+
+
+
+def _screened_and_whole(seed, shift):
+    """A strictly convex QP of 30 variables and 200 rows and its (whole, screened) solves by daqp,
+    warm-started from the optimum of a neighbour whose linear cost is `shift` x N(0, 1) away."""
+    rng = np.random.default_rng(seed)
+    n, m = 30, 200
+    L = rng.normal(size=(n, n))
+    H = L @ L.T + n * np.eye(n)
+    A = rng.normal(size=(m, n))
+    qp = DenseQp(H, rng.normal(size=n) * 40.0, np.full(n, -5.0), np.full(n, 5.0), A, np.full(m, -np.inf),
+                 rng.uniform(1.0, 8.0, m))
+    near = DenseQp(H, qp.g + rng.normal(size=n) * shift, qp.lb, qp.ub, A, qp.lo, qp.hi)
+    guess = SolveDaqp(near, screen=0.0).x
+    return qp, SolveDaqp(qp, guess, screen=0.0), SolveDaqp(qp, guess)
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("shift", [20.0, 200.0])
+def test_the_rows_screened_out_at_the_warm_start_do_not_change_the_optimum(seed, shift):
+    """Screened (the rows near their bounds at the warm start first, the ones the solution
+    violates added) and whole: the same optimum to daqp's tolerance, over fewer rows."""
+    qp, whole, screened = _screened_and_whole(seed, shift)
+    assert whole.success and screened.success
+    np.testing.assert_allclose(screened.x, whole.x, atol=1e-7)
+    assert qp.violation(screened.x) < 1e-6
+    assert screened.size[1] < whole.size[1] == len(qp.lo)
+
+
+def test_a_row_the_screen_left_out_is_brought_in():
+    """From a far neighbour's optimum some row active at the optimum was not near its bound: the
+    screened solve went back to daqp with it (and still agrees, above)."""
+    assert max(_screened_and_whole(seed, 200.0)[2].solves for seed in range(4)) > 1

@@ -2,6 +2,8 @@
 velocities, apex), Raibert footholds, and the MPC's per-move input bounds that keep a swing
 foot's force at zero over the whole horizon."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -206,3 +208,15 @@ def test_the_stance_width_is_the_gaits_and_bad_widths_are_refused():
     for bad in (0.0, -0.5, 2.0):
         with pytest.raises(ValueError, match="stance_width = .*: allowed 0 < stance_width <= 1.5"):
             GaitSchedule(GaitParams(gait="pace", stance_width=bad))
+
+
+@pytest.mark.parametrize("gait", ["trot", "pace", "walk", "stand"])
+def test_the_contact_plan_is_in_stance_at_every_sample(gait):
+    """contact_plan's arrays against in_stance at each of its samples, bit for bit (both compare
+    the same floats), across the clock's start, a stop and the windows' edges."""
+    rng = np.random.default_rng(1)
+    for stop in (math.inf, 3.3):
+        s = GaitSchedule(GaitParams(gait=gait, stop_time=stop))
+        for t in np.r_[rng.uniform(0.0, 6.0, 300), np.arange(0.0, 6.0, 0.02)]:
+            plan = s.contact_plan(t, 0.02, 10)
+            assert np.array_equal(plan, [[s.in_stance(leg, t + k * 0.02) for leg in LEG_NAMES] for k in range(10)])

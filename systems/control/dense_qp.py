@@ -8,7 +8,11 @@ never a second formulation written beside it.
 
 `SolveDaqp(qp, guess)` removes the variables whose bounds coincide (a swing foot's force, held
 at zero) and the rows only they touch, then solves the rest with daqp from the warm start
-`guess`. Measured on the walking leg MPC's QPs (120 variables, 48 of them fixed, 400 + 40 rows):
+`guess`, first over the rows near their bounds there (slack at most SCREEN of the row's
+magnitude): a row left out that the solution violates is added and the QP solved again, so the
+answer is the whole QP's optimum (H > 0: one optimum; the rows left out are inactive at it). On
+the walking leg MPC's QPs 4-42 of ~420 rows are near, 0.5 re-solves a QP, the same solutions to
+3e-14, daqp ~25 % faster (its setup is linear in the rows). Measured on the walking leg MPC's QPs (120 variables, 48 of them fixed, 400 + 40 rows):
 the QP less its fixed variables is 72 x 280 or smaller, and daqp solves it ~3x faster than the
 full one and ~20x faster than OSQP through Drake (shared/DRAKE_NOTES.md). daqp is the `fast`
 extra; without it the MPC falls back to its reference solver (LinearMpc).
@@ -20,6 +24,8 @@ import numpy as np
 
 DAQP_INFINITY = 1e30  # daqp's bound for "unbounded"
 FIXED_TOLERANCE = 0.0  # a variable is fixed when ub - lb <= this (m, N: the bounds coincide)
+SCREEN = 0.25  # a row enters the first solve when its slack at the warm start is at most this share of
+# its magnitude |A_r| |x0| + |bound| (0: every row)
 
 
 @dataclasses.dataclass
@@ -107,7 +113,8 @@ class DaqpResult:
     success: bool
     exitflag: int  # daqp's: 1 optimal; negative: infeasible, iteration limit, ...
     iterations: int
-    size: tuple  # (variables, rows) of the QP daqp solved, after the fixed variables left
+    size: tuple  # (variables, rows) of the QP daqp solved last, after the fixed variables left (and the screen)
+    solves: int = 1  # daqp's calls: 1, and one more each time rows the screen left out were violated
 
 
 def daqp_available() -> bool:
@@ -118,10 +125,12 @@ def daqp_available() -> bool:
     return True
 
 
-def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int = 1000) -> DaqpResult:
-    """Solves `qp` with daqp, its fixed variables removed first (see the module docstring).
-    `guess` (n, or None): the primal warm start. `primal_tol` (the QP's units: N for the leg
-    MPC's forces): daqp's constraint tolerance."""
+def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int = 1000,
+              screen: float = SCREEN) -> DaqpResult:
+    """Solves `qp` with daqp, its fixed variables removed first and its rows screened at the warm
+    start (see the module docstring). `guess` (n, or None: no screening): the primal warm start.
+    `primal_tol` (the QP's units: N for the leg MPC's forces): daqp's constraint tolerance, also
+    the violation that brings a screened-out row in."""
     import daqp
 
     fixed = qp.ub - qp.lb <= FIXED_TOLERANCE
@@ -137,15 +146,34 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
         return DaqpResult(x, False, -1, 0, (int(free.sum()), 0))  # a row of fixed variables alone fails
     A, lo, hi = A[touched], lo[touched], hi[touched]
     H = np.ascontiguousarray(qp.H[np.ix_(free, free)])
-    f = qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed] if held else qp.g[free]
-    bu = np.clip(np.concatenate([qp.ub[free], hi]), -DAQP_INFINITY, DAQP_INFINITY)
-    bl = np.clip(np.concatenate([qp.lb[free], lo]), -DAQP_INFINITY, DAQP_INFINITY)
-    sense = np.zeros(len(bu), dtype=np.int32)
+    f = np.ascontiguousarray(qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed] if held else qp.g[free])
+    bu_x = np.clip(qp.ub[free], -DAQP_INFINITY, DAQP_INFINITY)
+    bl_x = np.clip(qp.lb[free], -DAQP_INFINITY, DAQP_INFINITY)
     start = None if guess is None else np.ascontiguousarray(np.asarray(guess, float)[free])
     if free.sum() == 0:
         return DaqpResult(x, True, 1, 0, (0, 0))
-    xf, _, exitflag, info = daqp.solve(H, np.ascontiguousarray(f), np.ascontiguousarray(A), bu, bl, sense,
-                                       primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start)
+    keep = np.ones(len(lo), bool)
+    if start is not None and screen > 0.0:
+        ax = A @ start
+        keep = np.minimum(hi - ax, ax - lo) <= screen * (np.abs(A) @ np.abs(start) + np.minimum(np.abs(hi), np.abs(lo)))
+    iterations, solves = 0, 0
+    while True:
+        solves += 1
+        bu = np.concatenate([bu_x, np.clip(hi[keep], -DAQP_INFINITY, DAQP_INFINITY)])
+        bl = np.concatenate([bl_x, np.clip(lo[keep], -DAQP_INFINITY, DAQP_INFINITY)])
+        xf, _, exitflag, info = daqp.solve(H, f, np.ascontiguousarray(A[keep]), bu, bl, np.zeros(len(bu), dtype=np.int32),
+                                           primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start)
+        iterations += int(info["iterations"])
+        if keep.all():
+            break
+        if not (exitflag == 1 or exitflag == 2):
+            keep[:] = True  # the screened QP failed: the whole one decides
+            continue
+        ax = A @ xf
+        late = ~keep & ((ax > hi + primal_tol) | (ax < lo - primal_tol))
+        if not late.any():
+            break
+        keep |= late
     x[free] = xf
-    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), int(info["iterations"]),
-                      (int(free.sum()), int(len(lo))))
+    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), iterations, (int(free.sum()), int(keep.sum())),
+                      solves)

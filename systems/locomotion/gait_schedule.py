@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from locosoil.models.robots.robot import LEG_NAMES
+from locosoil.systems.locomotion.swing_kernel import raibert_xy, step_over_point, swing_point
 
 GAIT_TABLE = {
     "trot": (0.40, 0.50, {"front_left": 0.0, "front_right": 0.5, "rear_left": 0.5, "rear_right": 0.0}),
@@ -120,39 +121,28 @@ class GaitSchedule:
     def contact_plan(self, t: float, dt: float, steps: int) -> np.ndarray:
         """Planned stance (steps x 4) sampled at t, t + dt, ..., t + (steps-1) dt. An MPC whose
         move k acts over [t_k, t_k + dt) passes t = t_0 + dt/2: each move sees the schedule at its
-        middle (a foot in swing there carries no force in that move)."""
-        return np.array([self.contact(t + k * dt) for k in range(steps)])
+        middle (a foot in swing there carries no force in that move). `in_stance` at each sample,
+        the same arithmetic on arrays."""
+        p = self.params
+        times = t + np.arange(steps) * dt
+        if self.duty >= 1.0:
+            return np.ones((steps, len(LEG_NAMES)), bool)
+        offsets = np.array([self.offsets[leg] for leg in LEG_NAMES])
+        u = (times[:, None] - p.start_time) / self.period + offsets
+        k = np.floor(u)
+        t_lift = p.start_time + (k + self.duty - offsets) * self.period
+        swing = ((times[:, None] >= p.start_time) & (u - k >= self.duty) & (t_lift >= p.start_time - 1e-12)
+                 & (t_lift < p.stop_time))
+        return ~swing
 
     def stance_duration(self) -> float:
         return self.duty * self.period
 
 
-def minimum_jerk(s: float):
-    """(r, r_dot, r_ddot) of the minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 per unit s."""
-    s = min(max(s, 0.0), 1.0)
-    return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
-
-
-def blend(p0, p1, s: float, s0: float, s1: float, T: float):
-    """(p, v, a): the minimum-jerk blend from p0 to p1 over the fraction [s0, s1] of a motion of
-    T s, at the fraction s (held at the ends outside it). In plain floats (numpy's per-element
-    overhead is most of a 3-vector's cost; the swing legs call this every 2 ms)."""
-    w = s1 - s0
-    r, rd, rdd = minimum_jerk((s - s0) / w)
-    vs, As = w * T, w * w * T * T
-    p, v, a = [], [], []
-    for a0, a1 in zip(p0, p1):
-        a0 = float(a0)
-        dp = float(a1) - a0
-        p.append(a0 + dp * r)
-        v.append(dp * rd / vs)
-        a.append(dp * rdd / As)
-    return np.array(p), np.array(v), np.array(a)
-
-
 @dataclasses.dataclass(frozen=True)
 class SwingTrajectory:
-    """p_WF(t) from p0 (lift-off, m, world) at t0 to p1 (touchdown) at t1, with a bump of `height`."""
+    """p_WF(t) from p0 (lift-off, m, world) at t0 to p1 (touchdown) at t1, with a bump of `height`
+    (swing_kernel.swing_point)."""
 
     p0: tuple
     p1: tuple
@@ -162,34 +152,20 @@ class SwingTrajectory:
 
     def at(self, t: float):
         """(p, v, a): the foot's planned position (m), velocity (m/s), acceleration (m/s^2)."""
-        T = self.t1 - self.t0
-        s = min(max((t - self.t0) / T, 0.0), 1.0)
-        p, v, a = blend(self.p0, self.p1, s, 0.0, 1.0, T)
-        # The bump 64 s^3 (1 - s)^3: 1 at s = 1/2, zero value, slope and curvature at both ends.
-        b = 64.0 * s**3 * (1 - s) ** 3
-        bd = 64.0 * 3 * s * s * (1 - s) ** 2 * (1 - 2 * s)
-        bdd = 64.0 * 6 * s * (1 - s) * (1 - 5 * s + 5 * s * s)
-        p[2] += self.height * b
-        v[2] += self.height * bd / T
-        a[2] += self.height * bdd / (T * T)
-        return p, v, a
+        out = np.empty((3, 3))
+        swing_point(np.asarray(self.p0, float), np.asarray(self.p1, float), float(self.t0), float(self.t1),
+                    float(self.height), float(t), out)
+        return out[0], out[1], out[2]
 
 
 def raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_duration: float, trunk_height: float,
                      max_step: float, gravity: float = 9.81) -> np.ndarray:
     """The touchdown point (x, y) on the ground: under the hip at touchdown, half a stance of the
     commanded velocity ahead, plus the capture-point feedback sqrt(h / g) (v - v_cmd), clipped
-    to `max_step` (m) around the hip's projection."""
-    half, k = 0.5 * stance_duration, math.sqrt(trunk_height / gravity)
-    sx = half * float(v_cmd[0]) + k * (float(v_trunk[0]) - float(v_cmd[0]))
-    sy = half * float(v_cmd[1]) + k * (float(v_trunk[1]) - float(v_cmd[1]))
-    n = math.sqrt(sx * sx + sy * sy)
-    if n > max_step:
-        sx, sy = sx * (max_step / n), sy * (max_step / n)
-    return np.array([float(p_hip_td[0]) + sx, float(p_hip_td[1]) + sy])
-
-
-STEP_OVER = (0.35, 0.2, 0.8, 0.65)  # fractions of the swing: lift ends, travel starts, travel ends, descent starts
+    to `max_step` (m) around the hip's projection (swing_kernel.raibert_xy)."""
+    return np.array(raibert_xy(float(p_hip_td[0]), float(p_hip_td[1]), float(v_trunk[0]), float(v_trunk[1]),
+                               float(v_cmd[0]), float(v_cmd[1]), float(stance_duration), float(trunk_height),
+                               float(max_step), float(gravity)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,14 +182,8 @@ class StepOverTrajectory:
     apex: float
 
     def at(self, t: float):
-        """(p, v, a), as SwingTrajectory.at."""
-        T = self.t1 - self.t0
-        s = min(max((t - self.t0) / T, 0.0), 1.0)
-        lift, go, stop, down = STEP_OVER
-        p, v, a = blend(self.p0, self.p1, s, go, stop, T)
-        if s <= down:
-            z = blend([self.p0[2]], [self.apex], s, 0.0, lift, T)
-        else:
-            z = blend([self.apex], [self.p1[2]], s, down, 1.0, T)
-        p[2], v[2], a[2] = z[0][0], z[1][0], z[2][0]
-        return p, v, a
+        """(p, v, a), as SwingTrajectory.at (swing_kernel.step_over_point)."""
+        out = np.empty((3, 3))
+        step_over_point(np.asarray(self.p0, float), np.asarray(self.p1, float), float(self.t0), float(self.t1),
+                        float(self.apex), float(t), out)
+        return out[0], out[1], out[2]

@@ -43,13 +43,14 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.locomotion.gait_schedule import GaitSchedule, StepOverTrajectory, SwingTrajectory, raibert_foothold
+from locosoil.systems.locomotion.gait_schedule import GaitSchedule
+from locosoil.systems.locomotion.swing_kernel import PARAMS, plan_feet, track_feet
 from locosoil.systems.multibody.leg_kinematics import rotation_from_quaternion
 from locosoil.systems.locomotion.step_trigger import clocked_schedule
-from locosoil.systems.multibody.serial_leg import (FIRST_ORIGIN, NominalFeet, RobotLegs, SerialChainArrays,
-                                                  serial_foot_kinematics, serial_leg_jacobians_world)
+from locosoil.systems.multibody.serial_leg import FIRST_ORIGIN, NominalFeet, RobotLegs, SerialChainArrays
 from locosoil.systems.locomotion.walking_leg_mpc import WalkCommand, commanded_velocity
-from locosoil.systems.sensing.terrain_view import EDGE_SLOPE, clear_foothold, height, path_peak, steepest
+from locosoil.systems.sensing.terrain_view import EDGE_SLOPE, clear_foothold, steepest
+from locosoil.systems.soil.ground_frames import NoMap
 
 N_FEET = len(LEG_NAMES)
 BELOW_GROUND = {"trot": 0.0, "pace": 0.01, "walk": 0.0, "stand": 0.0}  # m, SwingParams.below_ground
@@ -97,6 +98,13 @@ class SwingLegController(LeafSystem):
         self._fk_args = SerialChainArrays(plant, RobotLegs(plant, foot_radii))
         self._fk = np.zeros((N_FEET, 9))
         self._J = np.zeros((N_FEET, 3, 3))  # scratch: the legs' world Jacobians (serial_leg_jacobians_world)
+        # The ground as the kernels read it, the gains (swing_kernel.PARAMS; the gait's four are set
+        # per update from the clocked schedule) and the passes' scratch.
+        self._ground = NoMap()[0:2] if terrain is None else terrain.kernel_arrays()
+        self._prm = np.array([getattr(self._p, k) for k in PARAMS[:11]] + [0.0] * 4)
+        self._windows, self._v_cmd = np.zeros((N_FEET, 2)), np.zeros((N_FEET, 2))
+        self._xy, self._swinging, self._path = np.zeros((N_FEET, 2)), np.zeros(N_FEET), np.zeros((3, 3))
+        self._not_pressing = np.zeros(N_FEET, bool)
         # m, the feet's nominal points in the trunk's frame (the paper robot's hips), drawn in to
         # the gait's stance width (a pace's half)
         feet = (NominalFeet(plant) if stance is None else np.asarray(stance, float)) * [1.0, schedule.stance_width]
@@ -119,75 +127,36 @@ class SwingLegController(LeafSystem):
         x = self._state.Eval(context)
         tau = self._mpc.Eval(context).copy()
         feet = context.get_discrete_state(self._feet).CopyToVector()
-        contact = np.ones(N_FEET)
-        serial_foot_kinematics(x, self._nq, *self._fk_args, self._fk)
-        P, U = self._fk[:, 3:6].tolist(), self._fk[:, 6:9].tolist()
+        contact, W, v_cmd = np.ones(N_FEET), self._windows, self._v_cmd
         R_WB = rotation_from_quaternion(x[0:4])
-        serial_leg_jacobians_world(x, self._fk_args[0], self._fk_args[1], R_WB, self._J)
-        p_hips = x[4:7] + self._p_BH @ R_WB.T  # per foot p_WB + R_WB p_BH (one product)
-        commands = {}  # the command at each touchdown time asked (both feet of a pair share one)
-        v_trunk = x[self._nq + 3:self._nq + 6]
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
-        stance_time = schedule.stance_duration()
-        depth = schedule.params.touchdown_depth
-        pressing = (self._forces.Eval(context)[2::3] > p.stance_force if self._forces.HasValue(context)
-                    else np.zeros(N_FEET, bool))
+        commands = {}  # the command at each touchdown time asked (both feet of a pair share one)
         for i, leg in enumerate(LEG_NAMES):
-            ground = height(self._terrain, P[i][0], P[i][1]) - depth  # m, where this foot expects the ground
-            s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
             window = schedule.swing_window(leg, t)
-            stance = window is None or (s[5] == 1.0 and abs(s[1] - window[0]) < 1e-9)
             if window is None:
-                s[0], s[5] = 0.0, 0.0  # stance (a new window starts untouched)
-            if stance:
-                if P[i][2] > ground + p.liftoff_height and not pressing[i]:  # bounced off (or not down): reach down
-                    J = self._J[i]
-                    F = p.kp * (np.array([0.0, 0.0, ground - p.below_ground - P[i][2]])) - p.kd * np.asarray(U[i])
-                    tau[3 * i:3 * i + 3] += J.T @ F
-                    contact[i] = 0.0
+                W[i] = math.nan
                 continue
-            t0, t1 = window
-            if s[0] == 0.0 or abs(s[1] - t0) > 1e-9:  # lift-off (a new window)
-                s[0], s[1], s[2:5], s[5], s[6], s[7] = 1.0, t0, P[i], 0.0, 0.0, 0.0
-            # The foothold: under the hip at touchdown, Raibert with capture-point feedback.
-            if t1 not in commands:
-                commands[t1] = commanded_velocity(self._command, schedule.params.start_time, t1, yaw)[0]
-            v_cmd = commands[t1]
-            p_hip = p_hips[i]
-            ahead = max(t1 - t, 0.0)
-            p_hip_td = p_hip + np.array([v_cmd[0] * ahead, v_cmd[1] * ahead, 0.0])
-            xy = raibert_foothold(p_hip_td, v_trunk, v_cmd, stance_time, p.trunk_height,
-                                  schedule.params.max_step)
-            if self._edges:  # off the edges, along the command (or the heading)
-                n = math.hypot(v_cmd[0], v_cmd[1])
-                xy, s[7] = clear_foothold(self._terrain, xy, v_cmd / n if n > 1e-6 else (math.cos(yaw), math.sin(yaw)),
-                                          side=s[7])
-                if steepest(self._terrain, s[2:4], xy) > EDGE_SLOPE:
+            W[i] = window
+            if window[1] not in commands:
+                commands[window[1]] = commanded_velocity(self._command, schedule.params.start_time, window[1], yaw)[0]
+            v_cmd[i] = commands[window[1]]
+        pressing = (self._forces.Eval(context)[2::3] > p.stance_force if self._forces.HasValue(context)
+                    else self._not_pressing).astype(float)
+        prm = self._prm
+        prm[11], prm[12], prm[13], prm[14] = (schedule.stance_duration(), schedule.params.touchdown_depth,
+                                              schedule.params.swing_height, schedule.params.max_step)
+        plan_feet(x, self._nq, *self._fk_args, R_WB, t, W, v_cmd, pressing, feet, tau, contact, prm, self._p_BH,
+                  *self._ground, self._fk, self._J, self._xy, self._swinging)
+        if self._edges:  # off the edges, along the command (or the heading)
+            for i in np.flatnonzero(self._swinging):
+                s = feet[PER_FOOT * i:PER_FOOT * (i + 1)]
+                n = math.hypot(v_cmd[i, 0], v_cmd[i, 1])
+                self._xy[i], s[7] = clear_foothold(self._terrain, self._xy[i], v_cmd[i] / n if n > 1e-6 else
+                                                   (math.cos(yaw), math.sin(yaw)), side=s[7])
+                if steepest(self._terrain, s[2:4], self._xy[i]) > EDGE_SLOPE:
                     s[6] = 1.0  # an edge on the way: this swing steps over (latched until the next lift-off)
-            z1 = height(self._terrain, xy[0], xy[1])
-            p1 = (xy[0], xy[1], z1 - depth - p.below_ground)
-            t_arrive = t0 + p.arrive_fraction * (t1 - t0)
-            apex = schedule.params.swing_height  # over the higher end, and over the ground between them
-            if self._terrain is not None:
-                apex += max(0.0, path_peak(self._terrain, s[2:4], xy) - max(s[4], z1))
-            if s[6] == 1.0:
-                top = max(s[4], z1, path_peak(self._terrain, s[2:4], xy)) + schedule.params.swing_height
-                traj = StepOverTrajectory(tuple(s[2:5]), p1, t0, t_arrive, top)
-            else:
-                traj = SwingTrajectory(tuple(s[2:5]), p1, t0, t_arrive, apex)
-            p_d, v_d, a_d = traj.at(t)
-            if t > t_arrive:  # late: keep reaching down
-                p_d = p_d - np.array([0.0, 0.0, p.reach_speed * (t - t_arrive)])
-                v_d = np.array([0.0, 0.0, -p.reach_speed])
-            F = p.foot_mass * a_d + p.kp * (p_d - np.asarray(P[i])) + p.kd * (v_d - np.asarray(U[i]))
-            phase = (t - t0) / (t1 - t0)
-            if (phase > 0.5 and P[i][2] < p1[2] + p.below_ground + p.touchdown_height and F[2] < -p.touchdown_force
-                    and U[i][2] > -p.touchdown_speed):
-                s[0], s[5] = 0.0, 1.0  # touched down: stance from now on in this window
-                continue
-            tau[3 * i:3 * i + 3] += self._J[i].T @ F
-            contact[i] = 0.0
+        track_feet(t, W, feet, tau, contact, prm, *self._ground, self._fk, self._J, self._xy, self._swinging,
+                   self._path)
         discrete_state.get_mutable_vector(self._feet).SetFromVector(feet)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._contact).SetFromVector(contact)
-
