@@ -67,6 +67,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     assert set(b["walking"]) == {"trot", "pace", "walk"}
     for gait, w in b["walking"].items():
         assert w["realtime_factor"] > 0 and not w["fell"] and w["floor_realtime_factor"] > 0, gait
+        assert w["over_floor"] == pytest.approx(w["realtime_factor"] / w["floor_realtime_factor"])
         assert 0 < w["leg_mpc_ms"]["p50"] <= w["leg_mpc_ms"]["p99"] <= w["leg_mpc_ms"]["max"]
         assert w["deadline_misses"]["leg"] >= 0
     # The solver comparison: every solver solved the same QPs, and agrees with the reference

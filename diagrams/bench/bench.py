@@ -18,6 +18,7 @@ import multiprocessing
 import resource
 import sys
 import time
+
 import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
@@ -29,6 +30,7 @@ from locosoil.diagrams.builders.closed_loop import DEFAULT_TARGET, FixScenarioIn
 from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP, Scenario
 from locosoil.diagrams.builders.stand import BuildStandingLoop
 from locosoil.diagrams.builders.station import MakeStation
+from locosoil.diagrams.bench.bench_side_by_side import FloorDiagram
 from locosoil.models.robots.robot import ACTUATED_JOINTS, AddRobot, RobotGeometry
 from locosoil.models.soils.terrains import SOFT_TERRAINS
 
@@ -62,22 +64,7 @@ def FloorRealtimeFactor(duration: float, time_step: float = PAPER_TIME_STEP, rep
 
 
 def _FloorOnce(duration: float, time_step: float) -> float:
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=time_step, use_sampled_output_ports=False), builder)
-    AddRobot(plant)
-    plant.Finalize()
-    tau_ff, _ = StaticBalance(plant, plant.CreateDefaultContext())
-    pd = builder.AddSystem(JointPdController(plant, JointPdParams(), tau_ff))
-    pd.set_name("joint_pd_controller")
-    q0 = RobotGeometry().standing_positions()
-    desired = builder.AddSystem(ConstantVectorSource(np.array([q0[n] for n in ACTUATED_JOINTS])))
-    desired.set_name("standing_pose")
-    builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_joint_positions"))
-    builder.Connect(plant.get_state_output_port(), pd.GetInputPort("state"))
-    builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port())
-    diagram = builder.Build()
-    diagram.set_name("floor")
-    return _rtf(diagram, duration)[0]
+    return _rtf(FloorDiagram(time_step), duration)[0]
 
 
 def StandRealtimeFactor(terrain: str, duration: float, repeats: int = 1, robot: str = "paper") -> float:

@@ -22,23 +22,27 @@ WALKING_ROWS = (("trot", 0.5), ("pace", 0.3), ("walk", 0.15))  # gait, m/s on sa
 
 
 def WalkingRows(duration: float = 3.0, repeats: int = 1) -> dict:
-    """Per gait of WALKING_ROWS on sand for `duration` s (the fastest of `repeats`):
-    {"realtime_factor", "leg_mpc_ms": {p50, p99, max}, "deadline_misses", "floor_realtime_factor"},
-    the last the plant-only floor measured just before the row (fastest of `repeats` too): one
-    machine's speed drifts within a run (measured: a floor of 6.1x before the walking rows and 9.0x
-    after them), and a row is judged against the floor of its own minute."""
-    from locosoil.diagrams.bench.bench import FloorRealtimeFactor
-    from locosoil.diagrams.builders.walking import RunWalk, WalkPlan
+    """Per gait of WALKING_ROWS on sand for `duration` s: {"realtime_factor", "floor_realtime_factor",
+    "over_floor", "leg_mpc_ms": {p50, p99, max}, "arm_mpc_ms", "deadline_misses", "fell"}. The two
+    real-time factors are measured side by side (bench_side_by_side: the walking loop and the
+    plant-only floor in turns of 0.2 s, the best ratio of `repeats` runs): the machine's speed
+    drifts within a run (measured: a floor of 9.6x and 13.3x two minutes apart), and a row is
+    judged against the floor of its own seconds. The solve times and misses are a RunWalk's (the
+    walk JSON's)."""
+    from locosoil.diagrams.bench.bench_side_by_side import FloorDiagram, SideBySide
+    from locosoil.diagrams.builders.walking import MakeWalkingLoop, RunWalk, WalkPlan
 
     rows = {}
     for gait, speed in WALKING_ROWS:
-        floor = FloorRealtimeFactor(duration, repeats=max(1, repeats))
         walk, _ = WalkPlan(gait, speed, duration=duration)
-        runs = [RunWalk(Scenario(terrain="sand", duration=duration), walk)[0] for _ in range(max(1, repeats))]
-        best = max(runs, key=lambda r: r.realtime_factor)
-        rows[gait] = {"speed": speed, "realtime_factor": best.realtime_factor, "leg_mpc_ms": best.mpc_solve_ms["leg"],
-                      "arm_mpc_ms": best.mpc_solve_ms["arm"], "deadline_misses": best.deadline_misses,
-                      "fell": best.fell, "floor_realtime_factor": floor}
+        scenario = Scenario(terrain="sand", duration=duration)
+        pairs = [SideBySide([MakeWalkingLoop(scenario, walk)[0], FloorDiagram()], duration)
+                 for _ in range(max(1, repeats))]
+        rtf, floor = max(pairs, key=lambda p: p[0] / p[1])
+        r = RunWalk(scenario, walk)[0]
+        rows[gait] = {"speed": speed, "realtime_factor": rtf, "floor_realtime_factor": floor, "over_floor": rtf / floor,
+                      "leg_mpc_ms": r.mpc_solve_ms["leg"], "arm_mpc_ms": r.mpc_solve_ms["arm"],
+                      "deadline_misses": r.deadline_misses, "fell": r.fell}
     return rows
 
 
@@ -108,7 +112,7 @@ def CompareSolvers(duration: float = 3.0, solvers=SOLVERS, repeats: int = 3) -> 
 def FormatWalking(rows: dict, floor: float) -> list:
     """The walking rows, each against the floor measured beside it (`floor`, the run's first, where a
     row has none)."""
-    lines = [f"walking on sand (floor {floor:.2f}x at the start):{'':<1}{'RTF':>7}{'floor':>7}{'/floor':>8}"
+    lines = [f"walking on sand, side by side with the floor:{'':<1}{'RTF':>7}{'floor':>7}{'/floor':>8}"
              f"{'leg MPC p50/p99/max ms':>26}{'misses':>8}"]
     for gait, r in rows.items():
         leg, f = r["leg_mpc_ms"], r.get("floor_realtime_factor", floor)

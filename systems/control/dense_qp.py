@@ -10,17 +10,26 @@ never a second formulation written beside it.
 at zero) and the rows only they touch, then solves the rest with daqp from the warm start
 `guess`, first over the rows near their bounds there (slack at most SCREEN of the row's
 magnitude): a row left out that the solution violates is added and the QP solved again, so the
-answer is the whole QP's optimum (H > 0: one optimum; the rows left out are inactive at it). On
-the walking leg MPC's QPs 4-42 of ~420 rows are near, 0.5 re-solves a QP, the same solutions to
-3e-14, daqp ~25 % faster (its setup is linear in the rows). Measured on the walking leg MPC's QPs (120 variables, 48 of them fixed, 400 + 40 rows):
-the QP less its fixed variables is 72 x 280 or smaller, and daqp solves it ~3x faster than the
-full one and ~20x faster than OSQP through Drake (shared/DRAKE_NOTES.md). daqp is the `fast`
-extra; without it the MPC falls back to its reference solver (LinearMpc).
+answer is the whole QP's optimum (H > 0: one optimum; the rows left out are inactive at it). The
+screen is one compiled pass over the rows (`screen_rows`; numba, with daqp the `fast` extra).
+Measured on the walking leg MPC's QPs (120 variables, 400 + 40 rows; a pace and a trot on
+sand): 72-114 variables free, 4-42 of ~420 rows near their bounds at the shifted plan, 0.5 more
+daqp calls per QP, the same solutions to 3e-14; daqp's call 0.07-0.14 ms against 0.18-0.28 ms over
+every row (its set-up is linear in the rows), ~20x faster than OSQP through Drake
+(shared/DRAKE_NOTES.md). daqp is the `fast` extra; without it the MPC falls back to its
+reference solver (LinearMpc).
 """
 
 import dataclasses
+import math
 
 import numpy as np
+
+try:  # numba is the `fast` extra (with daqp); without it the screen is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
 DAQP_INFINITY = 1e30  # daqp's bound for "unbounded"
 FIXED_TOLERANCE = 0.0  # a variable is fixed when ub - lb <= this (m, N: the bounds coincide)
@@ -117,6 +126,64 @@ class DaqpResult:
     solves: int = 1  # daqp's calls: 1, and one more each time rows the screen left out were violated
 
 
+USED, NEAR, INFEASIBLE = 1, 2, -1  # screen_rows' row states (0: a row no free variable touches, or unbounded)
+
+
+@njit(cache=True)
+def screen_rows(A, lo, hi, free, x, start, screen, lo_out, hi_out, state):
+    """One pass over the rows of A (m x n): each row's bounds less its fixed variables' part
+    (x: their values, 0 elsewhere) into lo_out, hi_out, and its state: INFEASIBLE (only fixed
+    variables, out of its bounds), 0 (no free variable, or unbounded), USED, or NEAR (used, and
+    its slack at `start` (n, the warm start; None: every used row) at most `screen` of its
+    magnitude |A_r| |start| + |bound|). Returns the NEAR rows' count."""
+    m, n = A.shape
+    count = 0
+    for r in range(m):
+        shift, ax, mag, touched = 0.0, 0.0, 0.0, False
+        for c in range(n):
+            a = A[r, c]
+            if a == 0.0:
+                continue
+            if free[c]:
+                touched = True
+                if start is not None:
+                    ax += a * start[c]
+                    mag += abs(a * start[c])
+            else:
+                shift += a * x[c]
+        l, h = lo[r] - shift, hi[r] - shift
+        lo_out[r], hi_out[r] = l, h
+        if not touched:
+            state[r] = INFEASIBLE if (l > 1e-9 * (1 + abs(l)) or h < -1e-9 * (1 + abs(h))) else 0
+            continue
+        if not (math.isfinite(l) or math.isfinite(h)):
+            state[r] = 0
+            continue
+        state[r] = USED
+        if start is None or min(h - ax, ax - l) <= screen * (mag + min(abs(h), abs(l))):
+            state[r] = NEAR
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def late_rows(A, lo, hi, free_x, state, tol):
+    """The USED rows that the point free_x (n: the solution, 0 at the fixed variables) violates by
+    more than `tol` become NEAR; returns how many did."""
+    m, n = A.shape
+    late = 0
+    for r in range(m):
+        if state[r] != USED:
+            continue
+        ax = 0.0
+        for c in range(n):
+            ax += A[r, c] * free_x[c]
+        if ax > hi[r] + tol or ax < lo[r] - tol:
+            state[r] = NEAR
+            late += 1
+    return late
+
+
 def daqp_available() -> bool:
     try:
         import daqp  # noqa: F401
@@ -136,44 +203,39 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
     fixed = qp.ub - qp.lb <= FIXED_TOLERANCE
     free = ~fixed
     x = np.where(fixed, qp.lb, 0.0)
+    n_free = int(free.sum())
     held = x[fixed].any()  # fixed at nonzero values (a swing foot's force is held at zero: not)
-    shift = qp.A[:, fixed] @ x[fixed] if held else 0.0
-    A = qp.A[:, free]
-    lo, hi = qp.lo - shift, qp.hi - shift
-    untouched = ~np.any(A != 0.0, axis=1)
-    touched = ~untouched & (np.isfinite(lo) | np.isfinite(hi))
-    if np.any(lo[untouched] > 1e-9 * (1 + np.abs(lo[untouched]))) or np.any(hi[untouched] < -1e-9 * (1 + np.abs(hi[untouched]))):
-        return DaqpResult(x, False, -1, 0, (int(free.sum()), 0))  # a row of fixed variables alone fails
-    A, lo, hi = A[touched], lo[touched], hi[touched]
+    start = None if guess is None else np.asarray(guess, float)
+    m = len(qp.lo)
+    lo, hi, state = np.empty(m), np.empty(m), np.empty(m, np.int64)
+    screen_rows(qp.A, qp.lo, qp.hi, free, x, start if screen > 0.0 else None, screen, lo, hi, state)
+    if np.any(state == INFEASIBLE):
+        return DaqpResult(x, False, -1, 0, (n_free, 0))  # a row of fixed variables alone fails
+    if n_free == 0:
+        return DaqpResult(x, True, 1, 0, (0, 0))
     H = np.ascontiguousarray(qp.H[np.ix_(free, free)])
     f = np.ascontiguousarray(qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed] if held else qp.g[free])
     bu_x = np.clip(qp.ub[free], -DAQP_INFINITY, DAQP_INFINITY)
     bl_x = np.clip(qp.lb[free], -DAQP_INFINITY, DAQP_INFINITY)
-    start = None if guess is None else np.ascontiguousarray(np.asarray(guess, float)[free])
-    if free.sum() == 0:
-        return DaqpResult(x, True, 1, 0, (0, 0))
-    keep = np.ones(len(lo), bool)
-    if start is not None and screen > 0.0:
-        ax = A @ start
-        keep = np.minimum(hi - ax, ax - lo) <= screen * (np.abs(A) @ np.abs(start) + np.minimum(np.abs(hi), np.abs(lo)))
+    start_free = None if start is None else np.ascontiguousarray(start[free])
     iterations, solves = 0, 0
     while True:
         solves += 1
-        bu = np.concatenate([bu_x, np.clip(hi[keep], -DAQP_INFINITY, DAQP_INFINITY)])
-        bl = np.concatenate([bl_x, np.clip(lo[keep], -DAQP_INFINITY, DAQP_INFINITY)])
-        xf, _, exitflag, info = daqp.solve(H, f, np.ascontiguousarray(A[keep]), bu, bl, np.zeros(len(bu), dtype=np.int32),
-                                           primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start)
+        near = state == NEAR
+        A = np.ascontiguousarray(qp.A[near][:, free])
+        bu = np.concatenate([bu_x, np.clip(hi[near], -DAQP_INFINITY, DAQP_INFINITY)])
+        bl = np.concatenate([bl_x, np.clip(lo[near], -DAQP_INFINITY, DAQP_INFINITY)])
+        xf, _, exitflag, info = daqp.solve(H, f, A, bu, bl, np.zeros(len(bu), dtype=np.int32),
+                                           primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start_free)
         iterations += int(info["iterations"])
-        if keep.all():
+        if not np.any(state == USED):
             break
         if not (exitflag == 1 or exitflag == 2):
-            keep[:] = True  # the screened QP failed: the whole one decides
+            state[state == USED] = NEAR  # the screened QP failed: the whole one decides
             continue
-        ax = A @ xf
-        late = ~keep & ((ax > hi + primal_tol) | (ax < lo - primal_tol))
-        if not late.any():
+        free_x = np.zeros(len(free))
+        free_x[free] = xf
+        if late_rows(qp.A, lo, hi, free_x, state, primal_tol) == 0:
             break
-        keep |= late
     x[free] = xf
-    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), iterations, (int(free.sum()), int(keep.sum())),
-                      solves)
+    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), iterations, (n_free, int(near.sum())), solves)
