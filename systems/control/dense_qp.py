@@ -184,6 +184,17 @@ def late_rows(A, lo, hi, free_x, state, tol):
     return late
 
 
+def WarmDaqp() -> None:
+    """Loads (or compiles) the screen's kernels and daqp by solving a 2-variable QP with and without a
+    warm start, its one row screened out and brought back: a controller calls this at set-up, so
+    that its first constrained tick does not pay numba's load (~8 ms a process, measured; a
+    compilation without the cache, ~1 s)."""
+    qp = DenseQp(np.eye(2), -np.ones(2), np.full(2, -np.inf), np.full(2, np.inf), np.ones((1, 2)), np.full(1, -np.inf),
+                 np.ones(1))
+    SolveDaqp(qp, np.full(2, -10.0))
+    SolveDaqp(qp)
+
+
 def daqp_available() -> bool:
     try:
         import daqp  # noqa: F401

@@ -35,7 +35,7 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, Sol
 from scipy.linalg.lapack import dpotrf, dpotrs
 
 from locosoil.systems.control.condensed_model import CondensedModel, _frozen, _sealed
-from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, daqp_available
+from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, WarmDaqp, daqp_available
 
 STATUS_OPTIMAL = 0
 STATUS_FALLBACK = 1  # the solver failed; the shifted previous plan was used
@@ -238,6 +238,7 @@ class LinearMpc:
         self._prog, self._U, self._loaded = prog, U, None
         if self._solver_name == "daqp":
             self._reader, self._reader_prog = ProgramQpReader(prog), prog
+            WarmDaqp()
 
     def _Program(self, model: CondensedModel, G_u, g_u):
         """The program, with `model`'s Hessian and output rows and the general constraints
