@@ -23,7 +23,6 @@ import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from locosoil.analysis.outcome.metrics import percentile
 from locosoil.diagrams.builders.closed_loop import DEFAULT_TARGET, FixScenarioInputs, MakeClosedLoop
@@ -31,12 +30,12 @@ from locosoil.diagrams.scenario.schema import PAPER_TIME_STEP, Scenario
 from locosoil.diagrams.builders.stand import BuildStandingLoop
 from locosoil.diagrams.builders.station import MakeStation
 from locosoil.diagrams.bench.bench_side_by_side import FloorDiagram
-from locosoil.models.robots.robot import ACTUATED_JOINTS, AddRobot, RobotGeometry
+from locosoil.models.robots.robot import AddRobot
 from locosoil.models.soils.terrains import SOFT_TERRAINS
 
 BEKKER_BENCH_SOILS = ("lete_sand", "dry_sand", "sandy_loam", "clayey_soil")  # the four
 from locosoil.systems.soil.soil_contact_force import MOBILITY_REFRESH_STEPS
-from locosoil.systems.control.joint_pd_controller import JointPdController, JointPdParams, StaticBalance
+from locosoil.systems.control.joint_pd_controller import StaticBalance
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 
 
