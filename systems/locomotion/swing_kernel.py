@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 
-from locosoil.systems.multibody import serial_leg
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_leg_jacobians_world
 from locosoil.systems.soil import ground_frames
 from locosoil.systems.soil.ground_frames import ground_point
@@ -193,4 +192,4 @@ def track_feet(t, windows, feet, tau, contact, prm, grid, meta, fk, Jw, xy, swin
 
 
 # their caches hold the compiled functions they call from these files (and serial_leg's)
-FlushStaleCallers(path_peak_grid, plan_feet, track_feet, sources=[ground_frames.__file__, serial_leg.__file__])
+FlushStaleCallers(path_peak_grid, plan_feet, track_feet, sources=[ground_frames.__file__])
