@@ -146,3 +146,24 @@ def test_a_row_the_screen_left_out_is_brought_in():
     """From a far neighbour's optimum some row active at the optimum was not near its bound: the
     screened solve went back to daqp with it (and still agrees, above)."""
     assert max(_screened_and_whole(seed, 200.0)[2].solves for seed in range(4)) > 1
+
+
+def test_a_variable_held_at_a_nonzero_value_moves_the_free_ones_as_the_closed_form_does():
+    """x_3 held at 2 (lb = ub): the free variables solve the QP with H's coupling to it in their
+    linear term and its part of each row moved to the row's bound. Closed form: the row
+    x_1 + x_2 + x_3 <= 1 is active (the free minimizer breaks it), so the KKT system of the
+    free variables with that row as an equality gives the optimum."""
+    H = np.array([[2.0, 0.5, 0.3], [0.5, 1.0, 0.2], [0.3, 0.2, 1.0]])
+    g = np.array([-1.0, 0.5, 0.0])
+    lb, ub = np.array([-10.0, -10.0, 2.0]), np.array([10.0, 10.0, 2.0])
+    A = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 1.0]])  # the second row: the held variable alone, satisfied
+    qp = DenseQp(H, g, lb, ub, A, np.full(2, -np.inf), np.array([1.0, 3.0]))
+    Hf, gf = H[:2, :2], g[:2] + H[:2, 2] * 2.0
+    free_min = np.linalg.solve(Hf, -gf)
+    assert free_min.sum() + 2.0 > 1.0  # the row is active at the optimum
+    kkt = np.block([[Hf, np.ones((2, 1))], [np.ones((1, 2)), np.zeros((1, 1))]])
+    expected = np.linalg.solve(kkt, np.r_[-gf, 1.0 - 2.0])[:2]
+    for guess in (None, np.zeros(3), np.array([5.0, 5.0, 2.0])):
+        r = SolveDaqp(qp, guess)
+        assert r.success
+        np.testing.assert_allclose(r.x, [*expected, 2.0], atol=1e-9)

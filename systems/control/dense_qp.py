@@ -11,7 +11,9 @@ at zero) and the rows only they touch, then solves the rest with daqp from the w
 `guess`, first over the rows near their bounds there (slack at most SCREEN of the row's
 magnitude): a row left out that the solution violates is added and the QP solved again, so the
 answer is the whole QP's optimum (H > 0: one optimum; the rows left out are inactive at it). The
-screen is one compiled pass over the rows (`screen_rows`; numba, with daqp the `fast` extra).
+screen is one compiled pass over the rows (`screen_rows`; numba, with daqp the `fast` extra), and so
+are the copies of the free variables' problem and of the screened rows that daqp is given
+(`free_problem`, `near_problem`: 0.41-0.44 to 0.37-0.40 ms a pace's SolveDaqp in the loop).
 Measured on the walking leg MPC's QPs (120 variables, 400 + 40 rows; a pace and a trot on
 sand): 72-114 variables free, 4-42 of ~420 rows near their bounds at the shifted plan, 0.5 more
 daqp calls per QP, the same solutions to 3e-14; daqp's call 0.07-0.14 ms against 0.18-0.28 ms over
@@ -167,21 +169,66 @@ def screen_rows(A, lo, hi, free, x, start, screen, lo_out, hi_out, state):
 
 
 @njit(cache=True)
-def late_rows(A, lo, hi, free_x, state, tol):
-    """The USED rows that the point free_x (n: the solution, 0 at the fixed variables) violates by
-    more than `tol` become NEAR; returns how many did."""
+def late_rows(A, lo, hi, free, xf, state, tol):
+    """The USED rows that the solution xf (over the free variables; the fixed ones at 0) violates
+    by more than `tol` become NEAR; returns how many did."""
     m, n = A.shape
     late = 0
     for r in range(m):
         if state[r] != USED:
             continue
-        ax = 0.0
+        ax, k = 0.0, 0
         for c in range(n):
-            ax += A[r, c] * free_x[c]
+            if free[c]:
+                ax += A[r, c] * xf[k]
+                k += 1
         if ax > hi[r] + tol or ax < lo[r] - tol:
             state[r] = NEAR
             late += 1
     return late
+
+
+@njit(cache=True)
+def free_problem(H, g, lb, ub, free, x, held, H_out, f_out, bl_out, bu_out):
+    """The QP over the free variables: H_out = H[free][:, free], f_out = g[free] (plus
+    H[free][:, fixed] x[fixed] when `held`: fixed at nonzero values), their bounds clipped to
+    daqp's infinity into the first entries of bl_out, bu_out."""
+    n, k = free.shape[0], 0
+    for r in range(n):
+        if not free[r]:
+            continue
+        acc, j = g[r], 0
+        for c in range(n):
+            if free[c]:
+                H_out[k, j] = H[r, c]
+                j += 1
+            elif held:
+                acc += H[r, c] * x[c]
+        f_out[k] = acc
+        bl_out[k] = min(max(lb[r], -DAQP_INFINITY), DAQP_INFINITY)
+        bu_out[k] = min(max(ub[r], -DAQP_INFINITY), DAQP_INFINITY)
+        k += 1
+
+
+@njit(cache=True)
+def near_problem(A, lo, hi, free, state, A_out, bl_out, bu_out, start):
+    """The NEAR rows (`state`) over the free variables into A_out's first rows, their bounds
+    (less the fixed variables' part: lo, hi from screen_rows) clipped to daqp's infinity into
+    bl_out, bu_out from `start` on; returns how many."""
+    m, n = A.shape
+    k = 0
+    for r in range(m):
+        if state[r] != NEAR:
+            continue
+        j = 0
+        for c in range(n):
+            if free[c]:
+                A_out[k, j] = A[r, c]
+                j += 1
+        bl_out[start + k] = min(max(lo[r], -DAQP_INFINITY), DAQP_INFINITY)
+        bu_out[start + k] = min(max(hi[r], -DAQP_INFINITY), DAQP_INFINITY)
+        k += 1
+    return k
 
 
 def WarmDaqp() -> None:
@@ -224,19 +271,17 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
         return DaqpResult(x, False, -1, 0, (n_free, 0))  # a row of fixed variables alone fails
     if n_free == 0:
         return DaqpResult(x, True, 1, 0, (0, 0))
-    H = np.ascontiguousarray(qp.H[np.ix_(free, free)])
-    f = np.ascontiguousarray(qp.g[free] + qp.H[np.ix_(free, fixed)] @ x[fixed] if held else qp.g[free])
-    bu_x = np.clip(qp.ub[free], -DAQP_INFINITY, DAQP_INFINITY)
-    bl_x = np.clip(qp.lb[free], -DAQP_INFINITY, DAQP_INFINITY)
+    H, f = np.empty((n_free, n_free)), np.empty(n_free)
+    bl, bu = np.empty(n_free + m), np.empty(n_free + m)  # the free variables' bounds, then the rows'
+    free_problem(qp.H, qp.g, qp.lb, qp.ub, free, x, held, H, f, bl, bu)
+    A = np.empty((m, n_free))
     start_free = None if start is None else np.ascontiguousarray(start[free])
     iterations, solves = 0, 0
     while True:
         solves += 1
-        near = state == NEAR
-        A = np.ascontiguousarray(qp.A[near][:, free])
-        bu = np.concatenate([bu_x, np.clip(hi[near], -DAQP_INFINITY, DAQP_INFINITY)])
-        bl = np.concatenate([bl_x, np.clip(lo[near], -DAQP_INFINITY, DAQP_INFINITY)])
-        xf, _, exitflag, info = daqp.solve(H, f, A, bu, bl, np.zeros(len(bu), dtype=np.int32),
+        k = near_problem(qp.A, lo, hi, free, state, A, bl, bu, n_free)
+        rows = n_free + k
+        xf, _, exitflag, info = daqp.solve(H, f, A[:k], bu[:rows], bl[:rows], np.zeros(rows, dtype=np.int32),
                                            primal_tol=primal_tol, iter_limit=iter_limit, primal_start=start_free)
         iterations += int(info["iterations"])
         if not np.any(state == USED):
@@ -244,9 +289,7 @@ def SolveDaqp(qp: DenseQp, guess=None, primal_tol: float = 1e-6, iter_limit: int
         if not (exitflag == 1 or exitflag == 2):
             state[state == USED] = NEAR  # the screened QP failed: the whole one decides
             continue
-        free_x = np.zeros(len(free))
-        free_x[free] = xf
-        if late_rows(qp.A, lo, hi, free_x, state, primal_tol) == 0:
+        if late_rows(qp.A, lo, hi, free, xf, state, primal_tol) == 0:
             break
     x[free] = xf
-    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), iterations, (n_free, int(near.sum())), solves)
+    return DaqpResult(x, exitflag == 1 or exitflag == 2, int(exitflag), iterations, (n_free, k), solves)

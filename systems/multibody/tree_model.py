@@ -91,6 +91,7 @@ class FeetMobility:
         B = np.ascontiguousarray(plant.MakeActuationMatrix())
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         self._args = (tree, parent, kind, qi, vi, gravity, rows, points, B)
+        self.kernel_args = (self._nq, self._nv, self._args)  # feet_mobility_terms' (soil_kernel.soil_update's)
         m = 3 * len(feet)
         self.size = 1 + m * m + m * B.shape[1] + m
 

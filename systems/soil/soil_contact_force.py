@@ -76,8 +76,8 @@ from locosoil.systems.soil.contact_state import FIELDS_PER_FOOT
 from locosoil.systems.multibody.leg_kinematics import LegChain, foot_kinematics
 from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays, serial_foot_kinematics
 from locosoil.systems.soil.ground_frames import KernelGround, contact_frames, touch_anchors
-from locosoil.systems.soil.soil_kernel import contact_set_changed, soil_step, update_anchors
-from locosoil.systems.soil.soil_reference import SoilSolution, feet_jacobian, feet_mobility
+from locosoil.systems.soil.soil_kernel import soil_step, soil_update, update_anchors
+from locosoil.systems.soil.soil_reference import SoilSolution, feet_mobility
 from locosoil.systems.soil.soil_reference_path import ReferencePath
 from locosoil.systems.soil.soil_law import SoilLaw
 
@@ -108,9 +108,10 @@ def SoilContactForce_(T):
                 (normal along the surface normal) and the soil patches with their laws; None:
                 flat at z = 0, one soil. A ground runs the kernel path only.
 
-        Hot path: one compiled `soil_step` per plant step. Scalar types: float and AutoDiffXd; the
-        AutoDiffXd instance runs the reference path on an AutoDiffXd copy of the plant (build
-        with mobility_refresh_steps=0 and fixed anchors to linearize).
+        Hot path: one compiled `soil_update` (soil_step on the stored mobility terms) per plant
+        step. Scalar types: float and AutoDiffXd; the AutoDiffXd instance runs the reference path
+        on an AutoDiffXd copy of the plant (build with mobility_refresh_steps=0 and fixed anchors
+        to linearize).
         """
 
         def _construct(self, plant, law: SoilLaw, time_step: float, scheme: str = "implicit",
@@ -194,6 +195,9 @@ def SoilContactForce_(T):
                 self._scratch_anchors = np.zeros(3 * n)
                 self._scratch_entry = np.zeros(n)
                 self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
+                if self._stateful_mobility:  # soil_update's fresh terms, and the tree they are computed on
+                    self._scratch_mobility = np.zeros(self._feet_mobility.size + n)
+                    self._tree_args = self._feet_mobility.kernel_args[2]
             elif self._fixed_anchors is None:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
                 self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)
@@ -236,9 +240,6 @@ def SoilContactForce_(T):
                 return np.array(self._fixed_anchors)
             return np.array(context.get_discrete_state(self._anchor_index).CopyToVector())
 
-        def _FeetJacobian(self, ctx):
-            return feet_jacobian(self._plant, ctx, self._feet)
-
         def CalcMobility(self, x):
             """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the feet below the surface (4: 1/0)] flattened
             at plant state x (what a refresh writes; the kernel reads the terms by offset)."""
@@ -247,13 +248,6 @@ def SoilContactForce_(T):
                 return np.r_[self._feet_mobility(x), below]
             mob = feet_mobility(self._plant_T, self._ctx_T, self._feet_T, self._B.astype(object), x, floating=False)
             return np.concatenate([mob, np.array([AutoDiffXd(b) for b in below], dtype=object)])
-
-        def _Mobility(self, context, x):
-            """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices (the reference path)."""
-            mob = self._MobilityVector(context, x)
-            m = 3 * len(self._feet)
-            a, b, c = self._mob_slices
-            return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
 
         def _KernelConstants(self):
             chain, qi, vi = SerialChainArrays(self._plant, self._legs or RobotLegs(self._plant))
@@ -278,30 +272,36 @@ def SoilContactForce_(T):
                     return mob
             return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
 
-        def _SolveKernel(self, context, sol, tau, anchors_out, mob=None):
-            """Solves the step into sol, tau, anchors_out; returns the feet released in the soil."""
+        def _SolveKernel(self, context, sol, tau, anchors_out):
+            """Solves the step into sol, tau, anchors_out (no mobility state); returns the feet released in the soil."""
             x = self._state_port.Eval(context)
             return soil_step(x, self._nq, self._actuation_port.Eval(context),
                              context.get_discrete_state(self._anchor_index).CopyToVector(),
                              context.get_discrete_state(self._entry_index).CopyToVector(), *self._kernel_args,
-                             self._h, self._implicit, self._MobilityVector(context, x) if mob is None else mob,
+                             self._h, self._implicit, self._MobilityVector(context, x),
                              sol.out, sol.slipping, tau, anchors_out, self._scratch_entry, sol.depth)
 
         def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
             """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
             they were computed, or the solve released a foot in the soil (on lagging terms a
-            landing foot may be left sinking unloaded). Returns fresh terms to store, or None."""
-            released = self._SolveKernel(context, sol, tau, anchors_out)
+            landing foot may be left sinking unloaded): one compiled call (`soil_update`). Returns
+            fresh terms to store (also on a scheduled refresh), or None."""
             if not self._stateful_mobility:
+                self._SolveKernel(context, sol, tau, anchors_out)
                 return None
-            stored = context.get_discrete_state(self._mobility_index).get_value()
-            changed = released or contact_set_changed(sol.depth, stored)
-            if not (changed or (scheduled and round(context.get_time() / self._h) % self._refresh == 0)):
-                return None
-            mob = self.CalcMobility(self._state_port.Eval(context))
-            if changed:
-                self._SolveKernel(context, sol, tau, anchors_out, mob)
-            return mob
+            disc, x = context.get_discrete_state(), self._state_port.Eval(context)
+            stored = disc.get_vector(self._mobility_index).CopyToVector()
+            if stored[0] != 1.0:  # before the initialization: the terms at x
+                stored = self.CalcMobility(x)
+            now = scheduled and round(context.get_time() / self._h) % self._refresh == 0
+            fresh = self._scratch_mobility
+            if soil_update(x, self._nq, self._nv, self._actuation_port.Eval(context),
+                           disc.get_vector(self._anchor_index).CopyToVector(),
+                           disc.get_vector(self._entry_index).CopyToVector(), stored, now, *self._kernel_args, self._h,
+                           self._tree_args, sol.out, sol.slipping, tau, anchors_out, self._scratch_entry, sol.depth,
+                           fresh):
+                return fresh.copy()
+            return None
 
         def _CalcKernelSolution(self, context, abstract):
             sol = abstract.get_mutable_value()

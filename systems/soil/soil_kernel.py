@@ -31,6 +31,8 @@ import numpy as np
 
 # Called by their own names: numba calls a dispatcher bound to another global name through a
 # first-class function object, measured 6x slower (soil_step 16 us against 4 us).
+from locosoil.systems.multibody import floating_tree
+from locosoil.systems.multibody.floating_tree import feet_mobility_terms
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers, serial_foot_kinematics, serial_generalized_force
 from locosoil.systems.soil import ground_frames
 from locosoil.systems.soil.ground_frames import FRAME_FIELDS, enter_frames, to_world
@@ -367,5 +369,31 @@ def contact_set_changed(depth, mob):
     return False
 
 
-FlushStaleCallers(soil_step, sources=[ground_frames.__file__])  # its cache holds serial_leg's and ground_frames'
-# kernels compiled in (see there)
+@njit(cache=True)
+def soil_update(x, nq, nv, act, anchors, entry, stored, refresh_now, chain, qi, vi, laws, rects, grid, meta, h, tree,
+                out, slipping, tau, anchors_out, entry_out, depth, fresh):
+    """One implicit step on the stored mobility terms `stored` (SoilContactForce's `_SolveStep`, in
+    one call): soil_step on them; where the solve released a foot in the soil or a foot entered or
+    left it since they were computed, fresh terms at x into `fresh` ([the feet_mobility_terms
+    layout, the feet in the soil]) and the step solved again on them; on `refresh_now`, fresh
+    terms only. tree: feet_mobility_terms' arrays after nv (FeetMobility.kernel_args). Returns
+    whether `fresh` was written."""
+    released = soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta, h, True, stored, out,
+                         slipping, tau, anchors_out, entry_out, depth)
+    changed = released > 0 or contact_set_changed(depth, stored)
+    if not (changed or refresh_now):
+        return False
+    n = fresh.shape[0]
+    feet_mobility_terms(x, nq, nv, tree[0], tree[1], tree[2], tree[3], tree[4], tree[5], tree[6], tree[7], tree[8],
+                        fresh[:n - 4])
+    for i in range(4):  # the feet in the soil at x: soil_step's depth there (SoilContactForce._InSoil)
+        fresh[n - 4 + i] = 1.0 if depth[i, 0] > 0.0 else 0.0
+    if changed:
+        soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta, h, True, fresh, out, slipping,
+                  tau, anchors_out, entry_out, depth)
+    return True
+
+
+FlushStaleCallers(soil_step, soil_update, sources=[ground_frames.__file__, floating_tree.__file__,
+                                                  floating_tree.leg_dynamics.__file__])  # their cache holds
+# serial_leg's, ground_frames', floating_tree's and leg_dynamics' kernels compiled in (see there)

@@ -15,6 +15,16 @@ from locosoil.systems.soil.soil_reference import feet_jacobian, reference_forces
 class ReferencePath:
     """SoilContactForce's reference-path callbacks (a mixin of its LeafSystem class)."""
 
+    def _FeetJacobian(self, ctx):
+        return feet_jacobian(self._plant, ctx, self._feet)
+
+    def _Mobility(self, context, x):
+        """(W, J M^-1 B, J M^-1 (tau_g - C v)) as matrices."""
+        mob = self._MobilityVector(context, x)
+        m = 3 * len(self._feet)
+        a, b, c = self._mob_slices
+        return mob[a].reshape(m, m), mob[b].reshape(m, self._na), mob[c]
+
     def _CalcGeneralizedForces(self, context, output):
         """The reference path's generalized force: J^T f through Drake's Jacobians."""
         sol = self._solution.Eval(context)
