@@ -20,8 +20,8 @@ import numpy as np
 # Called by their own names (see systems/soil/soil_kernel.py: a dispatcher bound to another name is slower).
 from locosoil.systems.estimation import foot_force_observer, soil_regression, traction_fit
 from locosoil.systems.estimation.foot_force_observer import leg_forces
-from locosoil.systems.estimation.soil_regression import foot_reset, foot_update
-from locosoil.systems.estimation.traction_fit import foot_traction
+from locosoil.systems.estimation.soil_regression import foot_estimate, foot_reset, foot_update
+from locosoil.systems.estimation.traction_fit import foot_traction, foot_traction_estimate
 from locosoil.systems.multibody import leg_dynamics
 from locosoil.systems.multibody.leg_dynamics import leg_residual
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers
@@ -101,7 +101,42 @@ def estimator_sample(xd, at, x, u, half_feedback, h, nq, chain, qi, vi, inertia,
     xd[at[0]:at[0] + nx] = x
 
 
+
+@njit(cache=True)
+def pack_estimate(xd, at, start, normal_prm, traction_prm, n_candidates, cols):
+    """The `soil_estimate` output from the state xd into xd[start:start + F cols[15]]
+    (systems.soil.soil_estimate's layout, cols[15] values a foot): per foot its normal law
+    (`soil_regression.foot_estimate`, ESTIMATE_KEYS' eight values at cols[0:8]), its traction
+    (`traction_fit.foot_traction_estimate`'s six at cols[8:14], the two bounds' flags as 1 / 0) and
+    its sample count at cols[14]; the other fields 0; a nan as 0 and an infinity as 1e9 (negative:
+    the largest float's negative: numpy's nan_to_num(posinf=1e9)). at: estimator_sample's offsets."""
+    F, C, width = at[6] - at[5], n_candidates, cols[15]  # the feet: N's length (Y follows it)
+    theta = xd[at[1]:at[1] + F * C * 2].reshape((F, C, 2))
+    R = xd[at[2]:at[2] + F * C * 4].reshape((F, C, 2, 2))
+    J, N, Y = xd[at[4]:at[4] + F * C].reshape((F, C)), xd[at[5]:at[5] + F], xd[at[6]:at[6] + F]
+    friction = xd[at[8]:at[8] + F * at[10]].reshape((F, at[10]))
+    law, traction = np.empty(8), np.empty(6)
+    for f in range(F):
+        out = xd[start + f * width:start + (f + 1) * width]
+        out[:] = 0.0
+        foot_estimate(theta, R, J, N, Y, f, normal_prm, law)
+        foot_traction_estimate(friction[f], traction_prm, traction)
+        for k in range(8):
+            out[cols[k]] = law[k]
+        for k in range(6):
+            out[cols[8 + k]] = (1.0 if traction[k] > 0.5 else 0.0) if k == 1 or k == 5 else traction[k]
+        out[cols[14]] = N[f]
+        for k in range(width):
+            v = out[k]
+            if v != v:
+                out[k] = 0.0
+            elif v == np.inf:
+                out[k] = 1e9
+            elif v == -np.inf:
+                out[k] = -1.7976931348623157e308
+
+
 # its cache holds the compiled functions it calls from these files (and serial_leg's)
-FlushStaleCallers(estimator_step, estimator_sample, sources=[
+FlushStaleCallers(estimator_step, estimator_sample, pack_estimate, sources=[
     foot_force_observer.__file__, soil_regression.__file__, traction_fit.__file__, ground_frames.__file__,
     leg_dynamics.__file__])

@@ -18,7 +18,9 @@ and runs the regressions of `soil_regression` (the normal law by a bank of RLS) 
 true soil, no true state under `realistic`. Per step: one compiled call
 (`estimator_step.estimator_sample`: the observer's inverse-dynamics pass on the legs, the
 regressions, the state written in place); ~70 us a step with the pass and the rest as two calls
-and numpy between them (105 with the plant's own inverse dynamics; 700 in numpy).
+and numpy between them (105 with the plant's own inverse dynamics; 700 in numpy). Every
+READ_PERIOD the estimate is packed by a second one (`estimator_step.pack_estimate`: an update
+that packs, 101-109 us in a trot's loop with the packing in numpy, 31 us compiled).
 
 Ports: inputs `state` (nq + nv), `actuation` (na), `contact` (4); outputs `soil_estimate` (60,
 systems.soil.soil_estimate's layout; current at multiples of READ_PERIOD, 5 ms, held between) and `foot_forces` (12, N, world: the observer's forces).
@@ -30,12 +32,11 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.estimation.estimator_step import estimator_sample
+from locosoil.systems.estimation.estimator_step import estimator_sample, pack_estimate
 from locosoil.systems.estimation.foot_force_observer import FootForceObserver
-from locosoil.systems.estimation.soil_regression import (N_CANDIDATES, RegressionParams, initial_normal,
-                                                         normal_estimate, regression_array)
+from locosoil.systems.estimation.soil_regression import N_CANDIDATES, RegressionParams, initial_normal, regression_array
 from locosoil.systems.estimation.traction_fit import (FIELDS as TRACTION_FIELDS, TractionParams, initial_traction,
-                                                      traction_array, traction_estimate)
+                                                      traction_array)
 from locosoil.systems.multibody.serial_leg import RobotLegs, SerialChainArrays
 from locosoil.systems.soil.ground_frames import NoMap
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, F, FIELDS_PER_FOOT
@@ -97,8 +98,13 @@ class SoilEstimator(LeafSystem):
         x0[self._S["x_prev"]] = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
         theta, R, z, J, N = initial_normal(N_FEET, params.p0)
         x0[self._S["theta"]], x0[self._S["R"]] = theta.ravel(), R.ravel()
-        x0[self._S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, params),
-                                             *traction_estimate(initial_traction(N_FEET), traction), N)
+        # the columns pack_estimate writes: ESTIMATE_KEYS' eight, the traction's six, the sample count; the width
+        self._cols = np.array([F[k] for k in ("K_N", "damping", "n", "nonlinear", "normal_valid", "sd_K_rel",
+                                              "sd_damping_rel", "sd_n", "mu", "mu_is_bound", "sd_mu", "shear_K",
+                                              "usable_mu", "usable_is_bound", "samples")] + [FIELDS_PER_FOOT], np.int64)
+        x0[self._S["friction"]] = initial_traction(N_FEET).ravel()
+        pack_estimate(x0, self._at, self._S["estimate"].start, self._normal_prm, self._traction_prm, N_CANDIDATES,
+                      self._cols)
         self._xd = self.DeclareDiscreteState(BasicVector(x0))
         self._state = self.DeclareVectorInputPort("state", self._nx)
         self._actuation = self.DeclareVectorInputPort("actuation", plant.num_actuators())
@@ -111,18 +117,6 @@ class SoilEstimator(LeafSystem):
         self.DeclareVectorOutputPort("foot_forces", 3 * N_FEET,
                                      lambda c, o: o.SetFromVector(c.get_discrete_state(self._xd).value()[S["forces"]]),
                                      {self.discrete_state_ticket(self._xd)})
-
-    @staticmethod
-    def _Pack(normal, mu, is_bound, sd_mu, shear_K, usable, usable_is_bound, N) -> np.ndarray:
-        out = np.zeros((N_FEET, FIELDS_PER_FOOT))
-        for field, key in (("K_N", "K"), ("damping", "damping"), ("n", "n"), ("nonlinear", "nonlinear"),
-                           ("normal_valid", "valid"), ("sd_K_rel", "sd_K"), ("sd_damping_rel", "sd_b"),
-                           ("sd_n", "sd_n")):
-            out[:, F[field]] = normal[key]
-        out[:, F["mu"]], out[:, F["mu_is_bound"]], out[:, F["sd_mu"]] = mu, is_bound.astype(float), sd_mu
-        out[:, F["shear_K"]], out[:, F["samples"]] = shear_K, N
-        out[:, F["usable_mu"]], out[:, F["usable_is_bound"]] = usable, usable_is_bound.astype(float)
-        return np.nan_to_num(out.ravel(), posinf=1e9)
 
     def _Update(self, context, discrete_state):
         S = self._S
@@ -142,8 +136,5 @@ class SoilEstimator(LeafSystem):
         # the update at T - h); the regressions themselves run every step.
         k = int(round(context.get_time() / self._h))
         if (k + 1) % self._pack_every == 0:
-            shape = (N_FEET, N_CANDIDATES)
-            theta, R = xd[S["theta"]].reshape(shape + (2,)), xd[S["R"]].reshape(shape + (2, 2))
-            J, N, Y, fr = xd[S["J"]].reshape(shape), xd[S["N"]], xd[S["Y"]], xd[S["friction"]].reshape(N_FEET, -1)
-            xd[S["estimate"]] = self._Pack(normal_estimate(theta, R, J, N, self._params, Y),
-                                           *traction_estimate(fr, self._traction), N)
+            pack_estimate(xd, self._at, self._S["estimate"].start, self._normal_prm, self._traction_prm, N_CANDIDATES,
+                          self._cols)
