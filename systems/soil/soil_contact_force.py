@@ -35,11 +35,12 @@ the bound (`explicit_step_bound`).
 
 Two evaluation paths, the same law:
 - the kernel (`systems.soil.soil_kernel`, numba-compiled with the `fast` extra): the float system
-  with anchor state. One unrestricted update per plant step evaluates it at the step's start
-  state and writes tau = sum_i J_i^T f_i, the anchors and (on refresh) the mobility into the
-  discrete state; `generalized_forces` is a state output (no Python when the plant reads it).
-  Drake runs unrestricted updates before the plant's step of the same instant, so the step at
-  t applies the force computed from the state at t.
+  with anchor state. The step's solution is a cache entry of the state, the inputs and the time:
+  the plant's step at t reads `generalized_forces` (tau = sum_i J_i^T f_i) from it, computed from
+  the state at t, and the soil's own discrete update at t (the same instant, the same context)
+  writes the anchors, the entries and (on refresh) the mobility from the same entry: one solve a
+  step. (It was a periodic unrestricted update: measured in pydrake 1.51, an empty one costs ~60 k
+  instructions a step more than an empty discrete update, and more with more state beside it.)
 - the reference (plain Python lists, also on AutoDiffXd): every other instantiation (fixed
   anchors, the AutoDiffXd system `Linearize` converts to), outputs from the current state.
 
@@ -53,9 +54,9 @@ Ports:
   p_WF_x, p_WF_y, p_WF_z (m)], 8 x 4 values; read it with `locosoil.systems.soil.contact_state`;
 - discrete state: group 0, per foot the anchor a_xy (m) and the slip accumulated (m), updated
   every step; group 1, the mobility terms [valid, W, J M^-1 B, J M^-1 (tau_g - C v), the feet in
-  the soil then]; group 2 (kernel path), the generalized force of the step (N, N m); group 3
-  (kernel path), per foot the law row of the soil it entered (-1: out of the soil): a foot keeps
-  that soil while it stays in, across a patch's edge (`ground_frames.keep_entry_soil`).
+  the soil then]; group 2 (kernel path), per foot the law row of the soil it entered (-1: out of
+  the soil): a foot keeps that soil while it stays in, across a patch's edge
+  (`ground_frames.keep_entry_soil`).
 """
 
 import math
@@ -185,15 +186,12 @@ def SoilContactForce_(T):
             if self._stateful_mobility:
                 self._mobility_index = self.DeclareDiscreteState(1 + m * m + m * self._na + m + n)
             if self._kernel:
-                self._tau_index = self.DeclareDiscreteState(self._nv)
                 self._entry_index = self.DeclareDiscreteState(np.full(n, -1.0))  # the soil each foot entered
-                self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
-                self.DeclareInitializationUnrestrictedUpdateEvent(self._InitializeKernel)
+                self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
+                self.DeclareInitializationDiscreteUpdateEvent(self._InitializeKernel)
                 self._kernel_args = self._KernelConstants()
-                # Scratch (overwritten by each call) and the explicit scheme's (unused) mobility.
+                # Scratch (StepValues' and the initialization's) and the explicit scheme's (unused) mobility.
                 self._scratch = SoilSolution(n, self._nv, True)
-                self._scratch_anchors = np.zeros(3 * n)
-                self._scratch_entry = np.zeros(n)
                 self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
                 if self._stateful_mobility:  # soil_update's fresh terms, and the tree they are computed on
                     self._scratch_mobility = np.zeros(self._feet_mobility.size + n)
@@ -208,10 +206,13 @@ def SoilContactForce_(T):
                     allocate=lambda: AbstractValue.Make(SoilSolution(n, nv, self._kernel)),
                     calc=self._CalcKernelSolution if self._kernel else self._CalcSolution,
                 ),
-                prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()},
+                # (time: the kernel path's scheduled mobility refresh)
+                prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket(), self.time_ticket()},
             )
             if self._kernel:
-                self.DeclareStateOutputPort("generalized_forces", self._tau_index)
+                self.DeclareVectorOutputPort("generalized_forces", nv,
+                                             lambda c, o: o.SetFromVector(self._solution.Eval(c).tau),
+                                             prerequisites_of_calc={self._solution.ticket()})
             else:
                 self.DeclareVectorOutputPort("generalized_forces", nv, self._CalcGeneralizedForces,
                                              prerequisites_of_calc={self._solution.ticket()})
@@ -272,46 +273,47 @@ def SoilContactForce_(T):
                     return mob
             return self.CalcMobility(x) if self._implicit or not self._kernel else self._no_mobility
 
-        def _SolveKernel(self, context, sol, tau, anchors_out):
-            """Solves the step into sol, tau, anchors_out (no mobility state); returns the feet released in the soil."""
+        def _SolveKernel(self, context, sol):
+            """Solves the step into sol (no mobility state); returns the feet released in the soil."""
             x = self._state_port.Eval(context)
             return soil_step(x, self._nq, self._actuation_port.Eval(context),
                              context.get_discrete_state(self._anchor_index).CopyToVector(),
                              context.get_discrete_state(self._entry_index).CopyToVector(), *self._kernel_args,
                              self._h, self._implicit, self._MobilityVector(context, x),
-                             sol.out, sol.slipping, tau, anchors_out, self._scratch_entry, sol.depth)
+                             sol.out, sol.slipping, sol.tau, sol.anchors_out, sol.entry_out, sol.depth)
 
-        def _SolveStep(self, context, sol, tau, anchors_out, scheduled=True):
+        def _SolveStep(self, context, sol):
             """The step's solve, re-solved on fresh terms when a foot entered or left the soil since
             they were computed, or the solve released a foot in the soil (on lagging terms a
-            landing foot may be left sinking unloaded): one compiled call (`soil_update`). Returns
-            fresh terms to store (also on a scheduled refresh), or None."""
+            landing foot may be left sinking unloaded): one compiled call (`soil_update`), into sol.
+            Sets and returns sol.fresh: fresh terms to store (also on a scheduled refresh), or None."""
+            sol.fresh = None
             if not self._stateful_mobility:
-                self._SolveKernel(context, sol, tau, anchors_out)
+                self._SolveKernel(context, sol)
                 return None
             disc, x = context.get_discrete_state(), self._state_port.Eval(context)
             stored = disc.get_vector(self._mobility_index).CopyToVector()
             if stored[0] != 1.0:  # before the initialization: the terms at x
                 stored = self.CalcMobility(x)
-            now = scheduled and round(context.get_time() / self._h) % self._refresh == 0
+            now = round(context.get_time() / self._h) % self._refresh == 0
             fresh = self._scratch_mobility
             if soil_update(x, self._nq, self._nv, self._actuation_port.Eval(context),
                            disc.get_vector(self._anchor_index).CopyToVector(),
                            disc.get_vector(self._entry_index).CopyToVector(), stored, now, *self._kernel_args, self._h,
-                           self._tree_args, sol.out, sol.slipping, tau, anchors_out, self._scratch_entry, sol.depth,
-                           fresh):
-                return fresh.copy()
-            return None
+                           self._tree_args, sol.out, sol.slipping, sol.tau, sol.anchors_out, sol.entry_out,
+                           sol.depth, fresh):
+                sol.fresh = fresh.copy()
+            return sol.fresh
 
         def _CalcKernelSolution(self, context, abstract):
-            sol = abstract.get_mutable_value()
-            self._SolveStep(context, sol, sol.tau, self._scratch_anchors, scheduled=False)
+            self._SolveStep(context, abstract.get_mutable_value())
 
         def StepValues(self, context):
-            """What the kernel path's per-step update writes, from `context`: (this step's generalized
-            force (nv), the anchors after it (12), the refreshed mobility terms or None)."""
-            tau, anchors = np.zeros(self._nv), np.zeros(12)
-            return tau, anchors, self._SolveStep(context, self._scratch, tau, anchors)
+            """What the kernel path's per-step update writes, from `context` (solved again, into a
+            scratch solution): (this step's generalized force (nv), the anchors after it (12), the
+            refreshed mobility terms or None)."""
+            fresh = self._SolveStep(context, self._scratch)
+            return self._scratch.tau.copy(), self._scratch.anchors_out.copy(), fresh
 
         def NextAnchors(self, context) -> np.ndarray:
             """The anchors after the step from `context` (12): an airborne foot's follows it, a
@@ -329,18 +331,16 @@ def SoilContactForce_(T):
         def mobility_refresh_steps(self) -> int:
             return self._refresh_arg
 
-        def _Step(self, context, state):
-            """The per-step update of the kernel path (one Python callback a step). The kernel
-            writes into scratch arrays that are then copied in: a numpy view of the new state
-            (`get_mutable_value`) costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
-            sol = self._scratch
-            mob = self._SolveStep(context, sol, sol.tau, self._scratch_anchors)
-            ds = state.get_mutable_discrete_state()
-            if mob is not None:
-                ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
-            ds.get_mutable_vector(self._tau_index).SetFromVector(sol.tau)
-            ds.get_mutable_vector(self._anchor_index).SetFromVector(self._scratch_anchors)
-            ds.get_mutable_vector(self._entry_index).SetFromVector(self._scratch_entry)
+        def _Update(self, context, ds):
+            """The kernel path's per-step update: the anchors, the entries and (refreshed) the
+            mobility terms of the step's solution, the cache entry that the plant's step read its
+            force from at this state (one solve a step). A copy into Drake's vector, not a numpy
+            view of it: `get_mutable_value` costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
+            sol = self._solution.Eval(context)
+            if sol.fresh is not None:
+                ds.get_mutable_vector(self._mobility_index).SetFromVector(sol.fresh)
+            ds.get_mutable_vector(self._anchor_index).SetFromVector(sol.anchors_out)
+            ds.get_mutable_vector(self._entry_index).SetFromVector(sol.entry_out)
 
         def _FootPoints(self, x):
             """The feet's contact points p_WF (per foot [x, y, z], m) at plant state x."""
@@ -351,24 +351,22 @@ def SoilContactForce_(T):
             serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
             return out[:, 3:6].tolist()
 
-        def _InitializeKernel(self, context, state):
+        def _InitializeKernel(self, context, ds):
             x = self._state_port.Eval(context)
             anchors = np.zeros(12)
             chain, qi, vi, _, _, grid, meta = self._kernel_args
             out = np.zeros((4, 9))
             serial_foot_kinematics(np.asarray(x, float), self._nq, chain, qi, vi, out)
             touch_anchors(out, chain, grid, meta, anchors, 3, 0)  # where each foot meets its tangent plane
-            ds = state.get_mutable_discrete_state()
             ds.get_mutable_vector(self._anchor_index).SetFromVector(anchors)
             mob = self.CalcMobility(x) if self._implicit else self._no_mobility
             if self._stateful_mobility:
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
             entry = np.full(4, -1.0)  # the put-down's feet enter the soil they stand over
+            sol = self._scratch
             soil_step(x, self._nq, self._actuation_port.Eval(context), anchors, entry, *self._kernel_args, self._h,
-                      self._implicit, mob, self._scratch.out, self._scratch.slipping, self._scratch.tau,
-                      self._scratch_anchors, self._scratch_entry, self._scratch.depth)
-            ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
-            ds.get_mutable_vector(self._entry_index).SetFromVector(self._scratch_entry)
+                      self._implicit, mob, sol.out, sol.slipping, sol.tau, sol.anchors_out, sol.entry_out, sol.depth)
+            ds.get_mutable_vector(self._entry_index).SetFromVector(sol.entry_out)
 
         def _CalcSpatialForces(self, context, output):
             sol = self._solution.Eval(context)

@@ -28,6 +28,8 @@ class SoilSolution:
             self.slipping = np.zeros(n_feet, np.bool_)
             self.tau = np.zeros(nv)
             self.depth = np.zeros((n_feet, 2))  # d (m) along the ground's normal, its rate (m/s)
+            # the step's state after it: the anchors, each foot's entered soil, fresh mobility terms or None
+            self.anchors_out, self.entry_out, self.fresh = np.zeros(3 * n_feet), np.zeros(n_feet), None
         else:
             self.force = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
             self.p = [[0.0, 0.0, 0.0] for _ in range(n_feet)]
@@ -42,6 +44,8 @@ class SoilSolution:
             c.slipping[:] = self.slipping
             c.tau[:] = self.tau
             c.depth[:] = self.depth
+            c.anchors_out[:], c.entry_out[:] = self.anchors_out, self.entry_out
+            c.fresh = None if self.fresh is None else self.fresh.copy()
         else:
             c.force = [list(f) for f in self.force]
             c.p = [list(f) for f in self.p]
