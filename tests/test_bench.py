@@ -55,8 +55,8 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     assert all(b["soil_step_ground_us"][k]["per_step_us"] > 0 for k in ("flat", "map"))
     # Each profile's methods and the C++ rest add up to the wall time it measured, and it saw the
     # systems each loop runs (the walking loop's swing legs and fast arm impedance too).
-    for key, must in (("profile", {"SoilContactForce._Step", "LegForceMpc._Tick", "ArmMotionMpc._Tick"}),
-                      ("profile_walking", {"SoilContactForce._Step", "LegForceMpc._Tick",
+    for key, must in (("profile", {"SoilContactForce._SolveStep", "LegForceMpc._Tick", "ArmMotionMpc._Tick"}),
+                      ("profile_walking", {"SoilContactForce._SolveStep", "LegForceMpc._Tick",
                                            "SwingLegController._Update", "ArmImpedance._Update"})):
         p = b[key]
         assert abs(sum(row["share"] for row in p["rows"]) - 1.0) < 1e-9, key

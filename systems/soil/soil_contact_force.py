@@ -334,8 +334,7 @@ def SoilContactForce_(T):
         def _Update(self, context, ds):
             """The kernel path's per-step update: the anchors, the entries and (refreshed) the
             mobility terms of the step's solution, the cache entry that the plant's step read its
-            force from at this state (one solve a step). A copy into Drake's vector, not a numpy
-            view of it: `get_mutable_value` costs ~50 us a step in pydrake 1.51, a copy ~1 us."""
+            force from at this state (one solve a step)."""
             sol = self._solution.Eval(context)
             if sol.fresh is not None:
                 ds.get_mutable_vector(self._mobility_index).SetFromVector(sol.fresh)
