@@ -2,10 +2,11 @@
 footprints, Janosi-Hanamoto shear; `systems.soil.bekker_law`) as a LeafSystem with the same ports as
 SoilContactForce, so the station swaps one for the other.
 
-Time stepping is SoilContactForce's: one periodic unrestricted update per plant step runs the
-compiled `bekker_step` at the step's start state and writes the generalized force J^T f (a state
-output, read by the plant's `applied_generalized_force`), the feet's memory and the footprints;
-the "implicit" scheme solves the backward-Euler step through the feet's mobility W = J M^-1 J^T
+Time stepping is SoilContactForce's: the step's solution (the compiled `bekker_step` at the step's
+start state) is a cache entry that the plant's step reads the generalized force J^T f from
+(`generalized_forces`, the plant's `applied_generalized_force`) and that the soil's periodic
+discrete update at the same instant writes the feet's memory and the footprints from; the
+"implicit" scheme solves the backward-Euler step through the feet's mobility W = J M^-1 J^T
 (discrete state, refreshed every `MOBILITY_REFRESH_STEPS` steps, and whenever a pad has touched
 down or lifted off since, or a solve releases a pad in the soil: that step is re-solved on the
 fresh terms), linearized on the branch the
@@ -21,7 +22,7 @@ Ports:
   sigma_peak (Pa), t_made (s) per footprint] (1 + 5 capacity); `Footprints(context)` returns
   them as rows.
 State: the feet's memory (footprint, touching, shear origin, slip; bekker_kernel's layout), the
-footprints, the mobility terms, the step's generalized force and the soil each pad entered (a pad
+footprints, the mobility terms and the soil each pad entered (a pad
 keeps it while in the soil, across a patch's edge: `ground_frames.keep_entry_soil`).
 
 Initialization: a foot that starts below the surface (the robot put down at its static
@@ -95,21 +96,17 @@ class BekkerSoilForce(LeafSystem):
         self._feet_index = self.DeclareDiscreteState(free)
         self._prints_index = self.DeclareDiscreteState(self._n_prints)
         self._mobility_index = self.DeclareDiscreteState(1 + 9 * n * n + 3 * n * na + 3 * n + n)  # + loaded pads
-        self._tau_index = self.DeclareDiscreteState(self._nv)
         self._entry_index = self.DeclareDiscreteState(np.full(n, -1.0))  # the soil each pad entered
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._Step)
-        self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
-        # Scratch, fully overwritten by every kernel call (copies into the state are ~1 us; numpy
-        # views of Drake's state vectors ~50 us in pydrake 1.51).
-        self._scratch = SoilSolution(n, self._nv, True)
-        self._feet_out = np.zeros(FOOT_FIELDS * n)
-        self._prints_out = np.zeros(self._n_prints)
-        self._entry_out = np.zeros(n)
-        self._solution = self.DeclareCacheEntry(
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self._scratch = BekkerSolution(n, self._nv, FOOT_FIELDS * n, self._n_prints)  # StepValues', the initialization's
+        self._solution = self.DeclareCacheEntry(  # (time: the scheduled mobility refresh)
             description="bekker soil solution",
             value_producer=self._Producer(n),
-            prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket()})
-        self.DeclareStateOutputPort("generalized_forces", self._tau_index)
+            prerequisites_of_calc={self.all_input_ports_ticket(), self.all_state_ticket(), self.time_ticket()})
+        self.DeclareVectorOutputPort("generalized_forces", self._nv,
+                                     lambda c, o: o.SetFromVector(self._solution.Eval(c).tau),
+                                     prerequisites_of_calc={self._solution.ticket()})
         forces = [ExternallyAppliedSpatialForce() for _ in range(n)]
         for f, (frame, p) in zip(forces, self._feet):
             f.body_index = frame.body().index()
@@ -124,7 +121,8 @@ class BekkerSoilForce(LeafSystem):
     def _Producer(self, n):
         from pydrake.systems.framework import ValueProducer
 
-        return ValueProducer(allocate=lambda: AbstractValue.Make(SoilSolution(n, self._nv, True)),
+        return ValueProducer(allocate=lambda: AbstractValue.Make(BekkerSolution(n, self._nv, FOOT_FIELDS * n,
+                                                                                self._n_prints)),
                              calc=self._CalcSolution)
 
     @property
@@ -154,7 +152,7 @@ class BekkerSoilForce(LeafSystem):
         memory (20), the footprints) - the update's work without committing it. The arrays are
         scratch, overwritten by the next call: copy them to keep them."""
         self._Solve(context, self._scratch, fresh=[])
-        return self._scratch.tau, self._feet_out, self._prints_out
+        return self._scratch.tau, self._scratch.feet_out, self._scratch.prints_out
 
     def CalcMobility(self, x, loaded=(0.0, 0.0, 0.0, 0.0)):
         """[1, W, J M^-1 B, J M^-1 (tau_g - C v), the pads loaded when computed (4)] at state x."""
@@ -175,7 +173,7 @@ class BekkerSoilForce(LeafSystem):
         entry = context.get_discrete_state(self._entry_index).CopyToVector() if entry is None else entry
         args = (x, self._nq, self._actuation_port.Eval(context), feet, prints, entry, self._chain, self._qi,
                 self._vi, *self._ground_args, self._h, self._implicit)
-        outs = (sol.out, sol.slipping, sol.tau, self._feet_out, self._prints_out, self._entry_out, context.get_time(),
+        outs = (sol.out, sol.slipping, sol.tau, sol.feet_out, sol.prints_out, sol.entry_out, context.get_time(),
                 sol.depth)
         released = bekker_step(*args, mob, *outs)
         if fresh is not None and self._implicit and (released or np.any((sol.out[:, 2] > 0.0) != (mob[-4:] > 0.5))):
@@ -185,22 +183,25 @@ class BekkerSoilForce(LeafSystem):
             fresh[0][-4:] = sol.out[:, 2] > 0.0
 
     def _CalcSolution(self, context, abstract):
-        self._Solve(context, abstract.get_mutable_value(), fresh=[])
-
-    def _Step(self, context, state):
-        fresh = []
-        self._Solve(context, self._scratch, fresh=fresh)
-        ds = state.get_mutable_discrete_state()
-        ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
-        ds.get_mutable_vector(self._feet_index).SetFromVector(self._feet_out)
-        ds.get_mutable_vector(self._prints_index).SetFromVector(self._prints_out)
-        ds.get_mutable_vector(self._entry_index).SetFromVector(self._entry_out)
+        """The step's solution, and the mobility terms the step stores (re-solved on, or scheduled),
+        or None."""
+        sol, fresh = abstract.get_mutable_value(), []
+        self._Solve(context, sol, fresh=fresh)
         if not fresh and round(context.get_time() / self._h) % MOBILITY_REFRESH_STEPS == 0:
-            fresh.append(self.CalcMobility(self._state_port.Eval(context), self._scratch.out[:, 2] > 0.0))
-        if fresh:
-            ds.get_mutable_vector(self._mobility_index).SetFromVector(fresh[0])
+            fresh.append(self.CalcMobility(self._state_port.Eval(context), sol.out[:, 2] > 0.0))
+        sol.fresh = fresh[0] if fresh else None
 
-    def _Initialize(self, context, state):
+    def _Update(self, context, ds):
+        """The per-step update: the feet's memory, the footprints, the entries and (fresh) the
+        mobility terms of the step's solution, the cache entry the plant's step read its force from."""
+        sol = self._solution.Eval(context)
+        ds.get_mutable_vector(self._feet_index).SetFromVector(sol.feet_out)
+        ds.get_mutable_vector(self._prints_index).SetFromVector(sol.prints_out)
+        ds.get_mutable_vector(self._entry_index).SetFromVector(sol.entry_out)
+        if sol.fresh is not None:
+            ds.get_mutable_vector(self._mobility_index).SetFromVector(sol.fresh)
+
+    def _Initialize(self, context, ds):
         x = self._state_port.Eval(context)
         out = np.zeros((len(self._feet), 9))
         serial_foot_kinematics(x, self._nq, self._chain, self._qi, self._vi, out)
@@ -211,14 +212,12 @@ class BekkerSoilForce(LeafSystem):
         laws = [self._laws[soil_index(rects, px, py)] for px, py in out[:, 3:5]]
         feet, prints = initial_memory(laws, out[:, 3:5], depth[:, 0], anchors.reshape(4, 2), self._n_prints)
         mob = self.CalcMobility(x)
-        ds = state.get_mutable_discrete_state()
         ds.get_mutable_vector(self._feet_index).SetFromVector(feet)
         ds.get_mutable_vector(self._prints_index).SetFromVector(prints)
         self._Solve(context, self._scratch, feet, prints, mob, entry=np.full(4, -1.0))
-        ds.get_mutable_vector(self._entry_index).SetFromVector(self._entry_out)
+        ds.get_mutable_vector(self._entry_index).SetFromVector(self._scratch.entry_out)
         mob[-4:] = self._scratch.out[:, 2] > 0.0  # the pads the terms were computed with
         ds.get_mutable_vector(self._mobility_index).SetFromVector(mob)
-        ds.get_mutable_vector(self._tau_index).SetFromVector(self._scratch.tau)
 
     # ---- outputs --------------------------------------------------------------------------------
     def _CalcSpatialForces(self, context, output):
@@ -231,6 +230,21 @@ class BekkerSoilForce(LeafSystem):
         sol = self._solution.Eval(context)
         y = np.hstack([[*sol.depth[i], *sol.force[i], *sol.p[i]] for i in range(len(self._feet))])
         output.SetFromVector(y)
+
+
+class BekkerSolution(SoilSolution):
+    """SoilSolution's kernel layout plus the step's feet memory and footprints after it."""
+
+    def __init__(self, n_feet: int, nv: int, n_memory: int, n_prints: int):
+        super().__init__(n_feet, nv, True)
+        self.feet_out, self.prints_out = np.zeros(n_memory), np.zeros(n_prints)
+
+    def __deepcopy__(self, memo):
+        c = BekkerSolution(len(self.slipping), len(self.tau), len(self.feet_out), len(self.prints_out))
+        for name in ("out", "slipping", "tau", "depth", "anchors_out", "entry_out", "feet_out", "prints_out"):
+            getattr(c, name)[:] = getattr(self, name)
+        c.fresh = None if self.fresh is None else self.fresh.copy()
+        return c
 
 
 def initial_memory(laws, p_xy: np.ndarray, z: np.ndarray, anchors: np.ndarray, n_prints: int):
