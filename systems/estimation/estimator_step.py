@@ -101,7 +101,6 @@ def estimator_sample(xd, at, x, u, half_feedback, h, nq, chain, qi, vi, inertia,
     xd[at[0]:at[0] + nx] = x
 
 
-
 @njit(cache=True)
 def pack_estimate(xd, at, start, normal_prm, traction_prm, n_candidates, cols):
     """The `soil_estimate` output from the state xd into xd[start:start + F cols[15]]

@@ -96,7 +96,7 @@ class SoilEstimator(LeafSystem):
         self._samples = np.zeros((N_FEET, 9))  # scratch of estimator_sample: leg_forces' [f, p_WF, v_WF]
         x0 = np.zeros(self._S["forces"].stop)
         x0[self._S["x_prev"]] = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
-        theta, R, z, J, N = initial_normal(N_FEET, params.p0)
+        theta, R = initial_normal(N_FEET, params.p0)[0:2]
         x0[self._S["theta"]], x0[self._S["R"]] = theta.ravel(), R.ravel()
         # the columns pack_estimate writes: ESTIMATE_KEYS' eight, the traction's six, the sample count; the width
         self._cols = np.array([F[k] for k in ("K_N", "damping", "n", "nonlinear", "normal_valid", "sd_K_rel",
@@ -136,5 +136,5 @@ class SoilEstimator(LeafSystem):
         # the update at T - h); the regressions themselves run every step.
         k = int(round(context.get_time() / self._h))
         if (k + 1) % self._pack_every == 0:
-            pack_estimate(xd, self._at, self._S["estimate"].start, self._normal_prm, self._traction_prm, N_CANDIDATES,
+            pack_estimate(xd, self._at, S["estimate"].start, self._normal_prm, self._traction_prm, N_CANDIDATES,
                           self._cols)
