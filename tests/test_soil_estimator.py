@@ -384,3 +384,54 @@ def test_the_trot_learns_sand_within_the_issue_s_bounds(sand_trot):
         values += not e["mu_is_bound"]
     assert values == 0
     assert set(result.soil_estimate["soil_estimate"]) == {"front_left", "front_right", "rear_left", "rear_right"}
+
+
+def test_the_compiled_packing_is_the_regressions_own_estimates_in_the_estimate_layout():
+    """SoilEstimator packs its `soil_estimate` with estimator_step.pack_estimate (compiled). From
+    banks fitted to four feet's stances (sand, and eq. 4 at n 1.3) and traction statistics, each
+    field must be normal_estimate's / traction_estimate's value for that foot, the bounds' flags as
+    1 / 0, a nan as 0 and an infinity as 1e9 (the layout systems.soil.soil_estimate reads)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from locosoil.models.robots.robot import AddRobot
+    from locosoil.systems.estimation.estimator_step import pack_estimate
+    from locosoil.systems.estimation.soil_estimator import SoilEstimator
+    from locosoil.systems.estimation.soil_regression import N_CANDIDATES
+
+    plant = MultibodyPlant(H)
+    AddRobot(plant)
+    plant.Finalize()
+    est = SoilEstimator(plant, H)
+    params, S = RegressionParams(), est._S
+    theta, R, z, J, N = initial_normal(4, params.p0)
+    laws = [SAND, SoilLaw(K_N=2e8, damping=4e9, n=1.3, nonlinear=True, K_H=6.9e6, B_H=7.9e3, mu=0.8)]
+    for foot in range(3):  # the fourth foot has no samples: its fields are the empty bank's
+        d, v, f = _stance(laws[foot % 2], (3 + foot) * 1e-3)
+        for di, vi, fi in zip(d, v, f):
+            if fi > params.min_force and di > 0:
+                active = np.arange(4) == foot
+                theta, R, z, J, N = update_normal(theta, R, z, J, N, active, [di] * 4, [vi] * 4, [fi] * 4, params)
+    friction = initial_traction(4)
+    for k in range(20):  # foot 0 slides at 0.4, foot 1 holds at a rising ratio (a bound), the others see none
+        friction = update_traction(friction, [True, True, False, False], [True, True, False, False],
+                                   [300.0, 300.0, 0.0, 0.0], [120.0, 7.5 * k, 0.0, 0.0], [0.05, 0.0, 0.0, 0.0],
+                                   np.array([[0.001 * k, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), TractionParams())
+    Y = np.array([1e6, 1e6, 1e6, 0.0])
+    xd = np.zeros(S["forces"].stop)
+    for key, value in (("theta", theta), ("R", R), ("z", z), ("J", J), ("N", N), ("Y", Y), ("friction", friction)):
+        xd[S[key]] = np.ravel(value)
+    pack_estimate(xd, est._at, S["estimate"].start, est._normal_prm, est._traction_prm, N_CANDIDATES, est._cols)
+    got = xd[S["estimate"]].reshape(4, FIELDS_PER_FOOT)
+
+    normal = normal_estimate(theta, R, J, N, params, Y)
+    mu, bound, sd_mu, shear_K, usable, usable_bound = traction_estimate(friction, TractionParams())
+    want = np.zeros((4, FIELDS_PER_FOOT))
+    for field, key in (("K_N", "K"), ("damping", "damping"), ("n", "n"), ("nonlinear", "nonlinear"),
+                       ("normal_valid", "valid"), ("sd_K_rel", "sd_K"), ("sd_damping_rel", "sd_b"), ("sd_n", "sd_n")):
+        want[:, F[field]] = normal[key]
+    for field, value in (("mu", mu), ("mu_is_bound", bound.astype(float)), ("sd_mu", sd_mu), ("shear_K", shear_K),
+                         ("usable_mu", usable), ("usable_is_bound", usable_bound.astype(float)), ("samples", N)):
+        want[:, F[field]] = value
+    want = np.nan_to_num(want, posinf=1e9)
+    assert N[0] > 0 and N[3] == 0 and np.isinf(normal["sd_K"][3])  # filled banks and an empty one
+    np.testing.assert_array_equal(got, want)  # the same arithmetic: exactly

@@ -106,7 +106,7 @@ def pack_estimate(xd, at, start, normal_prm, traction_prm, n_candidates, cols):
     """The `soil_estimate` output from the state xd into xd[start:start + F cols[15]]
     (systems.soil.soil_estimate's layout, cols[15] values a foot): per foot its normal law
     (`soil_regression.foot_estimate`, ESTIMATE_KEYS' eight values at cols[0:8]), its traction
-    (`traction_fit.foot_traction_estimate`'s six at cols[8:14], the two bounds' flags as 1 / 0) and
+    (`traction_fit.foot_traction_estimate`'s six at cols[8:14], its bounds' flags 1 / 0 already) and
     its sample count at cols[14]; the other fields 0; a nan as 0 and an infinity as 1e9 (negative:
     the largest float's negative: numpy's nan_to_num(posinf=1e9)). at: estimator_sample's offsets."""
     F, C, width = at[6] - at[5], n_candidates, cols[15]  # the feet: N's length (Y follows it)
@@ -123,7 +123,7 @@ def pack_estimate(xd, at, start, normal_prm, traction_prm, n_candidates, cols):
         for k in range(8):
             out[cols[k]] = law[k]
         for k in range(6):
-            out[cols[8 + k]] = (1.0 if traction[k] > 0.5 else 0.0) if k == 1 or k == 5 else traction[k]
+            out[cols[8 + k]] = traction[k]
         out[cols[14]] = N[f]
         for k in range(width):
             v = out[k]

@@ -90,12 +90,11 @@ class FeetMobility:
         gravity = np.array(plant.gravity_field().gravity_vector(), float)
         B = np.ascontiguousarray(plant.MakeActuationMatrix())
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
-        self._args = (tree, parent, kind, qi, vi, gravity, rows, points, B)
-        self.kernel_args = (self._nq, self._nv, self._args)  # feet_mobility_terms' (soil_kernel.soil_update's)
+        self.arrays = (tree, parent, kind, qi, vi, gravity, rows, points, B)  # feet_mobility_terms' after nv
         m = 3 * len(feet)
         self.size = 1 + m * m + m * B.shape[1] + m
 
     def __call__(self, x) -> np.ndarray:
         out = np.empty(self.size)
-        feet_mobility_terms(np.asarray(x, float), self._nq, self._nv, *self._args, out)
+        feet_mobility_terms(np.asarray(x, float), self._nq, self._nv, *self.arrays, out)
         return out

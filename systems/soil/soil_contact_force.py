@@ -195,7 +195,7 @@ def SoilContactForce_(T):
                 self._no_mobility = np.zeros(1 + 9 * n * n + 3 * n * self._na + 3 * n)
                 if self._stateful_mobility:  # soil_update's fresh terms, and the tree they are computed on
                     self._scratch_mobility = np.zeros(self._feet_mobility.size + n)
-                    self._tree_args = self._feet_mobility.kernel_args[2]
+                    self._tree_args = self._feet_mobility.arrays
             elif self._fixed_anchors is None:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._UpdateAnchors)
                 self.DeclareInitializationDiscreteUpdateEvent(self._InitializeAnchors)

@@ -376,7 +376,7 @@ def soil_update(x, nq, nv, act, anchors, entry, stored, refresh_now, chain, qi, 
     one call): soil_step on them; where the solve released a foot in the soil or a foot entered or
     left it since they were computed, fresh terms at x into `fresh` ([the feet_mobility_terms
     layout, the feet in the soil]) and the step solved again on them; on `refresh_now`, fresh
-    terms only. tree: feet_mobility_terms' arrays after nv (FeetMobility.kernel_args). Returns
+    terms only. tree: feet_mobility_terms' arrays after nv (FeetMobility.arrays). Returns
     whether `fresh` was written."""
     released = soil_step(x, nq, act, anchors, entry, chain, qi, vi, laws, rects, grid, meta, h, True, stored, out,
                          slipping, tau, anchors_out, entry_out, depth)
