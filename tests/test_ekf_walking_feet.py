@@ -1,5 +1,5 @@
 """The trunk EKF's senses of a walking robot's feet (`foot_forces` connected): the touchdown's
-height on the map, and the slip gate per axis of the ground's frame (systems/sensing/
+height on the map, the slip gate per axis of the ground's frame and the sliding feet (systems/sensing/
 trunk_state_estimator.py, EstimatorParams' `touch_force` and `sink_gate`)."""
 
 import numpy as np
@@ -98,18 +98,40 @@ def test_a_sinking_foot_measures_the_velocity_in_the_tangent_plane_only():
     assert abs(v[0] - 0.03) < 1e-3 and abs(v[2] + 0.2) < 0.01 * 0.2
 
 
-def test_a_velocity_error_above_the_old_gate_is_still_corrected():
+def test_a_velocity_error_above_the_gate_is_corrected_by_the_feet_s_points():
     """Four still stance feet under a filter whose forward velocity is 0.12 m/s wrong (the legs
-    still): the residual is the filter's own error, not a slide; under the 0.15 m/s slip gate the
-    feet measure it away (to under half in 10 updates, 20 ms: measured 0.39 of it, 0.91 an update,
-    as a sinking foot's tangential rows do above). Under the old 0.1 m/s gate it stays
-    (within 1 mm/s), which is how the realistic transition course's dry sand locked every foot out
-    and drifted 4.0-5.3 % of 8 m (seeds 1, 2)."""
+    still): the residual is the filter's own error, not a slide.
+    - Under the 0.15 m/s slip gate the feet's velocities measure it away (to under half in 10
+      updates, 20 ms: measured 0.39 of it).
+    - Under a 0.1 m/s gate every settled foot reads as sliding. Until this change they were all
+      left out and the error stayed (within 1 mm/s): that is how the realistic transition course's
+      dry sand locked every foot out, holding a 0.2 m/s error for up to 1 s (drift 2.58 % of 8 m,
+      seed 4). Now, with every settled foot past the gate, their points are measured: they pull the
+      velocity under the gate (0.102 m/s after 25 updates), the velocities rejoin, and after 50
+      updates the error is 3.4 mm/s (bound 10), the position 3.0 mm off (bound 5)."""
     assert EstimatorParams().slip_gate == 0.15
-    for gate, corrected in ((0.15, True), (0.1, False)):
-        est, ctx, sim, _ = _estimator(forces=True, slip_gate=gate)
+    for gate, updates, bound in ((0.15, 10, 0.5 * 0.12), (0.1, 50, 0.01)):
+        est, ctx, sim, x = _estimator(forces=True, slip_gate=gate)
         sim.AdvanceTo(0.2)  # past stance_settle
         _set(ctx, v=[0.12, 0.0, 0.0])
+        sim.AdvanceTo(0.2 + updates * PERIOD)
+        xe = ctx.get_discrete_state(X_GROUP).value()
+        assert abs(xe[3]) < bound, (gate, xe[3])
+        assert abs(xe[0] - x[4]) < 0.005
+
+
+def test_a_sliding_foot_among_held_feet_is_left_out():
+    """One stance foot whose encoders say it moves (its hip-pitch joint at 1 rad/s: the foot at
+    ~0.1-0.4 m/s under a still trunk), three still: the sliding foot is past the 0.15 m/s gate and
+    the others hold, so it is not measured and the filter's velocity stays exactly zero. With the
+    gate at 100 m/s the same foot is measured as still and drags the velocity to 0.10 m/s in 10
+    updates (so the first figure is the gate's doing)."""
+    for gate in (0.15, 100.0):
+        est, ctx, sim, _ = _estimator(forces=True, slip_gate=gate)
+        sim.AdvanceTo(0.2)  # past stance_settle
+        vj = np.zeros(18)
+        vj[1] = 1.0  # rad/s, the first leg's second joint
+        est.GetInputPort("joint_velocities").FixValue(ctx, vj)
         sim.AdvanceTo(0.2 + 10 * PERIOD)
-        v_x = ctx.get_discrete_state(X_GROUP).value()[3]
-        assert (abs(v_x) < 0.5 * 0.12) if corrected else (abs(v_x - 0.12) < 1e-3), (gate, v_x)
+        v = ctx.get_discrete_state(X_GROUP).value()[3:6]
+        assert (np.abs(v).max() == 0.0) if gate == 0.15 else (np.linalg.norm(v) > 0.05), (gate, v)

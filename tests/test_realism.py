@@ -329,9 +329,10 @@ def test_realistic_trot_on_sand_walks_and_its_estimate_stays_within_one_and_a_ha
     # A 1.5 m trot at 0.5 m/s on sand with every realism factor (the controllers read the EKF),
     # the MPCs' 2 ms compute latency, the EKF's drawn start and the encoders' differenced rates
     # included. The drift is the estimate's error less its start error. Measured, seeds 0 / 1:
-    # horizontal drift 0.42 / 0.70 % of the distance, height 0.055 / 0.022 mm, tilt 1.22 / 0.95
-    # deg (over 5 m: 0.38 / 0.90 %, tilt 1.25 / 0.99 deg), on a machine whose plant-only floor is
-    # ~4x real time; on an ~11x one, before the soil's release fix, seed 0 drifted 2.0 % over 1.5 m
+    # horizontal drift 0.14 / 1.17 % of the distance, the height within 6.6 / 3.5 mm, tilt 1.37 /
+    # 1.12 deg (stop 44; 0.42 / 0.84 % before every settled foot's point was measured when all of
+    # them slide; seeds 2-5 now 0.58 / 0.67 / 0.22 / 0.43 %). Earlier, on a machine whose
+    # plant-only floor is ~4x real time, over 5 m: 0.38 / 0.90 %; on an ~11x one, before the soil's release fix, seed 0 drifted 2.0 % over 1.5 m
     # and fell at 3.5 m of a 5 m trot (the outcome moves with the last bits of the arithmetic).
     # Bounds: 1.5 % of the distance (the bar is 2 %); the height's drift within the issue's
     # 10 mm at every sample of the run (held by the ground measurement: 0.022 / 0.055 mm at the end

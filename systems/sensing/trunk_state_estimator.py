@@ -23,7 +23,8 @@ db_a, db_w].
 - a foot in swing (stance flag 0), or down for less than `stance_settle`, is not measured: its
   position is reset each update to where the kinematics put it, with `swing_reset` (m) of
   uncertainty and no correlation, so it lands as a fresh point; a settled foot whose velocity
-  residual exceeds `slip_gate` is neither measured nor reset that update (it is slipping);
+  residual exceeds `slip_gate` slides: it is neither measured nor reset that update, except,
+  walking, when every settled foot slides: then their points are measured, not their velocities;
 - the trunk's height above the ground (`trunk_height_above_ground`, a TerrainRangeSensor's, when
   connected): each new sample against p_z - h(p_x, p_y) on the map it sees (`range_noise`).
 Horizontal position and yaw are not observable (they drift); height (with the ground
@@ -49,10 +50,10 @@ from locosoil.models.robots.robot import LEG_NAMES
 from locosoil.systems.multibody.leg_kinematics import (LegChain, exp_so3, foot_kinematics, quaternion_from_rotation,
                                                      rotation_from_quaternion, skew)
 from locosoil.systems.multibody.serial_leg import SerialChainArrays, serial_foot_kinematics
+from locosoil.systems.sensing.foot_measurements import NE, foot_blocks, reset_along_normal
 from locosoil.systems.sensing.terrain_view import gradient, height
 
 N_FEET = len(LEG_NAMES)
-NE = 27  # error-state size
 _DOWN_AT_START, _LIFTED, _AIRBORNE, _TOUCHED = 0.0, 1.0, 2.0, 3.0  # a foot's touchdown state (`foot_forces`)
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
@@ -72,9 +73,9 @@ class EstimatorParams:
     swing_reset: float = 0.01  # m
     # A foot counts as a still point only `stance_settle` s after its stance flag rose (on sand a
     # trot's landing foot still moves at 0.3 m/s for 30-60 ms after it is flagged down), and only
-    # while its velocity residual stays under `slip_gate` (m/s; beyond, it slips or lifts: not
-    # measured). The residual holds the filter's own velocity error: at 0.1 m/s, once that passed
-    # 0.1 on the transition course's dry sand every foot was locked out (drift 4.0-5.3 % of 8 m).
+    # while its velocity residual stays under `slip_gate` (m/s; beyond, it slips or lifts). The
+    # residual holds the filter's own velocity error: at 0.1 m/s, once that passed 0.1 on the
+    # transition course's dry sand every foot was locked out (drift 4.0-5.3 % of 8 m).
     stance_settle: float = 0.05  # s
     slip_gate: float = 0.15  # m/s
     # Flat ground: each still foot's height is also measured as the ground's at the start (the feet's
@@ -92,8 +93,12 @@ class EstimatorParams:
     #   start, or whose state sank less than `shallow_depth` (m) since their touch (on dry sand
     #   the offset pulled the estimate up 60-100 mm; Table I's static sinkage is 1-3 mm);
     # - the slip gate is per axis of the ground's frame: a foot whose tangential residual exceeds
-    #   `slip_gate` slides (not measured); one whose normal residual exceeds `sink_gate` (m/s)
-    #   sinks: its tangential rows are measured, its normal coordinate reset to the kinematics.
+    #   `slip_gate` slides (not measured); when every settled foot slides, their points are
+    #   measured (foot_noise lets them move), not their velocities. Dry sand's stance feet slide at
+    #   0.2-0.4 m/s to and fro, 5.8 mm a stance: left out, every foot was out for up to 1 s with a
+    #   0.2 m/s error held (realistic transition, 25 seeds: 2.58 % at worst; now 1.97 %). One whose
+    #   normal residual exceeds `sink_gate` (m/s) sinks: its tangential rows are measured, its
+    #   normal coordinate reset to the kinematics.
     touch_force: float = 100.0  # N
     shallow_depth: float = 0.005  # m
     sink_gate: float = 0.05  # m/s (foot_velocity_noise: a foot sinking faster is no still point)
@@ -147,14 +152,9 @@ class TrunkStateEstimator(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._Update)
         p, h = self._p, self._h
-        q = np.zeros(NE)  # the process noise over one period (constant)
-        q[0:3] = 1e-10 * h
-        q[3:6] = p.accel_noise ** 2 * h
-        q[6:9] = p.gyro_noise ** 2 * h
-        q[9:21] = p.foot_noise ** 2 * h
-        q[21:24] = p.accel_bias_walk ** 2 * h
-        q[24:27] = p.gyro_bias_walk ** 2 * h
-        self._Q = np.diag(q)
+        densities = [1e-10, p.accel_noise ** 2, p.gyro_noise ** 2, p.foot_noise ** 2, p.accel_bias_walk ** 2,
+                     p.gyro_bias_walk ** 2]  # [dp, dv, dtheta, df, db_a, db_w]
+        self._Q = np.diag(np.repeat(densities, [3, 3, 3, 12, 3, 3]) * h)  # the process noise over one period
         self.DeclareVectorOutputPort("estimated_state", self._nq + self._nv, self._Output,
                                      {self.xd_ticket(), self._qj.ticket(), self._vj.ticket(), self._w.ticket()})
 
@@ -195,13 +195,11 @@ class TrunkStateEstimator(LeafSystem):
         P0[3:6] = 0.01 ** 2  # m/s: the robot may be moving at the start
         P0[21:24] = self._p.initial_accel_bias_sigma ** 2
         P0[24:27] = self._p.initial_gyro_bias_sigma ** 2
-        discrete_state.get_mutable_vector(self._x).SetFromVector(xe)
-        discrete_state.get_mutable_vector(self._P).SetFromVector(np.diag(P0).ravel())
-        under = [height(self._terrain, f[3 * i], f[3 * i + 1]) for i in range(N_FEET)]
-        discrete_state.get_mutable_vector(self._ground).SetFromVector([float(np.mean(f[2::3] - np.array(under)))])
-        discrete_state.get_mutable_vector(self._since).SetFromVector(np.full(N_FEET, -np.inf))
-        discrete_state.get_mutable_vector(self._touch).SetFromVector(np.zeros(4 * N_FEET))
-        discrete_state.get_mutable_vector(self._range_t).SetFromVector([-np.inf])
+        under = np.array([height(self._terrain, f[3 * i], f[3 * i + 1]) for i in range(N_FEET)])
+        for group, value in ((self._x, xe), (self._P, np.diag(P0).ravel()), (self._ground, [np.mean(f[2::3] - under)]),
+                             (self._since, np.full(N_FEET, -np.inf)), (self._touch, np.zeros(4 * N_FEET)),
+                             (self._range_t, [-np.inf])):
+            discrete_state.get_mutable_vector(group).SetFromVector(value)
 
     def _Stance(self, context) -> np.ndarray:
         return self._contact.Eval(context) > 0.5 if self._contact.HasValue(context) else np.ones(N_FEET, bool)
@@ -298,31 +296,19 @@ class TrunkStateEstimator(LeafSystem):
             r[6 * m + k] = z + offset - f[i, 2]
             Rn[6 * m + k] = prm.ground_noise ** 2
         for k, i in enumerate(legs):
-            kin, vel = self._FootBlocks(p, v, R, w, s, Jqd, f, i)
+            kin, vel = foot_blocks(p, v, R, w, s, Jqd, f, i)
             H[3 * k:3 * k + 3], r[3 * k:3 * k + 3] = kin
             H[3 * m + 3 * k:3 * m + 3 * k + 3], r[3 * m + 3 * k:3 * m + 3 * k + 3] = vel
             Rn[3 * k:3 * k + 3] = prm.kinematic_noise ** 2
             Rn[3 * m + 3 * k:3 * m + 3 * k + 3] = prm.foot_velocity_noise ** 2
         return H, r, Rn
 
-    @staticmethod
-    def _FootBlocks(p, v, R, w, s, Jqd, f, i) -> tuple:
-        """((H, r) of foot i's position in the trunk frame, (H, r) of its zero velocity, world)."""
-        hi, u = R.T @ (f[i] - p), np.cross(w, s[i]) + Jqd[i]
-        Hk, Hv = np.zeros((3, NE)), np.zeros((3, NE))
-        Hk[:, 0:3] = -R.T
-        Hk[:, 6:9] = skew(hi)
-        Hk[:, 9 + 3 * i:12 + 3 * i] = R.T
-        Hv[:, 3:6] = np.eye(3)
-        Hv[:, 6:9] = -R @ skew(u)
-        Hv[:, 24:27] = R @ skew(s[i])
-        return (Hk, s[i] - hi), (Hv, -(v + R @ u))
-
     def _WalkingRows(self, context, discrete_state, p, v, R, w, s, Jqd, f, P, flags, stance, lifted):
         """(H, r, noise variances, f, P) of a walking robot's feet (EstimatorParams' `touch_force`,
         `sink_gate`): each touchdown's point on the map; each settled stance foot's position and
         zero velocity in the ground's frame under it, the normal rows left out of a sinking foot
-        (its normal coordinate reset to the kinematics), a sliding foot left out; with no range input,
+        (its normal coordinate reset to the kinematics), a sliding foot left out (its point measured when
+        every settled foot slides: the filter's velocity error, not a slide); with no range input,
         the start's offset under feet not lifted or sunk under `shallow_depth`. `lifted`: flags fell."""
         prm = self._p
         state = context.get_discrete_state(self._touch).value().copy()
@@ -331,6 +317,18 @@ class TrunkStateEstimator(LeafSystem):
         blocks = []  # (H rows, r, noise variance)
         offset = context.get_discrete_state(self._ground).value()[0]
         offset_rows = prm.ground_noise > 0 and not self._range.HasValue(context)
+        sliding, held = [], False  # the settled feet past the slip gate; whether one was under it
+
+        def point(i, T, n, pf, rows):
+            """Appends settled foot i's point's rows (a sinking one's normal coordinate first reset
+            to the kinematics: a still point in the tangent plane only); (H, r) of its velocity."""
+            if rows == 2:
+                reset_along_normal(f, P, i, n, pf, prm.swing_reset)
+            (Hk, rk), vel = foot_blocks(p, v, R, w, s, Jqd, f, i)
+            TB = (T @ R)[:rows]  # the trunk-frame residual's rows in the ground's frame
+            blocks.append((TB @ Hk, TB @ rk, prm.kinematic_noise ** 2))
+            return vel
+
         for i in range(N_FEET):
             pf = p + R @ s[i]  # the foot's point by the kinematics
             gx, gy = gradient(self._terrain, pf[0], pf[1])
@@ -359,25 +357,21 @@ class TrunkStateEstimator(LeafSystem):
             t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
             T = np.array([t1, np.cross(n, t1), n])  # rows: the ground's frame under the foot (world)
             e = T @ vf
-            if math.hypot(e[0], e[1]) > prm.slip_gate:
-                continue  # sliding
             rows = 2 if abs(e[2]) > prm.sink_gate else 3
-            c = slice(9 + 3 * i, 12 + 3 * i)
-            if rows == 2:  # sinking: a still point in the tangent plane only
-                f[i] = f[i] + n * (n @ (pf - f[i]))
-                A = np.eye(3) - np.outer(n, n)
-                P[c, :] = A @ P[c, :]
-                P[:, c] = P[:, c] @ A.T
-                P[c, c] += np.outer(n, n) * prm.swing_reset ** 2
-            (Hk, rk), (Hv, rv) = self._FootBlocks(p, v, R, w, s, Jqd, f, i)
-            TB = (T @ R)[:rows]  # the trunk-frame residual's rows in the ground's frame
-            blocks.append((TB @ Hk, TB @ rk, prm.kinematic_noise ** 2))
+            if math.hypot(e[0], e[1]) > prm.slip_gate:
+                sliding.append((i, T, n, pf, rows))  # its point measured only if every settled foot slides
+                continue
+            Hv, rv = point(i, T, n, pf, rows)
             blocks.append((T[:rows] @ Hv, T[:rows] @ rv, prm.foot_velocity_noise ** 2))
+            held = True
+            c = slice(9 + 3 * i, 12 + 3 * i)
             shallow = touch[i] == _TOUCHED and cand[i] == 1.0 and z_t[i] - f[i, 2] < prm.shallow_depth
             if (touch[i] == _DOWN_AT_START or shallow) and rows == 3 and offset_rows:
                 Hg = np.zeros((1, NE))
                 Hg[0, c] = [-gx, -gy, 1.0]
                 blocks.append((Hg, [height(self._terrain, f[i, 0], f[i, 1]) + offset - f[i, 2]], prm.ground_noise ** 2))
+        for foot in (() if held else sliding):
+            point(*foot)
         discrete_state.get_mutable_vector(self._touch).SetFromVector(state)
         if not blocks:
             return np.zeros((0, NE)), np.zeros(0), np.zeros(0), f, P
