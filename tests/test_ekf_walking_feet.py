@@ -121,11 +121,11 @@ def test_a_velocity_error_above_the_gate_is_corrected_by_the_feet_s_points():
 
 
 def test_a_sliding_foot_among_held_feet_is_left_out():
-    """One stance foot whose encoders say it moves (its hip-pitch joint at 1 rad/s: the foot at
-    ~0.1-0.4 m/s under a still trunk), three still: the sliding foot is past the 0.15 m/s gate and
-    the others hold, so it is not measured and the filter's velocity stays exactly zero. With the
-    gate at 100 m/s the same foot is measured as still and drags the velocity to 0.10 m/s in 10
-    updates (so the first figure is the gate's doing)."""
+    """One stance foot whose encoders say it moves (the first leg's second joint at 1 rad/s: the
+    foot at 0.66 m/s backwards under a still trunk), three still: the sliding foot is past the
+    0.15 m/s gate and the others hold, so it is not measured and the filter's velocity stays exactly
+    zero. With the gate at 100 m/s the same foot is measured as still and drags the velocity to
+    0.098 m/s in 10 updates (so the first figure is the gate's doing)."""
     for gate in (0.15, 100.0):
         est, ctx, sim, _ = _estimator(forces=True, slip_gate=gate)
         sim.AdvanceTo(0.2)  # past stance_settle
