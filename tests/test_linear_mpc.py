@@ -194,14 +194,16 @@ def test_the_fallback_plan_respects_this_calls_bounds():
     np.testing.assert_array_equal(sol.plan, [[2.0], [0.0], [3.0]])
 
 
-@pytest.mark.parametrize("full_Q, identity_C, with_D", [(False, True, False), (True, False, True)])
-def test_condensed_matrices_equal_the_stacked_prediction(full_Q, identity_C, with_D):
+@pytest.mark.parametrize("full_Q, identity_C, with_D, Nc", [(False, True, False, 3), (False, True, False, 1),
+                                                           (False, True, False, 6), (True, False, True, 3)])
+def test_condensed_matrices_equal_the_stacked_prediction(full_Q, identity_C, with_D, Nc):
     """Condense's shortcuts (Qbar's blocks used one by one, no C products when y = x, the constant
-    Hessian part formed once) against the dense definitions: Gam and Phi from simulating the model
+    Hessian part formed once; compiled where y = x and Q is diagonal, at control horizons of one
+    move, three, and the whole prediction) against the dense definitions: Gam and Phi from simulating the model
     move by move, H = Gam' Qbar Gam + Dd' Rbar Dd + Rubar with Qbar the dense block diagonal. Same
     arithmetic to rounding: 1e-9 relative."""
     rng = np.random.default_rng(3)
-    nx, nu, N, Nc = 4, 2, 6, 3
+    nx, nu, N = 4, 2, 6
     ny = nx if identity_C else 3
     A = np.eye(nx) + 0.05 * rng.normal(size=(nx, nx))
     B = rng.normal(size=(nx, nu))

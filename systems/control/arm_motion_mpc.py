@@ -55,6 +55,7 @@ from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, Mp
 from locosoil.systems.control.condensed_model import zoh_discretize
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.multibody.task_terms import CompiledTaskTerms
 
 
 @dataclasses.dataclass
@@ -143,6 +144,7 @@ class ArmMotionMpc(MpcController):
         self._plant, self._params, self._pose = plant, params, bool(pose)
         self._damping = None if joint_damping is None else np.diag(np.asarray(joint_damping, float))
         self._ctx = plant.CreateDefaultContext()
+        self._tree = CompiledTaskTerms(plant, (END_EFFECTOR,))  # the OSF's terms in one compiled call (or None)
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
         self._T = params.horizon.period
         self._arm_q, self._arm_v = arm_joint_indices(plant)
@@ -201,7 +203,7 @@ class ArmMotionMpc(MpcController):
         memory = self.memory(context)
         self._plant.SetPositionsAndVelocities(self._ctx, x)  # scratch: fully overwritten here
         osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=(END_EFFECTOR,), selection=self._arm_v,
-                                        free=self._arm_v, spatial=(END_EFFECTOR,) if self._pose else ())
+                                        free=self._arm_v, spatial=(END_EFFECTOR,) if self._pose else (), tree=self._tree)
         task = osf.task(END_EFFECTOR)
         q_arm = x[self._arm_q]
         model = memory.model

@@ -49,9 +49,10 @@ from pydrake.math import RotationMatrix
 from locosoil.models.robots.robot import LEG_NAMES, effort_limits, foot_frame_name, leg_velocity_indices
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid
+from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid, trunk_response
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.multibody.task_terms import CompiledTaskTerms
 from locosoil.systems.sensing.terrain_view import gradient as ground_gradient
 from locosoil.systems.sensing.terrain_view import height as ground_height
 from locosoil.systems.soil.soil_estimate import ESTIMATE_SIZE, FromEstimate, foot_rows
@@ -127,6 +128,7 @@ class LegForceMpc(MpcController):
         self._T = params.horizon.period
         self._leg_v = leg_velocity_indices(plant)
         self._feet = [foot_frame_name(l) for l in LEG_NAMES]
+        self._tree = CompiledTaskTerms(plant, self._feet)  # the OSF's terms in one compiled call (or None)
         self._tau_max = effort_limits(plant)[:12]  # N m, the legs' actuators come first
         fmin, fmax = params.f_min, params.f_max
         u_min = np.tile([-fmax, -fmax, fmin], N_FEET)
@@ -217,27 +219,10 @@ class LegForceMpc(MpcController):
         J_c v_dot = -Jdot_c v, solved through the contact-space inertia
         Lambda_c = (J_c M^-1 J_c^T)^-1. A swing foot's columns of Psi are zero."""
         stance = np.ones(len(tasks), bool) if stance is None else np.asarray(stance, bool)
-        held = [t for t, s in zip(tasks, stance) if s]
-        Minv = osf.Minv
-        if not held:  # every foot in the air: no force acts on the trunk but gravity and the drift
-            h = osf.C + osf.G
-            gen0 = np.zeros(len(h))
-            gen0[6:] = h[6:]
-            return np.zeros((6, 3 * N_FEET)), (Minv @ (gen0 - h))[0:6]
-        Jc = np.vstack([t.J for t in held])
-        Lc = np.linalg.inv(Jc @ Minv @ Jc.T)
-        MinvJT = Minv @ Jc.T
-        P = Minv - MinvJT @ Lc @ MinvJT.T
-        Psi = np.zeros((6, 3 * N_FEET))
-        for i, t in enumerate(tasks):
-            if stance[i]:
-                vi = self._leg_v[3 * i:3 * i + 3]
-                Psi[:, 3 * i:3 * i + 3] = -P[0:6, vi] @ t.J[:, vi].T
-        h = osf.C + osf.G
-        gen0 = np.zeros(len(h))
-        gen0[6:] = h[6:]  # joints compensate their own gravity and Coriolis terms
-        jdot_v = np.concatenate([t.Jdot_v for t in held])
-        a0 = (P @ (gen0 - h))[0:6] - (MinvJT @ Lc @ jdot_v)[0:6]
+        J = np.array([t.J for t in tasks])
+        Jdot_v = np.array([t.Jdot_v for t in tasks])
+        Psi, a0 = np.empty((6, 3 * N_FEET)), np.empty(6)
+        trunk_response(osf.Minv, osf.C + osf.G, J, Jdot_v, stance, self._leg_v, Psi, a0)  # compiled (leg_model)
         return Psi, a0
 
     def _Tick(self, context):
@@ -254,7 +239,8 @@ class LegForceMpc(MpcController):
             xd[S["q_ref"]] = R_WB.ToQuaternion().wxyz()
         p_ref, R_ref, r_traj = self._Reference(context, xd, started)
         stance = self._Stance(context)  # the feet the soil holds now (all, standing)
-        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False)
+        osf = CalcOperationalSpaceModel(self._plant, self._ctx, frames=self._feet, task_inertias=False,
+                                        tree=self._tree)
         tau_g = -osf.G
         tasks = [osf.task(name) for name in self._feet]
         Psi, a0 = self.TrunkResponse(osf, tasks, stance)

@@ -12,6 +12,12 @@ import numpy as np
 
 from locosoil.models.robots.robot import LEG_NAMES
 
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
+
 N_FEET = len(LEG_NAMES)
 NX = 12 + N_FEET
 
@@ -85,3 +91,41 @@ def friction_pyramid(mu: float, grad=(0.0, 0.0)) -> np.ndarray:
     t1 = np.array([1.0, 0.0, gx]) / math.sqrt(1.0 + gx * gx)
     t2 = np.cross(n, t1)
     return np.array([t1 + t2 - mu * n, t1 - t2 - mu * n, -t1 + t2 - mu * n, -t1 - t2 - mu * n])
+
+
+@njit(cache=True)
+def trunk_response(Minv, h, J, Jdot_v, stance, leg_v, Psi, a0):
+    """LegForceMpc.TrunkResponse's (Psi, a0) into Psi (6 x 12) and a0 (6), compiled: the trunk's
+    [w_dot; v_dot] = Psi f + a0 under tau_leg = -J^T f - tau_g,leg + C_leg (the joints compensating
+    their own h = C + G), the stance feet (`stance`, 4 flags) held, from M^-1 (nv x nv), h (nv),
+    the feet's J (4 x 3 x nv) and Jdot v (4 x 3) and the legs' velocity indices (12): with J_c the
+    held feet's rows, Lambda_c = (J_c M^-1 J_c^T)^-1 and the base's rows of
+    P = M^-1 - M^-1 J_c^T Lambda_c J_c M^-1, Psi_i = -P[0:6, v_i] J_i[:, v_i]^T and
+    a0 = P[0:6] (gen0 - h) - (M^-1 J_c^T Lambda_c Jdot_c v)[0:6], gen0 - h = [-h[0:6]; 0]."""
+    nv = Minv.shape[0]
+    held = np.flatnonzero(stance)
+    m = 3 * held.size
+    rhs = np.zeros(nv)
+    rhs[0:6] = -h[0:6]
+    Psi[:, :] = 0.0
+    if m == 0:  # every foot in the air: gravity and the drift alone
+        a0[:] = Minv[0:6] @ rhs
+        return
+    Jc, jdot_v = np.empty((m, nv)), np.empty(m)
+    for k in range(held.size):
+        Jc[3 * k:3 * k + 3] = J[held[k]]
+        jdot_v[3 * k:3 * k + 3] = Jdot_v[held[k]]
+    MinvJT = Minv @ Jc.T
+    Lc = np.linalg.inv(Jc @ MinvJT)
+    X = MinvJT[0:6] @ Lc  # 6 x m
+    P6 = Minv[0:6] - X @ MinvJT.T
+    for k in range(held.size):
+        i = held[k]
+        for r in range(6):
+            for c in range(3):
+                acc = 0.0
+                for j in range(3):
+                    v = leg_v[3 * i + j]
+                    acc += P6[r, v] * J[i, c, v]
+                Psi[r, 3 * i + c] = -acc
+    a0[:] = P6 @ rhs - X @ jdot_v

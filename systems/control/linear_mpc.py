@@ -25,7 +25,6 @@ with is set from the call's arguments. A failed solve returns the shifted previo
 (`status` says which) and never raises.
 """
 
-
 import copy
 import dataclasses
 import time
@@ -34,7 +33,7 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 from scipy.linalg.lapack import dpotrf, dpotrs
 
-from locosoil.systems.control.condensed_model import CondensedModel, _frozen, _sealed
+from locosoil.systems.control.condensed_model import CondensedModel, _frozen, _sealed, condense_state_output
 from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, WarmDaqp, daqp_available
 
 STATUS_OPTIMAL = 0
@@ -136,9 +135,29 @@ class LinearMpc:
         A, B, C = (np.asarray(M, float) for M in (A, B, C))
         D = np.zeros((self.ny, self.nu)) if D is None else np.asarray(D, float)
         N, Nc, nx, nu, ny = self.N, self.Nc, self.nx, self.nu, self.ny
-        # x[k+1] = A^(k+1) x0 + sum_{i<=k} A^(k-i) (B u[min(i, Nc-1)] + w), k = 0..N-1: from the powers
-        # A^m and A^m B, Gam's block (k, j) is A^(k-j) B for a move j < Nc-1 (0 above the diagonal)
-        # and sum_{m<=k-Nc+1} A^m B for the last move (it repeats to the horizon's end).
+        # x[k+1] = A^(k+1) x0 + sum_{i<=k} A^(k-i) (B u[min(i, Nc-1)] + w), k = 0..N-1, condensed from
+        # the powers A^m and A^m B: compiled (condensed_model.condense_state_output) where y = x and Q
+        # is diagonal (both MPCs; the same products, bit-identical), else in numpy.
+        if self._Q_diag is not None and C.shape == (nx, nx) and np.array_equal(C, np.eye(nx)) and not D.any():
+            Phi, W, Gam = np.empty((N * ny, nx)), np.empty((N * ny, nx)), np.empty((N * ny, Nc * nu))
+            GamTQ, H = np.empty((Nc * nu, N * ny)), np.empty((Nc * nu, Nc * nu))
+            condense_state_output(np.ascontiguousarray(A), np.ascontiguousarray(B), N, Nc, self._Q_diag, self._H_const,
+                                  Phi, W, Gam, GamTQ, H)
+        else:
+            Phi, W, Gam, GamTQ, H = self._CondenseNumpy(A, B, C, D)
+        c, info = dpotrf(H, lower=False, clean=False)  # LAPACK's Cholesky (cho_factor less its checks)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"Condense: the condensed Hessian is not positive definite (dpotrf info {info})")
+        return CondensedModel(
+            A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_sealed(Phi), Gam=_sealed(Gam),
+            W=_sealed(W), H=_sealed(H), H_factor=(_sealed(c), False), GamTQ=_sealed(np.ascontiguousarray(GamTQ)),
+            DdTR=self._DdTR, Rubar=self._Rubar)
+
+    def _CondenseNumpy(self, A, B, C, D):
+        """Condense's (Phi, W, Gam, GamTQ, H) in numpy, for any C, D and Q: Gam's block (k, j) is
+        A^(k-j) B for a move j < Nc-1 (0 above the diagonal) and sum_{m<=k-Nc+1} A^m B for the last
+        move (it repeats to the horizon's end)."""
+        N, Nc, nx, nu, ny = self.N, self.Nc, self.nx, self.nu, self.ny
         Ap = np.empty((N + 1, nx, nx))
         Ap[0] = np.eye(nx)
         for m in range(N):
@@ -153,22 +172,13 @@ class LinearMpc:
             G4[np.arange(N), np.minimum(np.arange(N) + 1, Nc - 1)] += D
         Phi, W = P4.reshape(N * ny, nx), W4.reshape(N * ny, nx)
         Gam = G4.transpose(0, 2, 1, 3).reshape(N * ny, Nc * nu)
-        # Qbar = blkdiag(Q, ..., Q): Gam' Qbar is Gam' scaled by Q's diagonal (or by Q per block),
-        # never the dense (N ny)^2 product.
+        # Qbar = blkdiag(Q, ..., Q): Gam' Qbar is Gam' scaled by Q's diagonal (or by Q per block).
         if self._Q_diag is not None:
             GamTQ = Gam.T * np.tile(self._Q_diag, N)
         else:
             GamTQ = (self.Q.T @ Gam.reshape(N, ny, -1)).reshape(N * ny, -1).T  # (Qbar' Gam)'
         H = GamTQ @ Gam + self._H_const
-        H = 0.5 * (H + H.T)
-        c, info = dpotrf(H, lower=False, clean=False)  # LAPACK's Cholesky (cho_factor less its checks)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"Condense: the condensed Hessian is not positive definite (dpotrf info {info})")
-        low = False
-        return CondensedModel(
-            A=_frozen(A), B=_frozen(B), C=_frozen(C), D=_frozen(D), Phi=_sealed(Phi), Gam=_sealed(Gam),
-            W=_sealed(W), H=_sealed(H), H_factor=(_sealed(c), low), GamTQ=_sealed(np.ascontiguousarray(GamTQ)),
-            DdTR=self._DdTR, Rubar=self._Rubar)
+        return Phi, W, Gam, GamTQ, 0.5 * (H + H.T)
 
     def SetModel(self, A, B, C, D=None):
         """Convenience layer: condenses (A, B, C, D) and keeps it for `Solve`."""
@@ -213,9 +223,8 @@ class LinearMpc:
     # ---- the program (scratch) ------------------------------------------------------------------
     def Prepare(self, H=None, Gam=None):
         """Builds the scratch program (and daqp's reader of it) now, with H and Gam as its first
-        coefficients (default: identity and zeros; every solve sets its own): a controller calls
-        this at construction, so that its first solve does not pay the program's set-up (24 ms,
-        a deadline miss at the first constrained tick of a trot, measured)."""
+        coefficients (default: identity and zeros): a controller calls this at construction, so its
+        first solve does not pay the set-up (24 ms, a deadline miss in a trot, measured)."""
         n = self.Nc * self.nu
         H = np.eye(n) if H is None else H
         Gam = np.zeros((self.N * self.ny, n)) if Gam is None else Gam
@@ -333,8 +342,7 @@ class LinearMpc:
                 c, info = dpotrf(model.H[np.ix_(f, f)], lower=False, clean=False)
                 if info != 0:  # a principal block of H > 0 is positive definite: never
                     raise np.linalg.LinAlgError(f"SolveWith: the free moves' Hessian is not positive definite ({info})")
-                low = False
-                U_free[f], info = dpotrs(c, rhs, lower=low)
+                U_free[f], info = dpotrs(c, rhs, lower=False)
             else:
                 c, low = model.H_factor
                 U_free, info = dpotrs(c, -g, lower=low)  # LAPACK's back-substitution (cho_solve less its checks)

@@ -125,7 +125,7 @@ def _TaskKinematics(plant, context, frame, spatial: bool):
 
 
 def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None, free=None,
-                              task_inertias=True, spatial=()):
+                              task_inertias=True, spatial=(), tree=None):
     """Evaluates eqs. 5-10 at the context's state.
 
     Args:
@@ -138,15 +138,30 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
             task's Jbar, Lambda, J_dagger, mu and p (left None): a controller that needs only
             M^-1, C, G and the tasks' kinematics saves their cost.
         spatial: names (among `frames`) of the 6-D pose tasks (see the module docstring).
+        tree: a task_terms.TreeTaskTerms of this plant whose frames include `frames`: M, C, G and
+            the tasks' kinematics from its one compiled call (Drake's to 1e-12), not from the plant.
     """
     nv = plant.num_velocities()
     free = np.arange(nv) if free is None else np.asarray(free)
     selection = actuated_velocity_indices(plant) if selection is None else np.asarray(selection)
     sel = np.searchsorted(free, selection) if np.all(np.diff(free) > 0) else np.array(
         [int(np.nonzero(free == i)[0][0]) for i in selection])
-    M_full = plant.CalcMassMatrix(context)
-    C_full = plant.CalcBiasTerm(context)
-    G_full = -plant.CalcGravityGeneralizedForces(context)
+    if tree is None:
+        M_full = plant.CalcMassMatrix(context)
+        C_full = plant.CalcBiasTerm(context)
+        G_full = -plant.CalcGravityGeneralizedForces(context)
+        v_full = plant.GetVelocities(context)
+
+        def kinematics(name):
+            return _TaskKinematics(plant, context, _Frame(plant, name), name in spatial)
+    else:
+        x_full = plant.GetPositionsAndVelocities(context)
+        M_full, C_full, G_full, compiled = tree(x_full)
+        v_full = x_full[plant.num_positions():]
+
+        def kinematics(name):
+            J, Jdot_v, p_W, R_W = compiled[name]
+            return (J, Jdot_v, p_W, R_W) if name in spatial else (J[0:3], Jdot_v[0:3], p_W, None)
     M = M_full[np.ix_(free, free)]
     C, G = C_full[free], G_full[free]
     n = len(free)
@@ -154,11 +169,10 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     S[np.arange(len(sel)), sel] = 1.0
     Minv = np.linalg.inv(M)
     Minv = 0.5 * (Minv + Minv.T)
-    v_full = plant.GetVelocities(context)
     if not task_inertias:
         tasks = {}
         for name in frames:
-            J_full, Jdot_v, p_W, R_W = _TaskKinematics(plant, context, _Frame(plant, name), name in spatial)
+            J_full, Jdot_v, p_W, R_W = kinematics(name)
             xd = J_full @ v_full
             tasks[name] = TaskSpace(name, p_W, xd[0:3], J_full[:, free], Jdot_v, None, None, None, None, None, R_W,
                                     None if R_W is None else xd[3:6])
@@ -171,7 +185,7 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
     Mbar_inv = S @ Minv @ S.T  # = Mbar^-1 by eq. 6, no second inverse
     tasks = {}
     for name in frames:
-        J_full, Jdot_v, p_W, R_W = _TaskKinematics(plant, context, _Frame(plant, name), name in spatial)
+        J_full, Jdot_v, p_W, R_W = kinematics(name)
         J = J_full[:, free]
         Jbar = J @ S_dagger  # eq. 7
         Lambda = np.linalg.inv(Jbar @ Mbar_inv @ Jbar.T)  # eq. 10

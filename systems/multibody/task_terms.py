@@ -1,0 +1,156 @@
+"""The Operational Space Formulation's joint-space and task terms from the compiled floating tree
+(systems/multibody/floating_tree.py): M, C (= C(q, v) v), G (= -tau_g) and, per task frame, its
+origin's position, Jacobian and bias acceleration, in one compiled call. What
+`operational_space.CalcOperationalSpaceModel` otherwise asks of the plant through Python (three
+joint-space terms and three calls a task frame, ~15 calls a leg-MPC tick: measured 150 us at a
+settled trot's state, 300 in the loop); tests/test_task_terms.py holds it to Drake's to 1e-12.
+
+Per task frame E on body b (X_bE fixed in b; its origin P_W = R_Wb p_bE + p_Wb):
+- J (6 x nv, world): rows [translational; rotational], the translational row of dof i that of
+  the point (floating_tree.points_jacobian), the rotational row the dof's axis (w_c for the base's
+  rotation, 0 for its translation, a revolute's world axis a for each ancestor joint);
+- the bias acceleration Jdot v (6): from the spatial accelerations with q_ddot = 0 and no gravity
+  (Featherstone's, about the world origin O: the base's A_B = [0; v_WBo x w_WB], a child's
+  A_C = A_P + (V_P x s) q_dot), the point's a_P = a_O + alpha x P_W + w x v_P (v_P = v_O + w x P_W)
+  and the rotational alpha;
+- R_WE (3 x 3).
+G is the recursive Newton-Euler with v = 0 (every body accelerated by -g): f_b = I_b [0; -g],
+tau_i = s_i^T (the subtree's f); C is the tree's bias less G.
+"""
+
+import numpy as np
+
+from locosoil.systems.multibody import floating_tree
+from locosoil.systems.multibody.floating_tree import REVOLUTE, _base_subspace, _cross, _matvec, _motion_cross, \
+    _subspace_t, mass_matrix_and_bias
+from locosoil.systems.multibody.leg_dynamics import _matmul
+from locosoil.systems.multibody.serial_leg import FlushStaleCallers
+from locosoil.models.errors import ParameterError
+from locosoil.systems.multibody.tree_model import FootPoints, TreeArrays
+
+try:  # numba is the `fast` extra; without it the kernel is plain Python (slow, same results)
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True)
+def task_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, points, R_bE, M, C, G, J, Jdot_v, p_W, R_W):
+    """M (nv x nv), C, G (nv) and per task k (rows[k]: its body's row, points[k], R_bE[k]: its
+    frame in the body) J[k] (6 x nv), Jdot_v[k] (6), p_W[k] (3), R_W[k] (3 x 3) at plant state x
+    (see the module docstring), into the arrays given."""
+    nb = tree.shape[0]
+    R, p = np.empty((nb, 3, 3)), np.empty((nb, 3))
+    V, S, inertia = np.empty((nb, 6)), np.empty((nb, 6)), np.empty((nb, 6, 6))
+    mass_matrix_and_bias(x, nq, nv, tree, parent, kind, qi, vi, gravity, M, C, R, p, V, S, inertia)
+    # G: v = 0, every body accelerated by -g.
+    f = np.zeros((nb, 6))
+    Ag = np.zeros(6)
+    for k in range(3):
+        Ag[3 + k] = -gravity[k]
+    t6 = np.empty(6)
+    for b in range(nb):
+        _matvec(inertia[b], Ag, t6)
+        for k in range(6):
+            f[b, k] = t6[k]
+    for b in range(nb - 1, 0, -1):
+        for k in range(6):
+            f[parent[b], k] += f[b, k]
+    Sb = np.empty((6, 6))
+    _base_subspace(p[0], Sb)
+    _subspace_t(Sb, f[0], t6)
+    for k in range(6):
+        G[k] = t6[k]
+    for b in range(1, nb):
+        if kind[b] == REVOLUTE:
+            acc = 0.0
+            for k in range(6):
+                acc += S[b, k] * f[b, k]
+            G[vi[b]] = acc
+    for i in range(nv):
+        C[i] -= G[i]
+    # The spatial accelerations with q_ddot = 0, no gravity.
+    A = np.zeros((nb, 6))
+    t3 = np.empty(3)
+    _cross(x[nq + 3:nq + 6], x[nq:nq + 3], t3)
+    for k in range(3):
+        A[0, 3 + k] = t3[k]
+    for b in range(1, nb):
+        for k in range(6):
+            A[b, k] = A[parent[b], k]
+        if kind[b] == REVOLUTE:
+            _motion_cross(V[parent[b]], S[b], t6)
+            qd = x[nq + vi[b]]
+            for k in range(6):
+                A[b, k] += t6[k] * qd
+    P, vP, u = np.empty(3), np.empty(3), np.empty(3)
+    for k in range(rows.shape[0]):
+        b = rows[k]
+        _matvec(R[b], points[k], P)
+        for c in range(3):
+            P[c] += p[b, c]
+            p_W[k, c] = P[c]
+        _matmul(R[b], R_bE[k], R_W[k])
+        Jk = J[k]
+        Jk[:, :] = 0.0
+        d0, d1, d2 = P[0] - p[0, 0], P[1] - p[0, 1], P[2] - p[0, 2]
+        Jk[1, 0], Jk[2, 0] = -d2, d1  # the base: e_c x (P - p_B) for w_c, e_c for v_c; e_c rotational
+        Jk[0, 1], Jk[2, 1] = d2, -d0
+        Jk[0, 2], Jk[1, 2] = -d1, d0
+        for c in range(3):
+            Jk[c, 3 + c] = 1.0
+            Jk[3 + c, c] = 1.0
+        a = b
+        while a > 0:
+            if kind[a] == REVOLUTE:
+                _cross(S[a, 0:3], P, t3)
+                for c in range(3):
+                    Jk[c, vi[a]] = S[a, 3 + c] + t3[c]
+                    Jk[3 + c, vi[a]] = S[a, c]
+            a = parent[a]
+        # a_P = a_O + alpha x P + w x v_P, v_P = v_O + w x P
+        _cross(V[b, 0:3], P, t3)
+        for c in range(3):
+            vP[c] = V[b, 3 + c] + t3[c]
+        _cross(A[b, 0:3], P, t3)
+        _cross(V[b, 0:3], vP, u)
+        for c in range(3):
+            Jdot_v[k, c] = A[b, 3 + c] + t3[c] + u[c]
+            Jdot_v[k, 3 + c] = A[b, c]
+
+
+FlushStaleCallers(task_terms, sources=[floating_tree.__file__])  # its cache holds the tree's kernels
+
+
+class TreeTaskTerms:
+    """`task_terms` of `plant` for the frames named in `frames`: `(M, C, G, tasks)` of plant state x,
+    tasks by name as (J (6 x nv), Jdot_v (6), p_W (3), R_W (3 x 3)). Raises ParameterError for a
+    plant that is not a floating tree of revolute joints and welds (tree_model.TreeArrays)."""
+
+    def __init__(self, plant, frames):
+        tree, parent, kind, qi, vi, bodies = TreeArrays(plant)
+        self.frames = tuple(frames)
+        objs = [plant.GetFrameByName(name) for name in self.frames]
+        rows, points = FootPoints(plant, objs, bodies)
+        R_bE = np.array([f.GetFixedPoseInBodyFrame().rotation().matrix() for f in objs]).reshape(len(objs), 3, 3)
+        gravity = np.array(plant.gravity_field().gravity_vector(), float)
+        self._nq, self._nv, n = plant.num_positions(), plant.num_velocities(), len(objs)
+        self._arrays = (tree, parent, kind, qi, vi, gravity, rows, points, np.ascontiguousarray(R_bE))
+        self._n = n
+
+    def __call__(self, x):
+        nv, n = self._nv, self._n
+        M, C, G = np.empty((nv, nv)), np.empty(nv), np.empty(nv)
+        J, Jdot_v, p_W, R_W = np.empty((n, 6, nv)), np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+        task_terms(np.asarray(x, float), self._nq, nv, *self._arrays, M, C, G, J, Jdot_v, p_W, R_W)
+        return M, C, G, {name: (J[k], Jdot_v[k], p_W[k], R_W[k]) for k, name in enumerate(self.frames)}
+
+
+def CompiledTaskTerms(plant, frames):
+    """A TreeTaskTerms of `plant` for `frames`, or None where the plant is no floating tree of
+    revolute joints and welds (CalcOperationalSpaceModel then asks the plant)."""
+    try:
+        return TreeTaskTerms(plant, frames)
+    except ParameterError:
+        return None
