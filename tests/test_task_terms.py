@@ -105,3 +105,33 @@ def test_the_trunk_response_is_the_contact_consistent_dynamics(stance, rng):
             rhs[nv:] = -np.concatenate([t.Jdot_v for t in held])
         vdot = np.linalg.solve(K, rhs)[:nv]
         _close(Psi @ f + a0, vdot[0:6], 1e-9)
+
+
+@pytest.mark.parametrize("stance", [(1, 1, 1, 1), (1, 1, 1, 0), (1, 0, 0, 1), (0, 0, 0, 0)])
+def test_the_least_norm_forces_are_the_pseudo_inverse_s(stance, rng):
+    """leg_model.least_norm_forces (the leg MPC's input reference) is pinv(Psi) b, to 1e-9 of its
+    scale, whether Psi Psi^T is inverted (three feet or more) or solved by least squares (two)."""
+    from locosoil.systems.control.leg_model import least_norm_forces
+
+    Psi = rng.normal(size=(6, 12)) * np.repeat(np.array(stance, float), 3)
+    b = rng.normal(size=6)
+    u = least_norm_forces(Psi, b, int(sum(stance)))
+    _close(u, np.linalg.pinv(Psi, rcond=1e-9) @ b, 1e-9, 1.0)
+
+
+def test_the_torque_rows_bound_each_leg_s_torque(rng):
+    """leg_model.torque_rows: G f <= g on a foot's six rows is -tau_max <= -J^T f - tau_g <= tau_max,
+    row by row (the first three rows' slack is the torque's margin to its upper bound, the next
+    three's to its lower, to round-off)."""
+    from locosoil.systems.control.leg_model import torque_rows
+
+    J, tau_g, tau_max = rng.normal(size=(4, 3, 3)), rng.normal(size=12), rng.uniform(10, 50, size=12)
+    G, g, f = np.zeros((40, 12)), np.zeros(40), rng.normal(scale=20.0, size=12)
+    torque_rows(J, tau_g, tau_max, G, g)
+    for i in range(4):
+        tau = -J[i].T @ f[3 * i:3 * i + 3] - tau_g[3 * i:3 * i + 3]
+        rows = slice(10 * i + 4, 10 * i + 10)
+        slack = g[rows] - G[rows] @ f
+        np.testing.assert_allclose(slack, np.r_[tau_max[3 * i:3 * i + 3] - tau, tau_max[3 * i:3 * i + 3] + tau],
+                                   atol=1e-12)
+        assert not G[10 * i:10 * i + 4].any()  # the pyramid's rows are the caller's

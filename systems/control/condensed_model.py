@@ -91,6 +91,14 @@ def condense_state_output(A, B, N, Nc, q, H_const, Phi, W, Gam, GamTQ, H):
             H[r, c] = 0.5 * ((Hp[r, c] + H_const[r, c]) + (Hp[c, r] + H_const[c, r]))
 
 
+def WarmCondense() -> None:
+    """Loads (or compiles) condense_state_output on a 1-state model: an MPC calls this at set-up, so
+    that its first condensing does not pay numba's load."""
+    one = np.ones((1, 1))
+    condense_state_output(one, one, 2, 1, np.ones(1), one, np.empty((2, 1)), np.empty((2, 1)), np.empty((2, 1)),
+                          np.empty((1, 2)), np.empty((1, 1)))
+
+
 def zoh_discretize(A_c: np.ndarray, B_c: np.ndarray, T: float):
     """Zero-order-hold discretization (exact, by the matrix exponential of [[A, B], [0, 0]])."""
     from scipy.linalg import expm

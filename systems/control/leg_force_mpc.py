@@ -49,7 +49,8 @@ from pydrake.math import RotationMatrix
 from locosoil.models.robots.robot import LEG_NAMES, effort_limits, foot_frame_name, leg_velocity_indices
 from locosoil.models.soils.terrains import SoilParameters
 from locosoil.systems.control.mpc_controller import MpcController, MpcMemory, MpcModel
-from locosoil.systems.control.leg_model import N_FEET, NX, LegModel, friction_pyramid, trunk_response
+from locosoil.systems.control.leg_model import (N_FEET, NX, LegModel, friction_pyramid, least_norm_forces, torque_rows,
+                                                trunk_response, WarmLegModel)
 from locosoil.systems.control.linear_mpc import LinearMpc, MpcHorizon
 from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
 from locosoil.systems.multibody.task_terms import CompiledTaskTerms
@@ -149,6 +150,7 @@ class LegForceMpc(MpcController):
             G_u=np.zeros((self._n_general, 3 * N_FEET)), g_u=np.zeros(self._n_general), solver=params.solver,
         )
         self._mpc.Prepare()  # the QP's program built now, not in the first tick that needs it
+        WarmLegModel()  # and the model's kernels loaded
         self._state_port = self.DeclareVectorInputPort("state", self._nq + self._nv)
         self._estimate_port = self.DeclareVectorInputPort("soil_estimate", ESTIMATE_SIZE)
         # Discrete state: held outputs, the estimator, the last measurement and drift, the
@@ -285,10 +287,7 @@ class LegForceMpc(MpcController):
         # The input reference: least-norm forces that hold the trunk still (Psi f + a0 + d = 0),
         # over the stance feet (Psi's swing columns are zero): Psi^T (Psi Psi^T)^-1 b, or the
         # pseudo-inverse's where two feet cannot give Psi full row rank.
-        b = -(a0 + d_hat)
-        PPt = Psi @ Psi.T
-        u_ref = Psi.T @ (np.linalg.solve(PPt, b) if stance.sum() > 2 else np.linalg.lstsq(PPt, b, rcond=1e-9)[0]) \
-            if stance.any() else np.zeros(3 * N_FEET)
+        u_ref = least_norm_forces(Psi, -(a0 + d_hat), int(stance.sum()))  # compiled (leg_model)
         if u_prev is None:
             u_prev = u_ref
         # Constraints per move: friction pyramid and torque limits through J^T.
@@ -302,15 +301,7 @@ class LegForceMpc(MpcController):
             else:
                 G[10 * i:10 * i + 4, 3 * i:3 * i + 3] = friction_pyramid(mu[i], ground_gradient(self._terrain, *xy[i]))
         g = np.zeros(self._n_general)
-        tau_max = self._tau_max
-        for i in range(N_FEET):
-            c, row = slice(3 * i, 3 * i + 3), 10 * i + 4
-            JT = J_leg[i].T  # 3 x 3
-            tg = tau_g[self._leg_v[3 * i:3 * i + 3]]
-            G[row:row + 3, c] = -JT
-            g[row:row + 3] = tau_max[3 * i:3 * i + 3] + tg
-            G[row + 3:row + 6, c] = JT
-            g[row + 3:row + 6] = tau_max[3 * i:3 * i + 3] - tg
+        torque_rows(np.array(J_leg), tau_g[self._leg_v], self._tau_max, G, g)  # compiled (leg_model)
         u_lo, u_hi = self._MoveBounds(context, stance)
         y_max = self._y_max.copy()  # the sinkage bound, or a foot's depth where it is deeper
         y_max[12:] = np.maximum(y_max[12:], d)

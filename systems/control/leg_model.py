@@ -129,3 +129,41 @@ def trunk_response(Minv, h, J, Jdot_v, stance, leg_v, Psi, a0):
                     acc += P6[r, v] * J[i, c, v]
                 Psi[r, 3 * i + c] = -acc
     a0[:] = P6 @ rhs - X @ jdot_v
+
+
+@njit(cache=True)
+def least_norm_forces(Psi, b, stance_count):
+    """The forces (12) that give the trunk the acceleration b (6) at least norm, Psi^T (Psi Psi^T)^-1 b
+    (Psi's swing columns are zero), or by the pseudo-inverse (rcond 1e-9) where two feet or fewer
+    cannot give Psi Psi^T full rank; zero with every foot in the air."""
+    if stance_count == 0:
+        return np.zeros(Psi.shape[1])
+    PPt = Psi @ Psi.T
+    if stance_count > 2:
+        return Psi.T @ np.linalg.solve(PPt, b)
+    return Psi.T @ np.linalg.lstsq(PPt, b, rcond=1e-9)[0]
+
+
+@njit(cache=True)
+def torque_rows(J_leg, tau_g, tau_max, G, g):
+    """Each foot's torque-limit rows of the leg MPC into rows 10 i + 4 .. 10 i + 9 of G (40 x 12) and
+    g (40): -tau_max <= -J_i^T f_i - tau_g,i <= tau_max, from the legs' J_i (4 x 3 x 3, world, the
+    leg's own joints), tau_g (12) and tau_max (12, N m)."""
+    for i in range(J_leg.shape[0]):
+        row = 10 * i + 4
+        for r in range(3):
+            for c in range(3):
+                G[row + r, 3 * i + c] = -J_leg[i, c, r]
+                G[row + 3 + r, 3 * i + c] = J_leg[i, c, r]
+            g[row + r] = tau_max[3 * i + r] + tau_g[3 * i + r]
+            g[row + 3 + r] = tau_max[3 * i + r] - tau_g[3 * i + r]
+
+
+def WarmLegModel() -> None:
+    """Loads (or compiles) this module's kernels on inputs of their types: the leg MPC calls this at
+    construction, so that its first tick does not pay numba's load (tens of ms a process)."""
+    J, Psi, a0 = np.zeros((4, 3, 6)), np.zeros((6, 12)), np.zeros(6)
+    J[:, :, 3:6] = np.eye(3)
+    trunk_response(np.eye(6), np.zeros(6), J, np.zeros((4, 3)), np.arange(4) == 0, np.arange(12) % 6, Psi, a0)
+    least_norm_forces(np.ones((6, 12)), np.ones(6), 2)
+    torque_rows(np.zeros((4, 3, 3)), np.zeros(12), np.ones(12), np.zeros((40, 12)), np.zeros(40))

@@ -15,14 +15,14 @@ Two layers:
   `SolveWith(model, x0, r, u_prev, plan=...)` one step from it, with the last plan (warm start,
   fallback) passed in and the new one returned: nothing of the run is kept in the object;
 - convenient, for scripts and analysis: `SetModel` keeps one model and `Solve` the last plan.
-Each solve first takes the unconstrained minimizer U = -H^-1 g (one back-substitution; with
-inputs whose bounds coincide, such as a swing foot's zero force, the minimizer over the others
-with those held): the QP is convex, so when U satisfies every constraint it is the optimum,
-exactly, and the solver is skipped. Otherwise one MathematicalProgram, built once, gets the model's cost Hessian and output
-rows (when its model changed), the linear cost term and the bounds in place, and the reused
+Each solve first takes the unconstrained minimizer U = -H^-1 g (one back-substitution; with inputs
+whose bounds coincide, such as a swing foot's zero force, the minimizer over the others with those
+held): the QP is convex, so when U satisfies every constraint it is the optimum, exactly, and the
+solver is skipped. Otherwise one MathematicalProgram, built once, gets the model's cost Hessian and
+output rows (when its model changed), the linear cost term and the bounds in place, and the reused
 solver starts from the shifted last plan. The program is scratch: every coefficient it is solved
-with is set from the call's arguments. A failed solve returns the shifted previous plan
-(`status` says which) and never raises.
+with is set from the call's arguments. A failed solve returns the shifted previous plan (`status`
+says which) and never raises.
 """
 
 import copy
@@ -33,7 +33,7 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 from scipy.linalg.lapack import dpotrf, dpotrs
 
-from locosoil.systems.control.condensed_model import CondensedModel, _frozen, _sealed, condense_state_output
+from locosoil.systems.control.condensed_model import CondensedModel, WarmCondense, _frozen, _sealed, condense_state_output
 from locosoil.systems.control.dense_qp import ProgramQpReader, SolveDaqp, WarmDaqp, daqp_available
 
 STATUS_OPTIMAL = 0
@@ -113,7 +113,7 @@ class LinearMpc:
         self._DdTR = _frozen(self._Dd.T @ self._Rbar)
         self._H_const = self._DdTR @ self._Dd + self._Rubar
         self._Rubar = _frozen(self._Rubar)
-        self._Q_diag = np.diag(self.Q) if np.count_nonzero(self.Q - np.diag(np.diag(self.Q))) == 0 else None
+        self._Q_diag = np.ascontiguousarray(np.diag(self.Q)) if np.count_nonzero(self.Q - np.diag(np.diag(self.Q))) == 0 else None
         self._U_lb, self._U_ub = np.tile(self.u_min, Nc), np.tile(self.u_max, Nc)
         n = N * ny
         self._y_lo = np.tile(self.y_min, N) if self.y_min is not None else np.full(n, -np.inf)
@@ -124,8 +124,7 @@ class LinearMpc:
         self._prog = self._loaded = None
         self._reader = self._reader_prog = None  # daqp: the scratch program's QP reader
         # The convenience layer's model and last plan (SetModel / Solve), unused by SolveWith.
-        self.model = None
-        self._prev_plan = None
+        self.model, self._prev_plan = None, None
         self.force_failure = False  # convenience layer: the next Solve calls fail
         self.last_method = None  # convenience layer: what gave the last Solve's plan
 
@@ -245,6 +244,7 @@ class LinearMpc:
             n = len(self._output_rows)
             self._output = prog.AddLinearConstraint(Gam[self._output_rows], np.full(n, -np.inf), np.full(n, np.inf), U)
         self._prog, self._U, self._loaded = prog, U, None
+        WarmCondense()  # and the condensing's kernel loaded
         if self._solver_name == "daqp":
             self._reader, self._reader_prog = ProgramQpReader(prog), prog
             WarmDaqp()

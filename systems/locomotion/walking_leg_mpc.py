@@ -98,11 +98,33 @@ def body_velocity(command: WalkCommand, start: float, t: float) -> np.ndarray:
     return command_scale(command, start, t) * np.array([command.speed, command.lateral, command.yaw_rate])
 
 
+def _body_velocity_floats(command: WalkCommand, start: float, t: float) -> tuple:
+    """body_velocity's three values as floats (the same arithmetic, in the same order)."""
+    if command.segments:
+        vx = vy = wz = 0.0
+        for g in command.segments:
+            k = _trapezoid(g.start_time, g.stop_time, command.accel_time, t)
+            vx, vy, wz = vx + k * g.speed, vy + k * g.lateral, wz + k * g.yaw_rate
+        return vx, vy, wz
+    k = command_scale(command, start, t)
+    return k * command.speed, k * command.lateral, k * command.yaw_rate
+
+
 def commanded_velocity(command: WalkCommand, start: float, t: float, yaw: float):
     """(v_W (2), yaw rate) commanded at t with the heading `yaw` (rad)."""
-    vx, vy, wz = body_velocity(command, start, t)
+    vx, vy, wz = _body_velocity_floats(command, start, t)
     c, n = math.cos(yaw), math.sin(yaw)
     return np.array([c * vx - n * vy, n * vx + c * vy]), wz
+
+
+def commanded_velocities(command: WalkCommand, start: float, times, yaw: float):
+    """commanded_velocity at each of `times` with one heading: (v_W (n x 2), yaw rates (n))."""
+    c, n = math.cos(yaw), math.sin(yaw)
+    v, wz = np.empty((len(times), 2)), np.empty(len(times))
+    for i, t in enumerate(times):
+        vx, vy, wz[i] = _body_velocity_floats(command, start, t)
+        v[i, 0], v[i, 1] = c * vx - n * vy, n * vx + c * vy
+    return v, wz
 
 
 def reference_path(command: WalkCommand, start: float, period: float, t_end: float, yaw0: float = 0.0):
@@ -194,14 +216,13 @@ class WalkingLegMpc(LegForceMpc):
             _, gr, gp = plane if plane is not None else support_plane(self._terrain, p_ref[0], p_ref[1], yaw, self._hips)
             a, b, c, s = -math.tan(gp), math.tan(gr), math.cos(yaw), math.sin(yaw)
             rise = np.array([a * c - b * s, a * s + b * c])
-        for k in range(self._mpc.N):
-            tk = t + (k + 1) * T
-            v, wz = commanded_velocity(self._command, start, tk, yaw)
-            r[k, 0:2] = v * (k + 1) * T
-            r[k, 2] = rise @ r[k, 0:2]
-            r[k, 5] = wz * (k + 1) * T
-            r[k, 8] = wz
-            r[k, 9:11] = v
-            r[k, 11] = rise @ v
+        moves = np.arange(1, self._mpc.N + 1)  # each move's end is moves T from now
+        v, wz = commanded_velocities(self._command, start, [t + k * T for k in range(1, self._mpc.N + 1)], yaw)
+        r[:, 0:2] = v * moves[:, None] * T
+        r[:, 2] = rise[0] * r[:, 0] + rise[1] * r[:, 1]
+        r[:, 5] = wz * moves * T
+        r[:, 8] = wz
+        r[:, 9:11] = v
+        r[:, 11] = rise[0] * v[:, 0] + rise[1] * v[:, 1]
         return p_ref, R_ref, r
 

@@ -138,6 +138,7 @@ class TreeTaskTerms:
         self._nq, self._nv, n = plant.num_positions(), plant.num_velocities(), len(objs)
         self._arrays = (tree, parent, kind, qi, vi, gravity, rows, points, np.ascontiguousarray(R_bE))
         self._n = n
+        self(plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))  # the kernel loaded now, not at a first tick
 
     def __call__(self, x):
         nv, n = self._nv, self._n
