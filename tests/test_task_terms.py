@@ -54,9 +54,10 @@ def test_the_osf_model_is_the_same_from_the_compiled_tree(robot, rng):
              dict(frames=(END_EFFECTOR,), selection=arm_v, free=arm_v, spatial=(END_EFFECTOR,))]
     for _ in range(3):
         plant.SetPositionsAndVelocities(ctx, _random_state(plant, rng))
-        for case in cases:
-            ref = CalcOperationalSpaceModel(plant, ctx, **case)
-            got = CalcOperationalSpaceModel(plant, ctx, tree=CompiledTaskTerms(plant, case["frames"]), **case)
+        for case, tree_frames in [(c, f) for c in cases for f in (c["frames"], TASK_FRAMES)]:
+            ref = CalcOperationalSpaceModel(plant, ctx, **case)  # the tree's frames the model's (the whole
+            # model compiled) or more (the tree's terms, the model in numpy)
+            got = CalcOperationalSpaceModel(plant, ctx, tree=CompiledTaskTerms(plant, tree_frames), **case)
             for key in ("M", "Minv", "C", "G", "Mbar", "S_dagger", "Cbar", "Gbar"):
                 if getattr(ref, key) is not None:
                     _close(getattr(got, key), getattr(ref, key), 1e-9, 1.0)

@@ -139,13 +139,16 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
             M^-1, C, G and the tasks' kinematics saves their cost.
         spatial: names (among `frames`) of the 6-D pose tasks (see the module docstring).
         tree: a task_terms.TreeTaskTerms of this plant whose frames include `frames`: M, C, G and
-            the tasks' kinematics from its one compiled call (Drake's to 1e-12), not from the plant.
+            the tasks' kinematics from its one compiled call (Drake's to 1e-12), not from the plant;
+            where its frames are `frames`, the whole model (task_terms.osf_arrays, compiled).
     """
     nv = plant.num_velocities()
     free = np.arange(nv) if free is None else np.asarray(free)
     selection = actuated_velocity_indices(plant) if selection is None else np.asarray(selection)
     sel = np.searchsorted(free, selection) if np.all(np.diff(free) > 0) else np.array(
         [int(np.nonzero(free == i)[0][0]) for i in selection])
+    if tree is not None and tuple(frames) == tree.frames:  # the whole model in one compiled call
+        return _CompiledModel(plant, context, tree, frames, free, sel, task_inertias, spatial)
     if tree is None:
         M_full = plant.CalcMassMatrix(context)
         C_full = plant.CalcBiasTerm(context)
@@ -198,4 +201,22 @@ def CalcOperationalSpaceModel(plant, context, frames=TASK_FRAMES, selection=None
         xd = J_full @ v_full
         tasks[name] = TaskSpace(name, p_W, xd[0:3], J, Jdot_v, Jbar, Lambda, J_dagger, mu, p, R_W,
                                 None if R_W is None else xd[3:6])
+    return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)
+
+
+def _CompiledModel(plant, context, tree, frames, free, sel, task_inertias, spatial):
+    """CalcOperationalSpaceModel from `tree`'s two compiled calls (task_terms: the tree's terms, then
+    task_terms.osf_arrays, the same equations)."""
+    x = plant.GetPositionsAndVelocities(context)
+    arrays, p_W, R_W, Jdot_v = tree.Model(x, frames, free, sel, task_inertias, spatial)
+    M, Minv, C, G, S, xd, J, Mbar, S_dagger, Cbar, Gbar, Jbar, Lam, Jdag, mu, p = arrays
+    ti = bool(task_inertias)
+    tasks = {}
+    for k, name in enumerate(frames):
+        r = 6 if name in spatial else 3
+        tasks[name] = TaskSpace(name, p_W[k], xd[k, 0:3], J[k, :r], Jdot_v[k, :r], Jbar[k, :r] if ti else None,
+                                Lam[k, :r, :r] if ti else None, Jdag[k, :, :r] if ti else None, mu[k, :r] if ti else None,
+                                p[k, :r] if ti else None, R_W[k] if r == 6 else None, xd[k, 3:6] if r == 6 else None)
+    if not ti:
+        Mbar = S_dagger = Cbar = Gbar = None
     return OperationalSpaceModel(free, sel, M, Minv, C, G, S, Mbar, S_dagger, Cbar, Gbar, tasks)

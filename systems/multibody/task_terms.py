@@ -120,7 +120,65 @@ def task_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, points, R_b
             Jdot_v[k, 3 + c] = A[b, c]
 
 
-FlushStaleCallers(task_terms, sources=[floating_tree.__file__])  # its cache holds the tree's kernels
+@njit(cache=True)
+def osf_arrays(M_full, C_full, G_full, J_full, Jdot_v, rows, free, sel, v_full, task_inertias):
+    """CalcOperationalSpaceModel's arrays (operational_space's module docstring, eqs. 5-10) from the
+    joint-space terms and the tasks' J (n x 6 x nv) and Jdot v (n x 6), task k's first rows[k] rows
+    (3: a position task, 6: a pose), restricted to the velocities `free`, `sel` (indices into free)
+    actuated: (M, Minv, C, G, S, xd (n x 6: J v), J (n x 6 x n_free)) and, with task_inertias,
+    (Mbar, S_dagger, Cbar, Gbar, Jbar (n x 6 x n_sel), Lambda (n x 6 x 6), J_dagger (n x n_sel x
+    6), mu, p (n x 6)); without, those are empty."""
+    nf, ns, nt = free.size, sel.size, rows.size
+    M, C, G = np.empty((nf, nf)), np.empty(nf), np.empty(nf)
+    for a in range(nf):
+        C[a], G[a] = C_full[free[a]], G_full[free[a]]
+        for b in range(nf):
+            M[a, b] = M_full[free[a], free[b]]
+    Mi = np.linalg.inv(M)
+    Minv = 0.5 * (Mi + Mi.T)
+    S = np.zeros((ns, nf))
+    for a in range(ns):
+        S[a, sel[a]] = 1.0
+    J, xd = np.zeros((nt, 6, nf)), np.zeros((nt, 6))
+    for k in range(nt):
+        for r in range(rows[k]):
+            acc = 0.0
+            for c in range(v_full.size):
+                acc += J_full[k, r, c] * v_full[c]
+            xd[k, r] = acc
+            for a in range(nf):
+                J[k, r, a] = J_full[k, r, free[a]]
+    Jbar, Lam, Jdag, mu, p = np.zeros((nt, 6, ns)), np.zeros((nt, 6, 6)), np.zeros((nt, ns, 6)), np.zeros((nt, 6)), \
+        np.zeros((nt, 6))
+    if not task_inertias:
+        e = np.empty((0, 0))
+        return M, Minv, C, G, S, xd, J, e, e, np.empty(0), np.empty(0), Jbar, Lam, Jdag, mu, p
+    Mbar_inv = np.empty((ns, ns))  # S M^-1 S^T: M^-1's actuated block
+    for a in range(ns):
+        for b in range(ns):
+            Mbar_inv[a, b] = Minv[sel[a], sel[b]]
+    Mb = np.linalg.inv(Mbar_inv)  # eq. 6
+    Mbar = 0.5 * (Mb + Mb.T)
+    S_dagger = Minv @ np.ascontiguousarray(S.T) @ Mbar  # eq. 6
+    Cbar, Gbar = S_dagger.T @ C, S_dagger.T @ G  # eq. 7
+    P_base = np.eye(nf) - S_dagger @ S  # the unactuated drift
+    PMC, PMG = P_base @ (Minv @ C), P_base @ (Minv @ G)
+    for k in range(nt):
+        r = rows[k]
+        Jk = np.ascontiguousarray(J[k, :r])
+        Jb = Jk @ S_dagger  # eq. 7
+        L = np.linalg.inv(Jb @ Mbar_inv @ np.ascontiguousarray(Jb.T))  # eq. 10
+        L = 0.5 * (L + L.T)
+        Jd = Mbar_inv @ np.ascontiguousarray(Jb.T) @ L
+        h_v = Jdot_v[k, :r] - Jk @ PMC
+        h_g = -(Jk @ PMG)
+        Jbar[k, :r], Lam[k, :r, :r], Jdag[k, :, :r] = Jb, L, Jd
+        mu[k, :r] = Jd.T @ Cbar - L @ h_v
+        p[k, :r] = Jd.T @ Gbar - L @ h_g
+    return M, Minv, C, G, S, xd, J, Mbar, S_dagger, Cbar, Gbar, Jbar, Lam, Jdag, mu, p
+
+
+FlushStaleCallers(task_terms, osf_arrays, sources=[floating_tree.__file__])  # their cache holds the tree's kernels
 
 
 class TreeTaskTerms:
@@ -138,14 +196,30 @@ class TreeTaskTerms:
         self._nq, self._nv, n = plant.num_positions(), plant.num_velocities(), len(objs)
         self._arrays = (tree, parent, kind, qi, vi, gravity, rows, points, np.ascontiguousarray(R_bE))
         self._n = n
-        self(plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))  # the kernel loaded now, not at a first tick
+        x0 = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())  # the kernels loaded now, not at a first tick
+        self.Model(x0, self.frames, np.arange(self._nv), np.arange(6, self._nv), True, ())
 
     def __call__(self, x):
+        M, C, G, J, Jdot_v, p_W, R_W = self._Terms(x)
+        return M, C, G, {name: (J[k], Jdot_v[k], p_W[k], R_W[k]) for k, name in enumerate(self.frames)}
+
+    def _Terms(self, x):
         nv, n = self._nv, self._n
         M, C, G = np.empty((nv, nv)), np.empty(nv), np.empty(nv)
         J, Jdot_v, p_W, R_W = np.empty((n, 6, nv)), np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
         task_terms(np.asarray(x, float), self._nq, nv, *self._arrays, M, C, G, J, Jdot_v, p_W, R_W)
-        return M, C, G, {name: (J[k], Jdot_v[k], p_W[k], R_W[k]) for k, name in enumerate(self.frames)}
+        return M, C, G, J, Jdot_v, p_W, R_W
+
+    def Model(self, x, frames, free, sel, task_inertias: bool, spatial):
+        """(osf_arrays' sixteen, p_W (n x 3), R_W (n x 3 x 3), Jdot_v (n x 6)) at plant state x for
+        `frames` (all of this object's, in its order; `spatial` the pose tasks among them)."""
+        if tuple(frames) != self.frames:
+            raise ValueError(f"frames {tuple(frames)}: this TreeTaskTerms holds {self.frames}")
+        M, C, G, J, Jdot_v, p_W, R_W = self._Terms(x)
+        rows = np.array([6 if f in spatial else 3 for f in self.frames], np.int64)
+        out = osf_arrays(M, C, G, J, Jdot_v, rows, np.asarray(free, np.int64), np.asarray(sel, np.int64),
+                         np.ascontiguousarray(x[self._nq:], float), bool(task_inertias))
+        return out, p_W, R_W, Jdot_v
 
 
 def CompiledTaskTerms(plant, frames):
