@@ -220,3 +220,18 @@ def test_the_contact_plan_is_in_stance_at_every_sample(gait):
         for t in np.r_[rng.uniform(0.0, 6.0, 300), np.arange(0.0, 6.0, 0.02)]:
             plan = s.contact_plan(t, 0.02, 10)
             assert np.array_equal(plan, [[s.in_stance(leg, t + k * 0.02) for leg in LEG_NAMES] for k in range(10)])
+
+
+@pytest.mark.parametrize("gait", sorted(GAIT_TABLE))
+def test_the_compiled_swing_windows_are_swing_window_s_bits(gait):
+    """GaitSchedule.swing_windows (swing_kernel, compiled: the swing controller's) equals
+    swing_window leg by leg, bit for bit (NaN for stance), at every 0.1 ms over 3 s from before the
+    start to past the stop, and with an odd period."""
+    for period in (None, 0.37):
+        s = GaitSchedule(GaitParams(gait=gait, period=period, start_time=0.5, stop_time=2.5))
+        out = np.zeros((4, 2))
+        for t in np.arange(0.0, 3.0, 1e-4):
+            s.swing_windows(t, out)
+            for i, leg in enumerate(LEG_NAMES):
+                w = s.swing_window(leg, t)
+                assert (math.isnan(out[i, 0]) and math.isnan(out[i, 1])) if w is None else tuple(out[i]) == w

@@ -16,7 +16,7 @@ LAYERS = ("models", "systems", "analysis", "diagrams")  # each may import only f
 # own `__init__.py`, its public face (`from locosoil.systems import foot_force`), is above them all.
 ROOMS = {
     "models": {"robots": 0, "soils": 0, "ground": 0},
-    "systems": {"multibody": 0, "scene": 0, "soil": 1, "sensing": 1, "estimation": 2, "control": 2,
+    "systems": {"multibody": 0, "scene": 1, "soil": 1, "sensing": 1, "estimation": 2, "control": 2,
                 "locomotion": 3},
     "analysis": {"outcome": 0, "dynamics": 0, "reports": 1, "figures": 1},
     "diagrams": {"scenario": 0, "builders": 1, "experiments": 2, "bench": 3, "cli": 4},

@@ -136,3 +136,18 @@ def test_the_torque_rows_bound_each_leg_s_torque(rng):
         np.testing.assert_allclose(slack, np.r_[tau_max[3 * i:3 * i + 3] - tau, tau_max[3 * i:3 * i + 3] + tau],
                                    atol=1e-12)
         assert not G[10 * i:10 * i + 4].any()  # the pyramid's rows are the caller's
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_end_effector_position_is_drake_s(robot, rng):
+    """EndEffectorPosition (the compiled arm chain from the state) against the frame's pose in
+    Drake, to 1e-12 m (measured 1e-16)."""
+    from locosoil.systems.scene.end_effector_position import EndEffectorPosition
+
+    plant = _station(robot)[0]
+    ee, ctx = EndEffectorPosition(plant), plant.CreateDefaultContext()
+    for _ in range(3):
+        x = _random_state(plant, rng)
+        plant.SetPositionsAndVelocities(ctx, x)
+        np.testing.assert_allclose(ee.PositionAt(x), plant.GetFrameByName(END_EFFECTOR).CalcPoseInWorld(ctx).translation(),
+                                   rtol=0, atol=1e-12)

@@ -117,6 +117,14 @@ class SoilEstimator(LeafSystem):
         self.DeclareVectorOutputPort("foot_forces", 3 * N_FEET,
                                      lambda c, o: o.SetFromVector(c.get_discrete_state(self._xd).value()[S["forces"]]),
                                      {self.discrete_state_ticket(self._xd)})
+        # Its kernels loaded now (two updates of a context of its own, the first only starts), not at a
+        # run's first update (measured: 40-70 ms of a trot's first 50 ms).
+        warm = self.CreateDefaultContext()
+        self._state.FixValue(warm, x0[S["x_prev"]])
+        self._actuation.FixValue(warm, np.zeros(plant.num_actuators()))
+        self._contact.FixValue(warm, np.zeros(N_FEET))
+        for _ in range(2):
+            self._Update(warm, warm.get_mutable_discrete_state())
 
     def _Update(self, context, discrete_state):
         S = self._S

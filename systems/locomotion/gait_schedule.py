@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from locosoil.models.robots.robot import LEG_NAMES
-from locosoil.systems.locomotion.swing_kernel import raibert_xy, step_over_point, swing_point
+from locosoil.systems.locomotion.swing_kernel import raibert_xy, step_over_point, swing_point, swing_windows
 
 GAIT_TABLE = {
     "trot": (0.40, 0.50, {"front_left": 0.0, "front_right": 0.5, "rear_left": 0.5, "rear_right": 0.0}),
@@ -74,6 +74,7 @@ class GaitSchedule:
         self.period = float(params.period or period)
         self.duty = float(params.duty if params.duty is not None else duty)
         self.offsets = dict(offsets)
+        self._offsets = np.array([self.offsets[leg] for leg in LEG_NAMES])
         if not (0.0 < self.duty <= 1.0 and self.period > 0.0):
             raise ValueError(f"duty = {self.duty!r}, period = {self.period!r}: allowed 0 < duty <= 1, period > 0")
         width = params.stance_width if params.stance_width is not None else STANCE_WIDTH.get(params.gait, 1.0)
@@ -110,6 +111,13 @@ class GaitSchedule:
         if t_lift < p.start_time - 1e-12 or t_lift >= p.stop_time:
             return None  # the gait had not started at that lift-off, or it had stopped
         return t_lift, p.start_time + (k + 1 - self.offsets[leg]) * self.period
+
+    def swing_windows(self, t: float, out: np.ndarray) -> np.ndarray:
+        """swing_window of every leg (LEG_NAMES order) into `out` (4 x 2; NaN: in stance), compiled
+        (swing_kernel.swing_windows: the same bits)."""
+        p = self.params
+        swing_windows(float(t), float(p.start_time), float(p.stop_time), self.period, self.duty, self._offsets, out)
+        return out
 
     def in_stance(self, leg: str, t: float) -> bool:
         return self.swing_window(leg, t) is None

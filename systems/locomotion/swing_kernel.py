@@ -36,6 +36,25 @@ GRAVITY = 9.81  # m/s^2, the capture point's
 
 
 @njit(cache=True)
+def swing_windows(t, start, stop, period, duty, offsets, windows):
+    """GaitSchedule.swing_window of each leg (offsets: the legs' phase offsets) into windows (n x 2):
+    [t_liftoff, t_touchdown] of the swing a leg is in at t, or NaN (in stance); the same arithmetic,
+    in the same order, so the same bits."""
+    for i in range(offsets.shape[0]):
+        windows[i, 0] = windows[i, 1] = np.nan
+        if duty >= 1.0 or t < start:
+            continue
+        u = (t - start) / period + offsets[i]
+        k = math.floor(u)
+        if u - k < duty:
+            continue
+        t_lift = start + (k + duty - offsets[i]) * period
+        if t_lift < start - 1e-12 or t_lift >= stop:
+            continue
+        windows[i, 0], windows[i, 1] = t_lift, start + (k + 1 - offsets[i]) * period
+
+
+@njit(cache=True)
 def minimum_jerk(s):
     """(r, r_dot, r_ddot) of the minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 per unit s."""
     s = min(max(s, 0.0), 1.0)

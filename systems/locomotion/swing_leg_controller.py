@@ -120,6 +120,11 @@ class SwingLegController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self._p.period, 0.0, self._Update)
         self.DeclareStateOutputPort("leg_torque", self._tau)
         self.DeclareStateOutputPort("contact", self._contact)
+        # Its kernels loaded now (one update of a context of its own), not at a run's first update.
+        warm = self.CreateDefaultContext()
+        self._state.FixValue(warm, plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))
+        self._mpc.FixValue(warm, np.zeros(3 * N_FEET))
+        self._Update(warm, warm.get_mutable_discrete_state())
 
     def _Update(self, context, discrete_state):
         p, t = self._p, context.get_time()
@@ -131,15 +136,14 @@ class SwingLegController(LeafSystem):
         R_WB = rotation_from_quaternion(x[0:4])
         yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
         commands = {}  # the command at each touchdown time asked (both feet of a pair share one)
-        for i, leg in enumerate(LEG_NAMES):
-            window = schedule.swing_window(leg, t)
-            if window is None:
-                W[i] = math.nan
+        schedule.swing_windows(t, W)  # NaN rows: in stance
+        for i in range(N_FEET):
+            t_td = W[i, 1]
+            if math.isnan(t_td):
                 continue
-            W[i] = window
-            if window[1] not in commands:
-                commands[window[1]] = commanded_velocity(self._command, schedule.params.start_time, window[1], yaw)[0]
-            v_cmd[i] = commands[window[1]]
+            if t_td not in commands:
+                commands[t_td] = commanded_velocity(self._command, schedule.params.start_time, t_td, yaw)[0]
+            v_cmd[i] = commands[t_td]
         pressing = (self._forces.Eval(context)[2::3] > p.stance_force if self._forces.HasValue(context)
                     else self._not_pressing).astype(float)
         prm = self._prm

@@ -376,6 +376,9 @@ def SoilContactForce_(T):
 
         def _CalcContactState(self, context, output: BasicVector):
             sol = self._solution.Eval(context)
+            if self._kernel and self._float:  # per foot [d, d_dot, f, p]: the kernel's depth and out[:, 0:6]
+                output.SetFromVector(np.hstack([sol.depth, sol.out[:, 0:6]]).ravel())
+                return
             y = []
             for i in range(len(self._feet)):
                 p, u = sol.p[i], sol.u[i]
