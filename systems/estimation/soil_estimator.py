@@ -130,14 +130,14 @@ class SoilEstimator(LeafSystem):
         S = self._S
         # In place: Drake hands the update the current discrete state's values (a copy of them).
         xd = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
-        x = np.array(self._state.Eval(context))
+        x = self._state.Eval(context)  # Eval gives its own writeable copy
         if xd[S["started"]][0] == 0.0:
             xd[S["x_prev"]], xd[S["started"]] = x, 1.0
             return
         o = self._observer
-        estimator_sample(xd, self._at, x, np.array(self._actuation.Eval(context)), self._half_feedback, self._h,
+        estimator_sample(xd, self._at, x, self._actuation.Eval(context), self._half_feedback, self._h,
                          self._nq, self._chain, self._qi, self._vi, o.inertia, o.joint_terms, o.gravity, o.B_legs,
-                         np.array(self._contact.Eval(context)), self._grid, self._meta, self._normal_prm,
+                         self._contact.Eval(context), self._grid, self._meta, self._normal_prm,
                          self._traction_prm, self._loads, N_CANDIDATES, self._samples)
         # The estimate is read at multiples of READ_PERIOD (the MPC's ticks, the logger): it is
         # packed by the update one period before each, which those reads see (a read at T sees

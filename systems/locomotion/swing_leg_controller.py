@@ -130,7 +130,7 @@ class SwingLegController(LeafSystem):
         p, t = self._p, context.get_time()
         schedule = clocked_schedule(self._schedule, self._clock, context)
         x = self._state.Eval(context)
-        tau = self._mpc.Eval(context).copy()
+        tau = self._mpc.Eval(context)  # Eval gives its own copy, written below
         feet = context.get_discrete_state(self._feet).CopyToVector()
         contact, W, v_cmd = np.ones(N_FEET), self._windows, self._v_cmd
         R_WB = rotation_from_quaternion(x[0:4])
