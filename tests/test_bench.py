@@ -21,7 +21,7 @@ def test_bench_runs_and_writes_its_fields(tmp_path, capsys, example_robot_data):
     assert "(a) floor" in out and "sand" in out and "cases/min" in out and "peer floor" in out
     assert "wall time by method (exclusive)" in out and "controller tick" in out
     b = json.loads(path.read_text())
-    for key in ("time_step", "floor_realtime_factor", "terrains", "osf_model_us", "sweep_cases_per_minute",
+    for key in ("time_step", "floor_realtime_factor", "terrains", "osf_model_us", "osf_model_compiled_us", "sweep_cases_per_minute",
                 "case_peak_memory_mb"):
         assert key in b
     r = b["terrains"]["sand"]

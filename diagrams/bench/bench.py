@@ -36,7 +36,8 @@ from locosoil.models.soils.terrains import SOFT_TERRAINS
 BEKKER_BENCH_SOILS = ("lete_sand", "dry_sand", "sandy_loam", "clayey_soil")  # the issue's four
 from locosoil.systems.soil.soil_contact_force import MOBILITY_REFRESH_STEPS
 from locosoil.systems.control.joint_pd_controller import StaticBalance
-from locosoil.systems.multibody.operational_space import CalcOperationalSpaceModel
+from locosoil.systems.multibody.operational_space import TASK_FRAMES, CalcOperationalSpaceModel
+from locosoil.systems.multibody.task_terms import CompiledTaskTerms
 
 
 def _rtf(diagram, duration: float, scenario=None):
@@ -149,19 +150,21 @@ def BenchGround():
                   patches=[Patch(soil="loose_clay", x=[-5.0, -0.1], y=[-5.0, 5.0])])
 
 
-def OsfMicroseconds(repeats: int = 300) -> float:
+def OsfMicroseconds(repeats: int = 300, compiled: bool = False) -> float:
     """One CalcOperationalSpaceModel (eqs. 5-10: M, C, G, the task Jacobians, Lambda, ...) at the
-    standing pose with the feet and end effector as tasks (us)."""
+    standing pose with the feet and end effector as tasks (us); `compiled`: from the compiled
+    tree (systems/multibody/task_terms.py, as the MPCs evaluate it), else through the plant."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
     AddRobot(plant)
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     plant.SetVelocities(ctx, 0.01 * np.ones(plant.num_velocities()))
-    CalcOperationalSpaceModel(plant, ctx)
+    tree = CompiledTaskTerms(plant, TASK_FRAMES) if compiled else None
+    CalcOperationalSpaceModel(plant, ctx, tree=tree)
     t0 = time.perf_counter()
     for _ in range(repeats):
-        CalcOperationalSpaceModel(plant, ctx)
+        CalcOperationalSpaceModel(plant, ctx, tree=tree)
     return (time.perf_counter() - t0) / repeats * 1e6
 
 
@@ -282,6 +285,7 @@ def RunBench(config: BenchConfig = BenchConfig(), stream=None) -> dict:
                                   "map": SoilStepMicroseconds("sand", config.soil_steps, ground=BenchGround())}
     note("OSF model, MPC ticks against their budget ...")
     out["osf_model_us"] = OsfMicroseconds()
+    out["osf_model_compiled_us"] = OsfMicroseconds(compiled=True)
     from locosoil.diagrams.bench.bench_profile import ProfileLoop, TickMicroseconds
     from locosoil.diagrams.bench.bench_solvers import CompareSolvers, WalkingRows
 
@@ -349,7 +353,8 @@ def FormatBench(b: dict) -> str:
         g = b["soil_step_ground_us"]
         lines.append(f"sand per step (kernel, with its refresh): flat {g['flat']['with_refresh_us']:.1f} us, on a ground map "
                      f"{g['map']['with_refresh_us']:.1f} us ({g['map']['with_refresh_us'] / g['flat']['with_refresh_us']:.2f}x)")
-    lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation")
+    lines.append(f"OSF model (eqs. 5-10, 5 tasks): {b['osf_model_us']:.0f} us per evaluation through the plant, "
+                 f"{b.get('osf_model_compiled_us', float('nan')):.0f} us compiled (task_terms, as the MPCs)")
     if "walking" in b:
         from locosoil.diagrams.bench.bench_solvers import FormatWalking
 

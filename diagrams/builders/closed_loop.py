@@ -83,8 +83,8 @@ def MakeClosedLoop(scenario: Scenario, meshcat=None):
     cmd = AddWholeBodyCommand(builder, plant, config.command, wrist_pd=not pose)
     ee = builder.AddSystem(EndEffectorPosition(station.GetSubsystemByName("plant")))
     ee.set_name("end_effector_position")
-    builder.Connect(station.GetOutputPort("body_poses"), ee.GetInputPort("body_poses"))
     state = station.GetOutputPort("state")
+    builder.Connect(state, ee.GetInputPort("state"))
     measured = state  # what the controllers read
     noise = scenario.state_noise
     if noise.position > 0.0 or noise.velocity > 0.0:
