@@ -181,6 +181,45 @@ def _subspace_t(Sb, F, out):
 
 
 @njit(cache=True)
+def bias_accelerations(x, nq, parent, kind, vi, V, S, gravity, A):
+    """A (nb x 6): the bodies' spatial accelerations about O with q_ddot = 0 and the base accelerated
+    by -g (gravity; zeros: none), from tree_state's V and S: A_B = [0; v_WBo x w_WB - g],
+    A_C = A_P + (V_P x s) q_dot."""
+    t3, t6 = np.empty(3), np.empty(6)
+    _cross(x[nq + 3:nq + 6], x[nq:nq + 3], t3)
+    A[0, 0:3] = 0.0
+    for k in range(3):
+        A[0, 3 + k] = t3[k] - gravity[k]
+    for b in range(1, A.shape[0]):
+        for k in range(6):
+            A[b, k] = A[parent[b], k]
+        if kind[b] == REVOLUTE:
+            _motion_cross(V[parent[b]], S[b], t6)
+            qd = x[nq + vi[b]]
+            for k in range(6):
+                A[b, k] += t6[k] * qd
+
+
+@njit(cache=True)
+def subtree_torques(f, parent, kind, vi, S, Sb, tau):
+    """tau (nv) = each dof's subspace against the sum of the bodies' spatial forces f (nb x 6,
+    summed in place) over its subtree: the base's S_b^T f_0, a revolute's s_i^T f_i."""
+    for b in range(f.shape[0] - 1, 0, -1):
+        for k in range(6):
+            f[parent[b], k] += f[b, k]
+    t6 = np.empty(6)
+    _subspace_t(Sb, f[0], t6)
+    for k in range(6):
+        tau[k] = t6[k]
+    for b in range(1, f.shape[0]):
+        if kind[b] == REVOLUTE:
+            acc = 0.0
+            for k in range(6):
+                acc += S[b, k] * f[b, k]
+            tau[vi[b]] = acc
+
+
+@njit(cache=True)
 def mass_matrix_and_bias(x, nq, nv, tree, parent, kind, qi, vi, gravity, M, bias, R, p, V, S, inertia):
     """M (nv x nv) and the bias C(q, v) v - tau_g (nv) at state x into M and bias (see the module
     docstring); the tree's state into R, p, V, S, inertia (tree_state's)."""
@@ -223,36 +262,15 @@ def mass_matrix_and_bias(x, nq, nv, tree, parent, kind, qi, vi, gravity, M, bias
     # Recursive Newton-Euler, q_ddot = 0, gravity as the base's acceleration -g.
     A = np.zeros((nb, 6))
     f = np.empty((nb, 6))
-    t3, IV = np.empty(3), np.empty(6)
-    _cross(x[nq + 3:nq + 6], x[nq:nq + 3], t3)
-    for k in range(3):
-        A[0, 3 + k] = t3[k] - gravity[k]
+    IV = np.empty(6)
+    bias_accelerations(x, nq, parent, kind, vi, V, S, gravity, A)
     for b in range(nb):
-        if b > 0:
-            for k in range(6):
-                A[b, k] = A[parent[b], k]
-            if kind[b] == REVOLUTE:
-                _motion_cross(V[parent[b]], S[b], t6)
-                qd = x[nq + vi[b]]
-                for k in range(6):
-                    A[b, k] += t6[k] * qd
         _matvec(inertia[b], V[b], IV)
         _force_cross(V[b], IV, t6)
         _matvec(inertia[b], A[b], F)
         for k in range(6):
             f[b, k] = F[k] + t6[k]
-    for b in range(nb - 1, 0, -1):
-        for k in range(6):
-            f[parent[b], k] += f[b, k]
-    _subspace_t(Sb, f[0], t6)
-    for k in range(6):
-        bias[k] = t6[k]
-    for b in range(1, nb):
-        if kind[b] == REVOLUTE:
-            acc = 0.0
-            for k in range(6):
-                acc += S[b, k] * f[b, k]
-            bias[vi[b]] = acc
+    subtree_torques(f, parent, kind, vi, S, Sb, bias)
 
 
 @njit(cache=True)

@@ -20,9 +20,9 @@ tau_i = s_i^T (the subtree's f); C is the tree's bias less G.
 
 import numpy as np
 
-from locosoil.systems.multibody import floating_tree
-from locosoil.systems.multibody.floating_tree import REVOLUTE, _base_subspace, _cross, _matvec, _motion_cross, \
-    _subspace_t, mass_matrix_and_bias
+from locosoil.systems.multibody import floating_tree, leg_dynamics
+from locosoil.systems.multibody.floating_tree import (REVOLUTE, _base_subspace, _cross, _matvec, bias_accelerations,
+                                                     mass_matrix_and_bias, subtree_torques)
 from locosoil.systems.multibody.leg_dynamics import _matmul
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers
 from locosoil.models.errors import ParameterError
@@ -54,36 +54,15 @@ def task_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, points, R_b
         _matvec(inertia[b], Ag, t6)
         for k in range(6):
             f[b, k] = t6[k]
-    for b in range(nb - 1, 0, -1):
-        for k in range(6):
-            f[parent[b], k] += f[b, k]
     Sb = np.empty((6, 6))
     _base_subspace(p[0], Sb)
-    _subspace_t(Sb, f[0], t6)
-    for k in range(6):
-        G[k] = t6[k]
-    for b in range(1, nb):
-        if kind[b] == REVOLUTE:
-            acc = 0.0
-            for k in range(6):
-                acc += S[b, k] * f[b, k]
-            G[vi[b]] = acc
+    subtree_torques(f, parent, kind, vi, S, Sb, G)
     for i in range(nv):
         C[i] -= G[i]
     # The spatial accelerations with q_ddot = 0, no gravity.
-    A = np.zeros((nb, 6))
+    A = np.empty((nb, 6))
+    bias_accelerations(x, nq, parent, kind, vi, V, S, np.zeros(3), A)
     t3 = np.empty(3)
-    _cross(x[nq + 3:nq + 6], x[nq:nq + 3], t3)
-    for k in range(3):
-        A[0, 3 + k] = t3[k]
-    for b in range(1, nb):
-        for k in range(6):
-            A[b, k] = A[parent[b], k]
-        if kind[b] == REVOLUTE:
-            _motion_cross(V[parent[b]], S[b], t6)
-            qd = x[nq + vi[b]]
-            for k in range(6):
-                A[b, k] += t6[k] * qd
     P, vP, u = np.empty(3), np.empty(3), np.empty(3)
     for k in range(rows.shape[0]):
         b = rows[k]
@@ -178,7 +157,8 @@ def osf_arrays(M_full, C_full, G_full, J_full, Jdot_v, rows, free, sel, v_full, 
     return M, Minv, C, G, S, xd, J, Mbar, S_dagger, Cbar, Gbar, Jbar, Lam, Jdag, mu, p
 
 
-FlushStaleCallers(task_terms, osf_arrays, sources=[floating_tree.__file__])  # their cache holds the tree's kernels
+FlushStaleCallers(task_terms, osf_arrays, sources=[floating_tree.__file__, leg_dynamics.__file__])  # their cache holds
+# the tree's kernels
 
 
 class TreeTaskTerms:
