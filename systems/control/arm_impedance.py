@@ -80,7 +80,6 @@ class ArmImpedance(LeafSystem):
         self._J_arm = np.zeros((6, self._n_arm))
         self._gains = np.array([self._p.kp, self._p.kd, self._p.kr, self._p.kw])
         self._no_R, self._no_w = np.eye(3), np.zeros(3)  # a point target's unread orientation
-        self._tau_scratch = np.zeros(self._n_arm)
         self._state = self.DeclareVectorInputPort("state", plant.num_positions() + plant.num_velocities())
         self._target = self.DeclareVectorInputPort("target", 3)
         self._target_velocity = self.DeclareVectorInputPort("target_velocity", 3)
@@ -125,14 +124,11 @@ class ArmImpedance(LeafSystem):
         return tau
 
     def _Update(self, context, discrete_state):
-        # `Torque`'s kernel called here with the ports' arrays as they come (float64), into scratch
-        R_WT, w_WT = self._no_R, self._no_w
+        pose = ()
         if self._pose:
-            R_WT, w_WT = quaternion_rotation(self._orientation.Eval(context)), self._angular_velocity.Eval(context)
-        tau = self._tau_scratch
-        impedance_torque(self._state.Eval(context), self._nq, *self._arm, self._target.Eval(context),
-                         self._target_velocity.Eval(context), R_WT, w_WT, self._gains, len(self._vi), self._pose,
-                         self._R_WE, self._p_WE, self._V_WE, self._J_arm, tau)
+            pose = (quaternion_rotation(self._orientation.Eval(context)), self._angular_velocity.Eval(context))
+        tau = self.Torque(self._state.Eval(context), self._target.Eval(context), self._target_velocity.Eval(context),
+                          *pose)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
 
 
