@@ -22,7 +22,7 @@ import numpy as np
 
 from locosoil.systems.multibody import floating_tree, leg_dynamics
 from locosoil.systems.multibody.floating_tree import (REVOLUTE, _base_subspace, _cross, _matvec, bias_accelerations,
-                                                     mass_matrix_and_bias, subtree_torques)
+                                                     mass_matrix_and_bias, points_jacobian, subtree_torques)
 from locosoil.systems.multibody.leg_dynamics import _matmul
 from locosoil.systems.multibody.serial_leg import FlushStaleCallers
 from locosoil.models.errors import ParameterError
@@ -62,6 +62,8 @@ def task_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, points, R_b
     # The spatial accelerations with q_ddot = 0, no gravity.
     A = np.empty((nb, 6))
     bias_accelerations(x, nq, parent, kind, vi, V, S, np.zeros(3), A)
+    Jt = np.empty((3 * rows.shape[0], nv))  # the points' translational Jacobians
+    points_jacobian(parent, kind, vi, p, S, rows, points, R, Jt)
     t3 = np.empty(3)
     P, vP, u = np.empty(3), np.empty(3), np.empty(3)
     for k in range(rows.shape[0]):
@@ -71,21 +73,15 @@ def task_terms(x, nq, nv, tree, parent, kind, qi, vi, gravity, rows, points, R_b
             P[c] += p[b, c]
             p_W[k, c] = P[c]
         _matmul(R[b], R_bE[k], R_W[k])
-        Jk = J[k]
-        Jk[:, :] = 0.0
-        d0, d1, d2 = P[0] - p[0, 0], P[1] - p[0, 1], P[2] - p[0, 2]
-        Jk[1, 0], Jk[2, 0] = -d2, d1  # the base: e_c x (P - p_B) for w_c, e_c for v_c; e_c rotational
-        Jk[0, 1], Jk[2, 1] = d2, -d0
-        Jk[0, 2], Jk[1, 2] = -d1, d0
+        Jk = J[k]  # [translational; rotational]: e_c for the base's w_c, each ancestor revolute's axis
+        Jk[0:3] = Jt[3 * k:3 * k + 3]
+        Jk[3:6] = 0.0
         for c in range(3):
-            Jk[c, 3 + c] = 1.0
             Jk[3 + c, c] = 1.0
         a = b
         while a > 0:
             if kind[a] == REVOLUTE:
-                _cross(S[a, 0:3], P, t3)
                 for c in range(3):
-                    Jk[c, vi[a]] = S[a, 3 + c] + t3[c]
                     Jk[3 + c, vi[a]] = S[a, c]
             a = parent[a]
         # a_P = a_O + alpha x P + w x v_P, v_P = v_O + w x P
